@@ -1,0 +1,232 @@
+"""The one shared replay buffer every method reads (paper section 3.4, Table 1).
+
+The robot adds each executed (state, action) pair of an episode, with its optimality cost
+B (Eq. 2, LOWER is better), tagged with the task, epoch and episode it came from. At the
+end of every episode the trainer calls :meth:`SharedBuffer.shrink`, which keeps the
+``capacity`` (paper: 300) lowest-B entries across ALL tasks: the buffer is shared, not
+split per task, so its task mix is whatever the ranking leaves (the paper's section 4.1
+points out the bias this causes).
+
+Entry keys (one TensorDict row each; the one place they are defined):
+
+============  ===============  =====  ==========================================================
+key           shape            dtype  meaning
+============  ===============  =====  ==========================================================
+``features``  (feature_dim,)   f32    pi_theta's input for the state (see ``llftc/``)
+``action``    ()               i64    the verb's index in ``envs.vocabulary.Action``
+``object``    ()               i64    the object argument (index into the scene's objects), -1
+                                      if the verb takes none
+``B``         ()               f32    the optimality cost of the pair; lower is better; may be
+                                      +inf (an irreversible action that did not complete the goal)
+``task``      ()               i64    task id k
+``epoch``     ()               i64    epoch in which the pair was gathered
+``episode``   ()               i64    episode counter of the run (the trainer's)
+``seq``       ()               i64    assigned by the buffer: insertion number, unique over the
+                                      buffer's life, never reused (ties and joint's archive use it)
+============  ===============  =====  ==========================================================
+
+Ranking and tie-break (deterministic): entries are sorted by ``B`` ascending and, among
+equal ``B``, the NEWER entry (larger ``seq``) ranks first, so +inf entries are ejected first
+and among equal costs the oldest go first. Why newest-first: B has exact ties at 0 (every
+interaction with a reachable object) and +inf; keeping the oldest among ties would let the
+first tasks' entries block later tasks' equally good entries forever. NaN costs are rejected
+at :meth:`SharedBuffer.extend`.
+
+Why not TorchRL's ``TensorDictMaxValueWriter``: (1) it ranks on insertion with a heap whose
+order among equal ranks is an implementation detail, so the tie-break above cannot be
+guaranteed; (2) before the fix of pytorch/rl#4369 a writer restored with ``loads`` raised
+``TypeError`` on its first write, i.e. a resumed run could not rank at all; (3) the paper
+shrinks once per episode, after the pairs are in, which is what this class does explicitly.
+The storage is TorchRL's ``LazyTensorStorage`` under a ``TensorDictReplayBuffer`` with its
+default round-robin writer, sized ``capacity + headroom`` so an episode's pairs fit before
+the shrink; :meth:`extend` refuses to overflow it instead of letting the round-robin writer
+silently overwrite the oldest entries.
+"""
+from __future__ import annotations
+
+import math
+
+import torch
+from tensordict import TensorDict
+from torchrl.data import LazyTensorStorage, TensorDictReplayBuffer
+
+FEATURES = "features"
+ACTION = "action"
+OBJECT = "object"
+B_KEY = "B"
+TASK = "task"
+EPOCH = "epoch"
+EPISODE = "episode"
+SEQ = "seq"
+
+#: the keys a caller passes to :meth:`SharedBuffer.extend`
+INPUT_KEYS: tuple[str, ...] = (FEATURES, ACTION, OBJECT, B_KEY, TASK, EPOCH, EPISODE)
+#: the keys of every entry read back (INPUT_KEYS plus the buffer's ``seq``)
+ENTRY_KEYS: tuple[str, ...] = INPUT_KEYS + (SEQ,)
+_INT_KEYS = (ACTION, OBJECT, TASK, EPOCH, EPISODE)
+#: key TensorDictReplayBuffer writes into stored rows; not part of an entry
+_RB_INDEX = "index"
+
+
+def _check_int(name: str, value: int, minimum: int, fix: str) -> int:
+    if isinstance(value, bool) or not isinstance(value, int) or value < minimum:
+        raise ValueError(f"{name}={value!r}: expected an int >= {minimum}; {fix}")
+    return value
+
+
+class SharedBuffer:
+    """Replay buffer of (features, action, object, B, task, epoch, episode) rows, B-ranked.
+
+    Args:
+        capacity: entries kept by :meth:`shrink`, across all tasks (paper: 300).
+        feature_dim: width of ``features`` (pi_theta's input size).
+        headroom: entries that may be added between two shrinks (an episode's
+            ``max_actions``, paper: 200). The storage holds ``capacity + headroom``.
+        device: where the storage lives.
+    """
+
+    def __init__(self, capacity: int, feature_dim: int, headroom: int = 200,
+                 device: torch.device | str = "cpu") -> None:
+        self.capacity = _check_int("capacity", capacity, 1, "pass the number of entries to keep, e.g. 300 (paper)")
+        self.feature_dim = _check_int("feature_dim", feature_dim, 1, "pass pi_theta's input width, e.g. 3 (paper) or 4")
+        self.headroom = _check_int("headroom", headroom, 0,
+                                   "pass the most pairs added between shrinks, e.g. max_actions=200")
+        self.device = torch.device(device)
+        self._rb = TensorDictReplayBuffer(storage=LazyTensorStorage(self.capacity + self.headroom, device=self.device))
+        self._next_seq = 0
+
+    # ------------------------------------------------------------------ writing
+    def _validate(self, td: TensorDict) -> TensorDict:
+        if not isinstance(td, TensorDict):
+            raise ValueError(f"extend got a {type(td).__name__}: expected a TensorDict with keys {list(INPUT_KEYS)} "
+                             "and batch_size [N]; build one with TensorDict({...}, batch_size=[N])")
+        if td.batch_dims != 1:
+            raise ValueError(f"extend got batch_size {list(td.batch_size)}: expected [N] (one row per pair); "
+                             "stack the pairs along dim 0")
+        missing = [k for k in INPUT_KEYS if k not in td.keys()]
+        if missing:
+            raise ValueError(f"extend: missing keys {missing}; expected {list(INPUT_KEYS)} (object=-1 if none)")
+        if SEQ in td.keys():
+            raise ValueError(f"extend: key {SEQ!r} is assigned by the buffer; remove it from the input")
+        n = td.batch_size[0]
+        feats = td.get(FEATURES)
+        if feats.shape != (n, self.feature_dim) or not feats.is_floating_point():
+            raise ValueError(f"extend: features has shape {tuple(feats.shape)} dtype {feats.dtype}: expected floating "
+                             f"({n}, {self.feature_dim}); build features with the buffer's feature_dim="
+                             f"{self.feature_dim} or make the buffer with feature_dim={feats.shape[-1]}")
+        out = {FEATURES: feats.to(torch.float32)}
+        for k in _INT_KEYS:
+            v = td.get(k)
+            if v.shape != (n,) or v.is_floating_point() or v.dtype == torch.bool:
+                raise ValueError(f"extend: {k} has shape {tuple(v.shape)} dtype {v.dtype}: expected integer ({n},); "
+                                 f"pass one integer per pair")
+            out[k] = v.to(torch.int64)
+        b = td.get(B_KEY)
+        if b.shape != (n,) or not b.is_floating_point():
+            raise ValueError(f"extend: B has shape {tuple(b.shape)} dtype {b.dtype}: expected floating ({n},)")
+        if torch.isnan(b).any():
+            raise ValueError(f"extend: B has {int(torch.isnan(b).sum())} NaN value(s): expected a number or +inf; "
+                             "fix the optimality function (Eq. 2) for those pairs")
+        out[B_KEY] = b.to(torch.float32)
+        if (out[TASK] < 0).any():
+            raise ValueError(f"extend: task ids {out[TASK][out[TASK] < 0].tolist()}: expected ids >= 0")
+        return TensorDict(out, batch_size=[n], device=self.device)
+
+    def extend(self, td: TensorDict) -> None:
+        """Add a batch of pairs (keys :data:`INPUT_KEYS`, batch_size [N]); assigns ``seq``.
+
+        Raises ValueError on bad keys, shapes, dtypes, NaN B, or if the storage
+        (``capacity + headroom``) would overflow before the next :meth:`shrink`.
+        """
+        rows = self._validate(td)
+        n = rows.batch_size[0]
+        if n == 0:
+            return
+        total = len(self) + n
+        if total > self.capacity + self.headroom:
+            raise ValueError(f"extend: {len(self)} + {n} = {total} entries exceed capacity + headroom = "
+                             f"{self.capacity} + {self.headroom}; call shrink() after each episode or make the buffer "
+                             f"with headroom >= {total - self.capacity}")
+        rows.set(SEQ, torch.arange(self._next_seq, self._next_seq + n, dtype=torch.int64, device=self.device))
+        self._next_seq += n
+        self._rb.extend(rows)
+
+    def shrink(self) -> int:
+        """Keep exactly the ``capacity`` lowest-B entries (all of them if fewer); returns how many were ejected.
+
+        Order: B ascending, ties newest (largest ``seq``) first; the kept entries are stored
+        back in insertion order, so :meth:`entries` stays in ``seq`` order.
+        """
+        n = len(self)
+        if n <= self.capacity:
+            return 0
+        td = self._all()
+        b = td.get(B_KEY).double()
+        seq = td.get(SEQ)
+        # lexicographic sort: first by -seq (newest first), then a STABLE sort by B
+        order = torch.argsort(-seq, stable=True)
+        order = order[torch.argsort(b[order], stable=True)]
+        keep = order[: self.capacity]
+        keep = keep[torch.argsort(seq[keep])]
+        kept = td[keep].clone()
+        self._rb.empty()
+        self._rb.extend(kept)
+        return n - self.capacity
+
+    # ------------------------------------------------------------------ reading
+    def __len__(self) -> int:
+        return len(self._rb)
+
+    def _all(self) -> TensorDict:
+        n = len(self)
+        if n == 0:
+            return self._empty_entries()
+        td = self._rb.storage.get(torch.arange(n))
+        return td.select(*ENTRY_KEYS).clone()
+
+    def _empty_entries(self) -> TensorDict:
+        src = {FEATURES: torch.zeros(0, self.feature_dim, dtype=torch.float32), B_KEY: torch.zeros(0)}
+        src.update({k: torch.zeros(0, dtype=torch.int64) for k in _INT_KEYS + (SEQ,)})
+        return TensorDict(src, batch_size=[0], device=self.device)
+
+    def entries(self, tasks: int | list[int] | tuple[int, ...] | set[int] | None = None) -> TensorDict:
+        """A copy of the entries (keys :data:`ENTRY_KEYS`) in ``seq`` order; of all tasks, or those in ``tasks``."""
+        td = self._all()
+        if tasks is None:
+            return td
+        ids = [tasks] if isinstance(tasks, int) else list(tasks)
+        mask = torch.isin(td.get(TASK), torch.tensor(ids, dtype=torch.int64, device=self.device))
+        return td[mask]
+
+    def tasks_present(self) -> list[int]:
+        """Sorted task ids with at least one entry."""
+        return sorted(set(self._all().get(TASK).tolist()))
+
+    def min_B(self) -> float:
+        """The lowest B held (``math.inf`` when empty); handy for logging."""
+        return float(self._all().get(B_KEY).min()) if len(self) else math.inf
+
+    # ------------------------------------------------------------------ checkpoint
+    def state_dict(self) -> dict:
+        """Plain tensors and ints (loads with ``torch.load(weights_only=True)``)."""
+        td = self._all()
+        return {"capacity": self.capacity, "feature_dim": self.feature_dim, "headroom": self.headroom,
+                "next_seq": self._next_seq, "entries": {k: td.get(k).cpu() for k in ENTRY_KEYS}}
+
+    def load_state_dict(self, state: dict) -> None:
+        """Replace the contents with a :meth:`state_dict`; the shape arguments must match."""
+        for name in ("capacity", "feature_dim", "headroom"):
+            if state[name] != getattr(self, name):
+                raise ValueError(f"load_state_dict: checkpoint {name}={state[name]} but this buffer has "
+                                 f"{name}={getattr(self, name)}; make the buffer with {name}={state[name]}")
+        ent = state["entries"]
+        n = int(ent[SEQ].shape[0])
+        td = TensorDict({k: ent[k].to(self.device) for k in ENTRY_KEYS}, batch_size=[n], device=self.device)
+        self._rb.empty()
+        if n:
+            self._rb.extend(td)
+        self._next_seq = int(state["next_seq"])
+
+    def __repr__(self) -> str:
+        return (f"SharedBuffer(len={len(self)}, capacity={self.capacity}, feature_dim={self.feature_dim}, "
+                f"headroom={self.headroom}, tasks={self.tasks_present()})")
