@@ -114,6 +114,9 @@ class SharedBuffer:
             raise ValueError(f"extend: features has shape {tuple(feats.shape)} dtype {feats.dtype}: expected floating "
                              f"({n}, {self.feature_dim}); build features with the buffer's feature_dim="
                              f"{self.feature_dim} or make the buffer with feature_dim={feats.shape[-1]}")
+        if not torch.isfinite(feats).all():
+            raise ValueError(f"extend: features has {int((~torch.isfinite(feats)).any(-1).sum())} row(s) with NaN/inf: "
+                             "expected finite values; fix the state abstraction that built them")
         out = {FEATURES: feats.to(torch.float32)}
         for k in _INT_KEYS:
             v = td.get(k)

@@ -120,3 +120,11 @@ def test_bad_input_rows():
     with pytest.raises(ValueError, match=r"exceed capacity \+ headroom = 3 \+ 1; call shrink"):
         buf.extend(rows([0.0] * 5, 0))
     assert len(buf) == 0
+
+
+def test_rejects_non_finite_features():
+    buf = SharedBuffer(capacity=3, feature_dim=2)
+    bad = rows([0.0, 1.0], 0)
+    bad["features"][1, 0] = float("inf")
+    with pytest.raises(ValueError, match="1 row"):
+        buf.extend(bad)
