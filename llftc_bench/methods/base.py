@@ -1,0 +1,238 @@
+"""The :class:`Method` base class: the one update step of pi_theta, and the hooks methods override.
+
+Contract with the trainer (per task visit; a visit is one task's episodes in a row: one
+episode per visit in the ``cyclic`` protocol, all epochs of the task in ``sequential``)::
+
+    method.before_task(task, buffer)
+    for each episode:  ...explore, buffer.extend(pairs), buffer.shrink()...
+                       stats = method.update(task, buffer)
+    method.after_task(task, buffer)
+
+:meth:`Method.update` is written once, here. Per optimizer step it
+
+1. takes the entries ``train_entries(task, buffer)`` (default: the current task's, any
+   epoch), a random minibatch of ``batch_size`` of them (all of them if ``None``),
+2. computes ``cross_entropy(net(features), action) + loss_penalty(task, buffer)``,
+3. raises :class:`NonFiniteLossError` if that is NaN/inf (before any backward or step,
+   so the parameters and the optimizer state are unchanged),
+4. backward, then ``after_backward(task, buffer)`` (GEM and A-GEM rewrite the gradients),
+   re-checks the gradients are finite, and steps the optimizer.
+
+pi_theta is trained on the verb only (``action``); the object argument is chosen by the
+policy's heuristic (the paper's 25 outputs are verbs too). ``net`` maps ``(N, feature_dim)``
+float features to ``(N, num_actions)`` logits.
+
+Optimizer: plain SGD by default (``optimizer="sgd"``, no momentum) because it is what the
+GEM reference code trains with and the paper's Table 1 gives only lr 0.001 (the paper's code
+is built on that reference); ``"adam"`` is offered since one SGD step at lr 0.001 barely moves
+an MLP, but it is not the paper's setting.
+
+``state_dict()`` holds the net, the optimizer, the minibatch generator, the counters and the
+subclass's state (:meth:`Method.extra_state`), so a restored method makes the identical next
+update.
+"""
+from __future__ import annotations
+
+import math
+from typing import Any, ClassVar, Literal
+
+import torch
+import torch.nn.functional as F
+from tensordict import TensorDict
+
+from llftc_bench.buffer import ACTION, FEATURES, TASK, SharedBuffer
+
+
+class NonFiniteLossError(FloatingPointError):
+    """The loss (or the gradient about to be applied) is NaN or infinite; nothing was stepped."""
+
+
+def flat_grad(params: list[torch.nn.Parameter]) -> torch.Tensor:
+    """The parameters' ``.grad`` as one flat vector (zeros where a gradient is None)."""
+    return torch.cat([(p.grad if p.grad is not None else torch.zeros_like(p)).reshape(-1) for p in params])
+
+
+def set_flat_grad(params: list[torch.nn.Parameter], vec: torch.Tensor) -> None:
+    """Write a flat vector (as returned by :func:`flat_grad`) back into the ``.grad`` of ``params``."""
+    offset = 0
+    for p in params:
+        n = p.numel()
+        chunk = vec[offset: offset + n].view_as(p).to(p.dtype)
+        if p.grad is None:
+            p.grad = chunk.clone()
+        else:
+            p.grad.copy_(chunk)
+        offset += n
+
+
+class Method:
+    """Base of every method; subclasses override hooks only, never :meth:`update`.
+
+    Args:
+        net: pi_theta, ``(N, feature_dim) -> (N, num_actions)`` logits.
+        lr: learning rate (paper Table 1: 0.001).
+        steps: optimizer steps per :meth:`update` (the paper's code: one step per scene visit).
+        batch_size: entries per step, sampled without replacement; ``None`` = all train entries
+            (the paper: "the GEM model observes all 300 example data points").
+        seed: seeds the minibatch (and A-GEM's memory) sampling generator.
+        optimizer: ``"sgd"`` (default, the GEM reference) or ``"adam"``.
+    """
+
+    name: ClassVar[str] = "base"
+    #: False for the no-learning methods (pi_only, random): update() is a no-op
+    learns: ClassVar[bool] = True
+    #: which policy the trainer's test uses: "llftc" (Eq. 4: pi and pi_theta candidates,
+    #: lowest B), "pi" (pi alone) or "random" (uniformly random valid actions)
+    test_policy: ClassVar[Literal["llftc", "pi", "random"]] = "llftc"
+
+    def __init__(self, net: torch.nn.Module, lr: float = 1e-3, steps: int = 1, batch_size: int | None = None,
+                 seed: int = 0, optimizer: Literal["sgd", "adam"] = "sgd") -> None:
+        if not isinstance(net, torch.nn.Module):
+            raise ValueError(f"net is a {type(net).__name__}: expected a torch.nn.Module (pi_theta)")
+        if not (isinstance(lr, int | float) and lr > 0 and math.isfinite(lr)):
+            raise ValueError(f"lr={lr!r}: expected a positive finite float; the paper uses 0.001")
+        if isinstance(steps, bool) or not isinstance(steps, int) or steps < 1:
+            raise ValueError(f"steps={steps!r}: expected an int >= 1 (optimizer steps per update)")
+        if batch_size is not None and (isinstance(batch_size, bool) or not isinstance(batch_size, int)
+                                       or batch_size < 1):
+            raise ValueError(f"batch_size={batch_size!r}: expected an int >= 1, or None for all entries")
+        if optimizer not in ("sgd", "adam"):
+            raise ValueError(f"optimizer={optimizer!r}: expected 'sgd' or 'adam'")
+        self.net = net
+        self.lr = float(lr)
+        self.steps = steps
+        self.batch_size = batch_size
+        self.seed = seed
+        self.optimizer_name = optimizer
+        self.params = [p for p in net.parameters() if p.requires_grad]
+        if optimizer == "sgd":
+            self.optimizer: torch.optim.Optimizer = torch.optim.SGD(self.params, lr=self.lr)
+        else:
+            self.optimizer = torch.optim.Adam(self.params, lr=self.lr)
+        self.generator = torch.Generator().manual_seed(seed)
+        self.num_updates = 0
+        self.num_steps = 0
+
+    # ------------------------------------------------------------------ hooks
+    def before_task(self, task: int, buffer: SharedBuffer) -> None:
+        """Called when a task visit starts. Default: nothing."""
+
+    def train_entries(self, task: int, buffer: SharedBuffer) -> TensorDict:
+        """The entries the loss is computed on. Default: the current task's (all epochs)."""
+        return buffer.entries(tasks=[task])
+
+    def loss_penalty(self, task: int, buffer: SharedBuffer) -> torch.Tensor:
+        """A term added to the cross-entropy (differentiable in the net's parameters). Default: 0."""
+        return torch.zeros((), device=self.params[0].device if self.params else None)
+
+    def after_backward(self, task: int, buffer: SharedBuffer) -> dict[str, float] | None:
+        """Called after backward, before the step; may rewrite ``p.grad``. Returns stats summed over steps."""
+        return None
+
+    def after_task(self, task: int, buffer: SharedBuffer) -> None:
+        """Called when a task visit ends. Default: nothing."""
+
+    def extra_state(self) -> dict[str, Any]:
+        """The subclass's own state for :meth:`state_dict` (tensors, numbers, dicts of them)."""
+        return {}
+
+    def load_extra_state(self, state: dict[str, Any]) -> None:
+        """Inverse of :meth:`extra_state`."""
+
+    # ------------------------------------------------------------------ the one update step
+    def cross_entropy(self, entries: TensorDict) -> torch.Tensor:
+        """Mean cross-entropy of ``net(features)`` against ``action`` (checks the output width)."""
+        feats = entries.get(FEATURES).to(self.params[0].device if self.params else "cpu")
+        target = entries.get(ACTION).to(feats.device)
+        logits = self.net(feats)
+        if logits.dim() != 2 or logits.shape[0] != feats.shape[0]:
+            raise ValueError(f"{self.name}: net output has shape {tuple(logits.shape)}: expected "
+                             f"({feats.shape[0]}, num_actions) logits")
+        if target.numel() and int(target.max()) >= logits.shape[1]:
+            raise ValueError(f"{self.name}: action index {int(target.max())} but the net has {logits.shape[1]} "
+                             "outputs; build pi_theta with NUM_ACTIONS outputs")
+        return F.cross_entropy(logits, target)
+
+    def grad_of(self, entries: TensorDict) -> torch.Tensor:
+        """Flat gradient of the cross-entropy on ``entries`` at the current parameters (no penalty).
+
+        Uses ``torch.autograd.grad``, so the ``.grad`` fields (the current step's gradient) are untouched.
+        """
+        ce = self.cross_entropy(entries)
+        grads = torch.autograd.grad(ce, self.params, allow_unused=True)
+        return torch.cat([(g if g is not None else torch.zeros_like(p)).reshape(-1)
+                          for g, p in zip(grads, self.params, strict=True)])
+
+    def _minibatch(self, entries: TensorDict) -> TensorDict:
+        n = entries.batch_size[0]
+        if self.batch_size is None or self.batch_size >= n:
+            return entries
+        idx = torch.randperm(n, generator=self.generator)[: self.batch_size]
+        return entries[idx]
+
+    def update(self, task: int, buffer: SharedBuffer) -> dict[str, float]:
+        """Train pi_theta on ``train_entries(task, buffer)`` for ``steps`` steps.
+
+        Returns ``{"loss": mean total loss over steps (NaN if no step), "ce": mean cross-entropy,
+        "penalty": mean penalty, "entries": number of train entries, "tasks": number of tasks in
+        them, "steps": steps taken, ...}`` plus the sums of what :meth:`after_backward` returned.
+        With no train entries it takes no step. Raises :class:`NonFiniteLossError` on a NaN/inf
+        loss or gradient, naming the method and task, without stepping.
+        """
+        entries = self.train_entries(task, buffer)
+        n = entries.batch_size[0] if entries is not None else 0
+        stats: dict[str, float] = {"loss": math.nan, "ce": math.nan, "penalty": math.nan, "entries": float(n),
+                                   "tasks": float(len(set(entries.get(TASK).tolist()))) if n else 0.0,
+                                   "steps": 0.0}
+        if not self.learns or n == 0:
+            return stats
+        losses, ces, pens = [], [], []
+        extra: dict[str, float] = {}
+        for step in range(self.steps):
+            batch = self._minibatch(entries)
+            self.optimizer.zero_grad(set_to_none=True)
+            ce = self.cross_entropy(batch)
+            penalty = self.loss_penalty(task, buffer)
+            loss = ce + penalty
+            if not torch.isfinite(loss):
+                raise NonFiniteLossError(
+                    f"method {self.name!r}, task {task}, step {step}: loss is {float(loss.detach())} (cross-entropy "
+                    f"{float(ce.detach())}, penalty {float(penalty.detach())}); no step taken. Check the buffer's features for "
+                    "NaN/inf and lower lr if the net diverged")
+            loss.backward()
+            hook_stats = self.after_backward(task, buffer) or {}
+            for k, v in hook_stats.items():
+                extra[k] = extra.get(k, 0.0) + float(v)
+            if not all(torch.isfinite(p.grad).all() for p in self.params if p.grad is not None):
+                self.optimizer.zero_grad(set_to_none=True)
+                raise NonFiniteLossError(f"method {self.name!r}, task {task}, step {step}: the gradient has "
+                                         "NaN/inf entries after after_backward; no step taken")
+            self.optimizer.step()
+            losses.append(float(loss.detach()))
+            ces.append(float(ce.detach()))
+            pens.append(float(penalty.detach()))
+            self.num_steps += 1
+        self.num_updates += 1
+        stats.update(loss=sum(losses) / len(losses), ce=sum(ces) / len(ces), penalty=sum(pens) / len(pens),
+                     steps=float(len(losses)))
+        stats.update(extra)
+        return stats
+
+    # ------------------------------------------------------------------ checkpoint
+    def state_dict(self) -> dict[str, Any]:
+        """Net, optimizer, generator, counters and the subclass's :meth:`extra_state`."""
+        return {"name": self.name, "net": self.net.state_dict(), "optimizer": self.optimizer.state_dict(),
+                "generator": self.generator.get_state(), "num_updates": self.num_updates,
+                "num_steps": self.num_steps, "extra": self.extra_state()}
+
+    def load_state_dict(self, state: dict[str, Any]) -> None:
+        """Restore a :meth:`state_dict` of the same method."""
+        if state.get("name") != self.name:
+            raise ValueError(f"load_state_dict: checkpoint is of method {state.get('name')!r}, this is "
+                             f"{self.name!r}; make the method with --method {state.get('name')}")
+        self.net.load_state_dict(state["net"])
+        self.optimizer.load_state_dict(state["optimizer"])
+        self.generator.set_state(state["generator"])
+        self.num_updates = int(state["num_updates"])
+        self.num_steps = int(state["num_steps"])
+        self.load_extra_state(state["extra"])
