@@ -1,0 +1,67 @@
+"""A-GEM (Chaudhry, Ranzato, Rohrbach, Elhoseiny, ICLR 2019, "Efficient Lifelong Learning with A-GEM").
+
+One reference gradient g_ref, the cross-entropy gradient on a random sample of
+``sample_size`` entries drawn from all OTHER tasks' entries of the shared buffer (their
+episodic memories). If g . g_ref < 0 the step uses g~ = g - (g . g_ref / g_ref . g_ref) g_ref
+(the closed form of A-GEM's QP), else g. ``sample_size`` default 256: the episodic-memory
+batch of the A-GEM paper's experiments. Departures: the memories are the shared buffer's
+past-task entries (B-ranked, not a per-task ring buffer); "other tasks" are all tasks
+present except the current one (in the cyclic protocol that includes tasks visited after
+it in the previous epoch). The sample is drawn without replacement by the method's seeded
+generator, once per optimizer step.
+"""
+from __future__ import annotations
+
+from typing import Literal
+
+import torch
+
+from llftc_bench.buffer import TASK, SharedBuffer
+from llftc_bench.methods.base import Method, flat_grad, set_flat_grad
+
+
+def project_agem(g: torch.Tensor, g_ref: torch.Tensor) -> tuple[torch.Tensor, bool]:
+    """A-GEM's projection of flat gradient ``g`` against ``g_ref``; returns ``(g_tilde, projected)``.
+
+    Projects only on conflict (g . g_ref < 0) and when g_ref is nonzero.
+    """
+    dot = torch.dot(g, g_ref)
+    ref_sq = torch.dot(g_ref, g_ref)
+    if dot >= 0 or ref_sq <= 0:
+        return g, False
+    return g - (dot / ref_sq) * g_ref, True
+
+
+class AGEM(Method):
+    """A-GEM; ``sample_size`` = entries of the reference batch (paper: 256)."""
+
+    name = "agem"
+
+    def __init__(self, net: torch.nn.Module, lr: float = 1e-3, steps: int = 1, batch_size: int | None = None,
+                 seed: int = 0, optimizer: Literal["sgd", "adam"] = "sgd", sample_size: int = 256) -> None:
+        super().__init__(net, lr=lr, steps=steps, batch_size=batch_size, seed=seed, optimizer=optimizer)
+        if isinstance(sample_size, bool) or not isinstance(sample_size, int) or sample_size < 1:
+            raise ValueError(f"sample_size={sample_size!r}: expected an int >= 1 (A-GEM paper: 256)")
+        self.sample_size = sample_size
+        self.total_projections = 0
+
+    def after_backward(self, task: int, buffer: SharedBuffer) -> dict[str, float]:
+        mem = buffer.entries()
+        mem = mem[mem.get(TASK) != task]
+        n = mem.batch_size[0]
+        if n == 0:
+            return {"projections": 0.0}
+        if n > self.sample_size:
+            mem = mem[torch.randperm(n, generator=self.generator)[: self.sample_size]]
+        g_ref = self.grad_of(mem)
+        g_tilde, projected = project_agem(flat_grad(self.params), g_ref)
+        if projected:
+            set_flat_grad(self.params, g_tilde)
+            self.total_projections += 1
+        return {"projections": float(projected)}
+
+    def extra_state(self) -> dict:
+        return {"total_projections": self.total_projections}
+
+    def load_extra_state(self, state: dict) -> None:
+        self.total_projections = int(state["total_projections"])

@@ -1,0 +1,112 @@
+"""GEM (Lopez-Paz and Ranzato, NeurIPS 2017, "Gradient Episodic Memory for Continual Learning").
+
+The current task's entries give the loss and its gradient g. Every OTHER task present in
+the shared buffer is a past task k whose entries are its episodic memory M_k; g_k is the
+cross-entropy gradient on all of M_k at the current parameters (rows of G, t x p). If some
+g . g_k < 0 the step uses g~ = G^T v + g with v the solution of the dual QP (as in the
+reference code, ``quadprog.solve_qp``)::
+
+    min_v 1/2 v^T (G G^T + eps I) v + (G g)^T v    s.t.  v >= margin
+
+``margin`` is the memory strength (paper Table 1 and the reference runs: 0.5), ``eps`` = 1e-3
+the reference's regularisation of the often singular G G^T. What the margin means: with
+v = margin + u, u >= 0, and eps = 0, this is exactly GEM's projection of the shifted gradient
+g' = g + margin * sum_k g_k onto the cone {z : G z >= 0}, i.e. the primal
+``min_z 1/2 ||z - g'||^2 s.t. G z >= 0``; so every solved step adds at least margin * g_k
+of every past task. With eps > 0 the constraints hold up to -eps * v_k.
+
+A failed solve (quadprog's "constraints are inconsistent" / "not positive definite", or a
+non-finite result) does not crash: the step falls back to A-GEM's projection against
+g_ref = mean_k g_k (the gradient of the mean of the past tasks' losses), and the fallback is
+counted (``fallbacks`` in the stats, ``total_fallbacks`` in the state).
+
+Departures from the reference: memories are the past tasks' entries of the one B-ranked
+buffer (the paper's design), not per-task ring buffers of the most recent examples, so a
+task may have no memory left (it then imposes no constraint); g_k uses all of M_k, not a
+minibatch; "past" means every task present other than the current one (cyclic protocol).
+"""
+from __future__ import annotations
+
+from typing import Literal
+
+import numpy as np
+import quadprog
+import torch
+
+from llftc_bench.buffer import SharedBuffer
+from llftc_bench.methods.agem import project_agem
+from llftc_bench.methods.base import Method, flat_grad, set_flat_grad
+
+
+def project_gem(g: torch.Tensor, G: torch.Tensor, margin: float = 0.5, eps: float = 1e-3
+                ) -> tuple[torch.Tensor, bool]:
+    """GEM's projection of flat gradient ``g`` (p,) against past-task gradients ``G`` (t, p).
+
+    Returns ``(g_tilde, ok)``: ``g`` itself if no row conflicts (G g >= 0); else
+    ``G^T v + g`` from the dual QP (see the module docstring), solved in float64 with
+    quadprog. ``ok`` is False when the solve failed and A-GEM's projection against the
+    mean row was used instead. Pure: no state, no side effects.
+    """
+    if G.dim() != 2 or G.shape[1] != g.shape[0]:
+        raise ValueError(f"project_gem: G has shape {tuple(G.shape)}, g has {tuple(g.shape)}: expected G (t, p) "
+                         "with p = len(g)")
+    if G.shape[0] == 0 or bool((G @ g >= 0).all()):
+        return g, True
+    mem = G.detach().double().cpu().numpy()
+    grad = g.detach().double().cpu().numpy()
+    t = mem.shape[0]
+    P = mem @ mem.T
+    P = 0.5 * (P + P.T) + eps * np.eye(t)
+    q = -(mem @ grad)                        # quadprog minimises 1/2 v^T P v - q^T v
+    C = np.eye(t)                            # subject to C^T v >= b
+    b = np.full(t, float(margin))
+    try:
+        v = quadprog.solve_qp(P, q, C, b)[0]
+        if not np.all(np.isfinite(v)):
+            raise ValueError("non-finite dual solution")
+    except ValueError:                       # quadprog reports every failure as ValueError
+        g_tilde, _ = project_agem(g, G.mean(dim=0))
+        return g_tilde, False
+    g_tilde = torch.from_numpy(v @ mem + grad).to(dtype=g.dtype, device=g.device)
+    return g_tilde, True
+
+
+class GEM(Method):
+    """GEM over the shared buffer; ``memory_strength`` = the QP margin (paper: 0.5), ``eps`` = 1e-3."""
+
+    name = "gem"
+
+    def __init__(self, net: torch.nn.Module, lr: float = 1e-3, steps: int = 1, batch_size: int | None = None,
+                 seed: int = 0, optimizer: Literal["sgd", "adam"] = "sgd", memory_strength: float = 0.5,
+                 eps: float = 1e-3) -> None:
+        super().__init__(net, lr=lr, steps=steps, batch_size=batch_size, seed=seed, optimizer=optimizer)
+        if not memory_strength >= 0:
+            raise ValueError(f"memory_strength={memory_strength!r}: expected >= 0 (paper: 0.5)")
+        if not eps >= 0:
+            raise ValueError(f"eps={eps!r}: expected >= 0 (reference: 1e-3)")
+        self.memory_strength = float(memory_strength)
+        self.eps = float(eps)
+        self.total_projections = 0
+        self.total_fallbacks = 0
+
+    def after_backward(self, task: int, buffer: SharedBuffer) -> dict[str, float]:
+        past = [k for k in buffer.tasks_present() if k != task]
+        if not past:
+            return {"past_tasks": 0.0, "projections": 0.0, "fallbacks": 0.0}
+        G = torch.stack([self.grad_of(buffer.entries(tasks=[k])) for k in past])
+        g = flat_grad(self.params)
+        conflict = bool((G @ g < 0).any())
+        ok = True
+        if conflict:
+            g_tilde, ok = project_gem(g, G, margin=self.memory_strength, eps=self.eps)
+            set_flat_grad(self.params, g_tilde)
+            self.total_projections += 1
+            self.total_fallbacks += int(not ok)
+        return {"past_tasks": float(len(past)), "projections": float(conflict), "fallbacks": float(not ok)}
+
+    def extra_state(self) -> dict:
+        return {"total_projections": self.total_projections, "total_fallbacks": self.total_fallbacks}
+
+    def load_extra_state(self, state: dict) -> None:
+        self.total_projections = int(state["total_projections"])
+        self.total_fallbacks = int(state["total_fallbacks"])
