@@ -1,0 +1,430 @@
+"""Methods: GEM's QP against an independent solver, EWC and A-GEM by hand, data access, checkpoints, NaN guard."""
+from __future__ import annotations
+
+import copy
+import io
+
+import numpy as np
+import pytest
+import torch
+from scipy.optimize import minimize, nnls
+from tensordict import TensorDict
+
+from llftc_bench.buffer import SharedBuffer
+from llftc_bench.envs.vocabulary import NUM_ACTIONS
+from llftc_bench.methods import METHODS, NonFiniteLossError, make_method
+from llftc_bench.methods.agem import project_agem
+from llftc_bench.methods.base import flat_grad
+from llftc_bench.methods.ewc import EWC, diagonal_fisher, ewc_penalty
+from llftc_bench.methods.gem import project_gem
+
+FEAT = 3
+
+
+def rows(task, n, action=None, seed=0, feature_dim=FEAT):
+    gen = torch.Generator().manual_seed(seed)
+    act = torch.randint(NUM_ACTIONS, (n,), generator=gen) if action is None else torch.full((n,), action)
+    return TensorDict({
+        "features": torch.randn(n, feature_dim, generator=gen),
+        "action": act,
+        "object": torch.full((n,), -1),
+        "B": torch.randn(n, generator=gen),
+        "task": torch.full((n,), task),
+        "epoch": torch.zeros(n, dtype=torch.int64),
+        "episode": torch.zeros(n, dtype=torch.int64),
+    }, batch_size=[n])
+
+
+def make_buffer(*parts):
+    buf = SharedBuffer(capacity=300, feature_dim=FEAT, headroom=200)
+    for p in parts:
+        buf.extend(p)
+    return buf
+
+
+def mlp(seed=0):
+    torch.manual_seed(seed)
+    return torch.nn.Sequential(torch.nn.Linear(FEAT, 8), torch.nn.Tanh(), torch.nn.Linear(8, NUM_ACTIONS))
+
+
+def params_of(net):
+    return torch.cat([p.detach().reshape(-1) for p in net.parameters()]).clone()
+
+
+# ---------------------------------------------------------------- GEM projection
+
+def reference_dual(g, G, margin, eps):
+    """The same dual solved independently: v = margin + u, and the QP in u >= 0 is a non-negative
+    least squares problem ||A u - c||^2 with A = [G^T; sqrt(eps) I], c = [-(g + G^T m); -sqrt(eps) m]
+    (expanding it gives 1/2 u^T (GG^T + eps I) u + u^T (G g + (GG^T + eps I) m) + const)."""
+    g, G = np.asarray(g, float), np.asarray(G, float)
+    t = G.shape[0]
+    m = np.full(t, margin)
+    A = np.vstack([G.T, np.sqrt(eps) * np.eye(t)])
+    c = np.concatenate([-(g + G.T @ m), -np.sqrt(eps) * m])
+    u, _ = nnls(A, c, maxiter=10_000)
+    v = m + u
+    return g + G.T @ v, v
+
+
+def conflicting_instance(rng, t, p):
+    G = rng.normal(size=(t, p))
+    g = rng.normal(size=p) - 1.5 * G[0]          # make sure at least row 0 conflicts
+    assert (G @ g < 0).any()
+    return torch.tensor(g), torch.tensor(G)
+
+
+@pytest.mark.parametrize("seed", range(6))
+@pytest.mark.parametrize("margin, eps", [(0.5, 1e-3), (0.0, 1e-3), (0.5, 0.0), (0.0, 0.0)])
+def test_project_gem_matches_independent_dual_solve(seed, margin, eps):
+    rng = np.random.default_rng(seed)
+    t = [1, 2, 3, 4, 5, 2][seed]
+    g, G = conflicting_instance(rng, t, p=12)
+    g_tilde, ok = project_gem(g, G, margin=margin, eps=eps)
+    ref, v = reference_dual(g.numpy(), G.numpy(), margin, eps)
+    assert ok
+    np.testing.assert_allclose(g_tilde.numpy(), ref, atol=1e-6, rtol=0)
+    dots = G.numpy() @ g_tilde.numpy()
+    # KKT: G g~ = lambda - eps v with lambda >= 0, so eps = 0 gives every <g~, g_k> >= 0
+    assert (dots >= -eps * v - 1e-8).all()
+    if eps == 0.0:
+        assert (dots >= -1e-8).all()
+
+
+@pytest.mark.parametrize("t", [1, 3])
+def test_project_gem_equals_primal_projection_of_shifted_gradient(t):
+    """With eps = 0 the margin-m dual is the projection of g' = g + m sum_k g_k onto {z: G z >= 0}."""
+    g, G = conflicting_instance(np.random.default_rng(11 + t), t, p=6)
+    Gn = G.numpy()
+    gp = g.numpy() + 0.5 * Gn.sum(0)
+    res = minimize(lambda z: 0.5 * np.sum((z - gp) ** 2), gp, jac=lambda z: z - gp, method="SLSQP",
+                   constraints=[{"type": "ineq", "fun": lambda z: Gn @ z, "jac": lambda z: Gn}],
+                   options={"ftol": 1e-12, "maxiter": 500})
+    assert res.success
+    g_tilde, ok = project_gem(g, G, margin=0.5, eps=0.0)
+    assert ok
+    np.testing.assert_allclose(g_tilde.numpy(), res.x, atol=1e-6)
+
+
+def test_project_gem_returns_g_when_nothing_conflicts():
+    G = torch.tensor([[1.0, 0.0, 2.0], [0.0, 1.0, 0.0]], dtype=torch.float64)
+    g = torch.tensor([1.0, 0.0, -0.5], dtype=torch.float64)      # dots: 0.0 and 0.0 -> no conflict
+    g_tilde, ok = project_gem(g, G, margin=0.5)
+    assert ok and torch.equal(g_tilde, g)
+    g_tilde, ok = project_gem(g, G[:0], margin=0.5)
+    assert ok and torch.equal(g_tilde, g)
+
+
+def test_project_gem_failed_solve_falls_back_to_agem():
+    # two identical conflicting rows and eps = 0: G G^T is singular, quadprog raises "not positive definite"
+    G = torch.tensor([[1.0, 0.0], [1.0, 0.0]], dtype=torch.float64)
+    g = torch.tensor([-1.0, 2.0], dtype=torch.float64)
+    g_tilde, ok = project_gem(g, G, margin=0.5, eps=0.0)
+    assert not ok
+    # A-GEM against the mean row (1, 0): g - (-1 / 1) (1, 0) = (0, 2)
+    np.testing.assert_allclose(g_tilde.numpy(), [0.0, 2.0], atol=1e-12)
+    _, ok = project_gem(g, G, margin=0.5, eps=1e-3)               # the reference's eps cures it
+    assert ok
+
+
+def linear_net(seed=0):
+    torch.manual_seed(seed)
+    return torch.nn.Linear(FEAT, NUM_ACTIONS)
+
+
+def test_gem_update_applies_projected_step_and_counts_fallbacks():
+    # same features, different actions: for a linear net the gradients conflict exactly:
+    # (p - e_1).(p - e_0) (|x|^2 + 1) < 0 whenever p_0 + p_1 > |p|^2
+    x = rows(0, 6, action=0, seed=3)
+    past0, past2 = x.clone(), x.clone()
+    past2["task"] = torch.full((6,), 2)
+    cur = x.clone()
+    cur["task"] = torch.full((6,), 1)
+    cur["action"] = torch.full((6,), 1)
+    buf = make_buffer(past0, cur, past2)
+
+    net = linear_net()
+    method = make_method("gem", net, lr=0.1, memory_strength=0.5, eps=1e-3)
+    before = params_of(net)
+    ref_net = copy.deepcopy(net)
+    ref = make_method("finetune", ref_net, lr=0.1)
+    g = ref.grad_of(buf.entries(tasks=[1]))
+    G = torch.stack([ref.grad_of(buf.entries(tasks=[k])) for k in (0, 2)])
+    assert (G @ g < 0).all()
+    stats = method.update(1, buf)
+    expected, _ = project_gem(g, G, margin=0.5, eps=1e-3)
+    torch.testing.assert_close(params_of(net), before - 0.1 * expected, atol=1e-6, rtol=0)
+    assert stats["projections"] == 1 and stats["fallbacks"] == 0 and stats["past_tasks"] == 2
+
+    # eps = 0 with the two identical memories: the QP fails, the step uses A-GEM's, and it is counted
+    net2 = linear_net()
+    gem0 = make_method("gem", net2, lr=0.1, eps=0.0)
+    stats = gem0.update(1, buf)
+    assert stats["fallbacks"] == 1 and gem0.total_fallbacks == 1
+    agem_g, _ = project_agem(g, G.mean(0))
+    torch.testing.assert_close(params_of(net2), before - 0.1 * agem_g, atol=1e-6, rtol=0)
+    assert gem0.state_dict()["extra"]["total_fallbacks"] == 1
+
+
+# ---------------------------------------------------------------- EWC
+
+def test_ewc_penalty_hand_numbers():
+    theta = [torch.tensor([1.0, 2.0]), torch.tensor([[0.5]])]
+    anchor = [torch.tensor([0.0, 0.0]), torch.tensor([[0.5]])]
+    fisher = [torch.tensor([0.5, 2.0]), torch.tensor([[3.0]])]
+    assert float(ewc_penalty(anchor, fisher, anchor, 2.0)) == 0.0
+    # (2/2) * (0.5 * 1 + 2.0 * 4 + 3.0 * 0) = 8.5
+    assert float(ewc_penalty(theta, fisher, anchor, 2.0)) == pytest.approx(8.5)
+    # twice the distance -> 4 x; twice the Fisher -> 2 x
+    far = [2 * theta[0], theta[1]]
+    assert float(ewc_penalty(far, fisher, anchor, 2.0)) == pytest.approx(34.0)
+    assert float(ewc_penalty(theta, [2 * f for f in fisher], anchor, 2.0)) == pytest.approx(17.0)
+
+
+def test_fisher_is_mean_of_squared_per_sample_gradients_hand_numbers():
+    net = torch.nn.Linear(2, 2)
+    with torch.no_grad():
+        net.weight.zero_()
+        net.bias.zero_()
+    x = torch.tensor([[1.0, 2.0], [0.0, 1.0], [3.0, 0.0]])
+    a = torch.tensor([0, 0, 1])
+    fw, fb = diagonal_fisher(net, x, a)
+    # p = (0.5, 0.5); d log p_a / d z_j = 1[j=a] - 0.5 = +-0.5; d/dW_jk = (1[j=a] - 0.5) x_k
+    # mean of squares: W_jk = 0.25 * mean_i x_ik^2 = (0.25 * 10/3, 0.25 * 5/3); b_j = 0.25
+    torch.testing.assert_close(fw, torch.tensor([[10 / 12, 5 / 12], [10 / 12, 5 / 12]]))
+    torch.testing.assert_close(fb, torch.tensor([0.25, 0.25]))
+    # the squared MEAN gradient (the GEM repository's slip) would give b_0 = (1/6)^2: not what we compute
+    assert float(fb[0]) != pytest.approx(1 / 36)
+
+
+def test_fisher_matches_closed_form_at_random_weights():
+    torch.manual_seed(5)
+    net = torch.nn.Linear(2, 2)
+    x = torch.tensor([[1.0, -2.0], [0.3, 1.0], [3.0, 0.5]])
+    a = torch.tensor([1, 0, 1])
+    with torch.no_grad():
+        p = torch.softmax(net(x), -1)
+    d = torch.nn.functional.one_hot(a, 2).float() - p                    # (n, 2)
+    fw_ref = (d[:, :, None] ** 2 * x[:, None, :] ** 2).mean(0)
+    fb_ref = (d ** 2).mean(0)
+    fw, fb = diagonal_fisher(net, x, a)
+    torch.testing.assert_close(fw, fw_ref)
+    torch.testing.assert_close(fb, fb_ref)
+
+
+def test_ewc_method_penalises_other_tasks_only_and_online_accumulates():
+    buf = make_buffer(rows(0, 5, seed=1), rows(1, 5, seed=2))
+    net = mlp()
+    m = make_method("ewc", net, lr=0.1, ewc_lambda=10.0)
+    m.after_task(0, buf)
+    assert m.loss_penalty(1, buf).item() == 0.0                        # at the anchor
+    with torch.no_grad():
+        for p in net.parameters():
+            p.add_(0.1)
+    expected = 5.0 * sum(float((f * 0.01).sum()) for f in m.fishers[0])
+    assert m.loss_penalty(1, buf).item() == pytest.approx(expected, rel=1e-5)
+    assert expected > 0
+    assert m.loss_penalty(0, buf).item() == 0.0                        # not held to its own anchor
+    stats = m.update(1, buf)
+    assert stats["penalty"] == pytest.approx(expected, rel=1e-5)
+
+    on = EWC(mlp(), ewc_lambda=1.0, online=True, gamma=0.5)
+    on.after_task(0, buf)
+    f0 = [f.clone() for f in on.fishers[-1]]
+    on.after_task(1, buf)
+    f1 = diagonal_fisher(on.net, buf.entries(tasks=[1])["features"], buf.entries(tasks=[1])["action"])
+    for got, a, b in zip(on.fishers[-1], f0, f1, strict=True):
+        torch.testing.assert_close(got, 0.5 * a + b)
+    assert list(on.fishers) == [-1] and on.anchor_task == 1
+
+
+# ---------------------------------------------------------------- A-GEM
+
+def test_project_agem_closed_form():
+    g, ok = project_agem(torch.tensor([1.0, 0.0]), torch.tensor([-1.0, 1.0]))
+    assert ok
+    torch.testing.assert_close(g, torch.tensor([0.5, 0.5]))                 # (1,0) - (-1/2)(-1,1)
+    assert float(torch.dot(g, torch.tensor([-1.0, 1.0]))) == pytest.approx(0.0)
+    g0 = torch.tensor([1.0, 1.0])
+    g, ok = project_agem(g0, torch.tensor([1.0, -0.5]))
+    assert not ok and torch.equal(g, g0)
+    g, ok = project_agem(g0, torch.zeros(2))
+    assert not ok and torch.equal(g, g0)
+
+
+def test_agem_update_uses_reference_gradient_of_past_entries():
+    x = rows(0, 6, action=0, seed=3)
+    cur = x.clone()
+    cur["task"] = torch.full((6,), 1)
+    cur["action"] = torch.full((6,), 1)
+    buf = make_buffer(x, cur)
+    net = linear_net()
+    ref = make_method("finetune", copy.deepcopy(net))
+    g = ref.grad_of(buf.entries(tasks=[1]))
+    g_ref = ref.grad_of(buf.entries(tasks=[0]))
+    before = params_of(net)
+    m = make_method("agem", net, lr=0.1, sample_size=256)
+    stats = m.update(1, buf)
+    expected, projected = project_agem(g, g_ref)
+    assert projected and stats["projections"] == 1
+    torch.testing.assert_close(params_of(net), before - 0.1 * expected, atol=1e-6, rtol=0)
+
+
+# ---------------------------------------------------------------- which entries each method reads
+
+def sgd_step(net, entries, lr):
+    net = copy.deepcopy(net)
+    loss = torch.nn.functional.cross_entropy(net(entries["features"]), entries["action"])
+    loss.backward()
+    with torch.no_grad():
+        for p in net.parameters():
+            p -= lr * p.grad
+    return params_of(net)
+
+
+def test_finetune_reads_only_current_task_and_er_reads_all():
+    t0, t1, t2 = rows(0, 7, seed=1), rows(1, 5, seed=2), rows(2, 4, seed=3)
+    full = make_buffer(t0, t1, t2)
+    net0 = mlp()
+
+    ft = make_method("finetune", copy.deepcopy(net0), lr=0.5)
+    stats = ft.update(1, full)
+    assert stats["entries"] == 5 and stats["tasks"] == 1
+    torch.testing.assert_close(params_of(ft.net), sgd_step(net0, full.entries(tasks=[1]), 0.5))
+
+    er = make_method("er", copy.deepcopy(net0), lr=0.5)
+    stats = er.update(1, full)
+    assert stats["entries"] == 16 and stats["tasks"] == 3
+    torch.testing.assert_close(params_of(er.net), sgd_step(net0, full.entries(), 0.5))
+    assert not torch.allclose(params_of(er.net), params_of(ft.net))
+
+
+def test_joint_keeps_entries_the_buffer_ejected():
+    buf = SharedBuffer(capacity=4, feature_dim=FEAT, headroom=4)
+    first = rows(0, 4, seed=1)
+    first["B"] = torch.full((4,), 5.0)
+    buf.extend(first)
+    j = make_method("joint", mlp(), lr=0.1)
+    assert j.update(0, buf)["entries"] == 4
+    second = rows(1, 4, seed=2)
+    second["B"] = torch.full((4,), -1.0)
+    buf.extend(second)
+    buf.shrink()                                    # all of task 0 ejected
+    assert buf.tasks_present() == [1]
+    stats = j.update(1, buf)
+    assert stats["entries"] == 8 and stats["tasks"] == 2
+    assert make_method("er", mlp()).update(1, buf)["entries"] == 4
+
+
+def test_no_learning_methods_leave_the_net_alone():
+    buf = make_buffer(rows(0, 5))
+    for name in ("pi_only", "random"):
+        net = mlp()
+        before = params_of(net)
+        m = make_method(name, net)
+        assert m.update(0, buf)["steps"] == 0
+        assert torch.equal(params_of(net), before) and not m.learns
+    assert METHODS["pi_only"].test_policy == "pi" and METHODS["random"].test_policy == "random"
+    r = make_method("random", mlp(), seed=3)
+    valid = torch.zeros(NUM_ACTIONS, dtype=torch.bool)
+    valid[[2, 5, 9]] = True
+    draws = [r.sample_action(valid) for _ in range(300)]
+    assert set(draws) == {2, 5, 9}
+    assert all(70 < draws.count(a) < 130 for a in (2, 5, 9))
+    with pytest.raises(ValueError, match="no True"):
+        r.sample_action(torch.zeros(NUM_ACTIONS, dtype=torch.bool))
+
+
+# ---------------------------------------------------------------- checkpoints
+
+EXTRA = {"gem": {}, "finetune": {}, "ewc": {"ewc_lambda": 5.0}, "ewc_online": {"ewc_lambda": 5.0, "gamma": 0.9},
+         "agem": {"sample_size": 4}, "er": {}, "joint": {}, "pi_only": {}, "random": {}}
+
+
+@pytest.mark.parametrize("name", sorted(METHODS))
+def test_state_dict_round_trip_gives_identical_next_update(name):
+    assert set(EXTRA) == set(METHODS)
+    buf = make_buffer(rows(0, 9, seed=1), rows(1, 9, seed=2), rows(2, 6, seed=4))
+    kwargs = dict(lr=0.05, steps=3, batch_size=4, seed=7, optimizer="adam", **EXTRA[name])
+    a = make_method(name, mlp(0), **kwargs)
+    a.before_task(0, buf)
+    a.update(0, buf)
+    a.after_task(0, buf)
+    a.before_task(1, buf)
+    a.update(1, buf)
+    blob = io.BytesIO()
+    torch.save(a.state_dict(), blob)
+    blob.seek(0)
+    b = make_method(name, mlp(1), **kwargs)             # different init: everything must come from the state
+    b.load_state_dict(torch.load(blob, weights_only=True))
+    sa, sb = a.update(1, buf), b.update(1, buf)
+    assert torch.equal(params_of(a.net), params_of(b.net))
+    assert {k: v for k, v in sa.items() if v == v} == {k: v for k, v in sb.items() if v == v}
+    a.after_task(1, buf)
+    b.after_task(1, buf)
+    sa, sb = a.update(2, buf), b.update(2, buf)
+    assert torch.equal(params_of(a.net), params_of(b.net))
+    if name == "random":
+        valid = torch.ones(NUM_ACTIONS, dtype=torch.bool)
+        assert [a.sample_action(valid) for _ in range(5)] == [b.sample_action(valid) for _ in range(5)]
+
+
+def test_load_state_dict_of_another_method_is_refused():
+    sd = make_method("gem", mlp()).state_dict()
+    with pytest.raises(ValueError, match="'gem'.*'er'"):
+        make_method("er", mlp()).load_state_dict(sd)
+
+
+# ---------------------------------------------------------------- errors
+
+class NaNSwitch(torch.nn.Module):
+    def __init__(self):
+        super().__init__()
+        self.inner = mlp()
+        self.poison = False
+
+    def forward(self, x):
+        out = self.inner(x)
+        return out * float("nan") if self.poison else out
+
+
+@pytest.mark.parametrize("name", ["finetune", "gem", "ewc", "agem", "er", "joint"])
+def test_nan_loss_raises_and_leaves_parameters_unchanged(name):
+    buf = make_buffer(rows(0, 5, seed=1), rows(1, 5, seed=2))
+    net = NaNSwitch()
+    m = make_method(name, net, lr=0.1, optimizer="adam")
+    m.update(1, buf)
+    before = params_of(net)
+    opt_before = copy.deepcopy(m.optimizer.state_dict())
+    net.poison = True
+    with pytest.raises(NonFiniteLossError, match=rf"method '{name}', task 1, step 0: loss is nan"):
+        m.update(1, buf)
+    assert torch.equal(params_of(net), before)
+    assert m.optimizer.state_dict()["state"][0]["step"] == opt_before["state"][0]["step"]
+
+
+def test_nan_penalty_raises():
+    buf = make_buffer(rows(0, 5, seed=1), rows(1, 5, seed=2))
+    m = make_method("ewc", mlp())
+    m.after_task(0, buf)
+    m.fishers[0][0][0, 0] = float("nan")
+    before = params_of(m.net)
+    with pytest.raises(NonFiniteLossError, match="method 'ewc', task 1.*penalty nan"):
+        m.update(1, buf)
+    assert torch.equal(params_of(m.net), before)
+
+
+def test_make_method_errors():
+    with pytest.raises(ValueError, match=r"unknown method 'gemm'; expected one of \['agem', 'er', "):
+        make_method("gemm", mlp())
+    with pytest.raises(ValueError, match=r"'finetune' got unknown argument\(s\) \['memory_strength'\]"):
+        make_method("finetune", mlp(), memory_strength=0.5)
+    with pytest.raises(ValueError, match="lr=-1"):
+        make_method("gem", mlp(), lr=-1)
+    with pytest.raises(ValueError, match="outputs; build pi_theta with NUM_ACTIONS"):
+        make_method("finetune", torch.nn.Linear(FEAT, 4)).update(0, make_buffer(rows(0, 20, seed=0)))
+
+
+def test_flat_grad_zero_for_unused_parameters():
+    net = torch.nn.Linear(2, 2)
+    assert torch.equal(flat_grad(list(net.parameters())), torch.zeros(6))
