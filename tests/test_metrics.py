@@ -1,5 +1,6 @@
 """Metrics against numbers worked out by hand (arithmetic in the comments) or by an
 independent reference (scipy, Newcombe 1998's published table, exact enumeration)."""
+
 from __future__ import annotations
 
 import itertools
@@ -162,14 +163,18 @@ def test_action_ratio_paper_table_2():
 def test_all_metrics_keys_and_values():
     A_pi_matrix = np.vstack([A3[1:], A3_PI])  # a (T+1, T) pi matrix: its final row is used
     m = all_metrics(R3, A3, A_pi=A_pi_matrix)
-    assert tuple(m) == METRIC_KEYS == (
-        "acc",
-        "bwt",
-        "fwt",
-        "forgetting",
-        "mean_actions",
-        "action_forgetting",
-        "action_ratio_vs_pi",
+    assert (
+        tuple(m)
+        == METRIC_KEYS
+        == (
+            "acc",
+            "bwt",
+            "fwt",
+            "forgetting",
+            "mean_actions",
+            "action_forgetting",
+            "action_ratio_vs_pi",
+        )
     )
     assert m["acc"] == approx(2.2 / 3)
     assert m["bwt"] == approx(-0.25)

@@ -21,6 +21,7 @@ References: GEM (Lopez-Paz and Ranzato 2017) for ACC/BWT/FWT; Chaudhry et al. 20
 per-epoch curves; Wilson (1927) for the score interval; Continual World (Wolczyk et
 al. 2021) for 90% percentile-bootstrap intervals over seeds with 4000 resamples.
 """
+
 from __future__ import annotations
 
 import math
@@ -288,7 +289,7 @@ def _libero_prepare(c) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     best = diag.max(axis=1)
     frozen = diag.copy()
     for k in range(K):
-        frozen[k, e_star[k]:] = best[k]
+        frozen[k, e_star[k] :] = best[k]
     # c_{tau,k} = c[tau, k, e*_tau]: task k's success at the checkpoint that stage tau keeps
     later = c[np.arange(K), :, e_star]  # (K, K): row tau, column k
     for tau in range(K):
@@ -367,8 +368,7 @@ def wilson_interval(successes: int, n: int, z: float = 1.96) -> tuple[float, flo
     """
     if not (isinstance(n, (int, np.integer)) or (isinstance(n, float) and n.is_integer())) or n < 0:
         raise ValueError(
-            f"n = {n!r}; expected a whole number of test episodes >= 0. Fix: pass the episode count, "
-            f"not a rate."
+            f"n = {n!r}; expected a whole number of test episodes >= 0. Fix: pass the episode count, not a rate."
         )
     if not math.isfinite(float(successes)) or not 0 <= successes <= n:
         raise ValueError(
@@ -388,9 +388,7 @@ def wilson_interval(successes: int, n: int, z: float = 1.96) -> tuple[float, flo
     return (max(0.0, centre - half), min(1.0, centre + half))
 
 
-def bootstrap_interval(
-    values, n_resamples: int = 4000, confidence: float = 0.9, seed: int = 0
-) -> tuple[float, float]:
+def bootstrap_interval(values, n_resamples: int = 4000, confidence: float = 0.9, seed: int = 0) -> tuple[float, float]:
     """Percentile-bootstrap interval of the mean of ``values`` (e.g. one metric per seed).
 
     Draws ``n_resamples`` resamples of ``len(values)`` with replacement from
