@@ -12,9 +12,11 @@ import torch
 from tensordict import TensorDict
 
 from llftc_bench.envs import state as S
-from llftc_bench.envs.vocabulary import Action
+from llftc_bench.envs.vocabulary import NUM_ACTIONS, Action
 from llftc_bench.llftc.diff import diff
+from llftc_bench.llftc.features import FEATURE_SETS, feature_dim, features
 from llftc_bench.llftc.optimality import MIN_GOAL_DISTANCE, goal_state, optimality
+from llftc_bench.llftc.policy_net import PolicyNet
 from llftc_bench.tasks import Status, SubGoal
 
 NAMES = ("apple", "cup", "bowl", "table")
@@ -162,5 +164,68 @@ def test_B_of_a_failed_action_is_inf():
     # a blocked move leaves the state unchanged: without the rule its B would be (15 - 15) / 5 = 0
     assert optimality(s, Action.MoveAhead, s, PICK_APPLE, NAMES, completes_goal=False, succeeded=False) == math.inf
     assert optimality(s, Action.MoveAhead, s, PICK_APPLE, NAMES, completes_goal=False) == 0.0
+
+
+# ---------------------------------------------------------------- features
+
+def test_feature_sets_shapes_and_values():
+    s = make_state(agent=(1.0, 2.0, 1.1), heading=math.pi / 2, tilt=0.3)
+    assert feature_dim("paper") == 3 and feature_dim("default") == 5 and feature_dim("gaze") == 6
+    p = features(s, "paper")
+    assert p.dtype == torch.float32 and p.tolist() == pytest.approx([1.0, 2.0, 1.1])
+    d = features(s, "default")
+    assert d.shape == (5,)
+    assert d.tolist() == pytest.approx([1.0, 2.0, 1.1, 0.0, 1.0], abs=1e-6)  # cos(pi/2) = 0, sin(pi/2) = 1
+    assert features(s, "gaze").tolist() == pytest.approx([1.0, 2.0, 1.1, 0.0, 1.0, 0.3], abs=1e-6)
+    # four headings at one spot: identical "paper" features, distinct "default" ones
+    rows = {tuple(round(v, 4) for v in features(make_state(heading=h), "default").tolist())
+            for h in (0.0, math.pi / 2, math.pi, -math.pi / 2)}
+    assert len(rows) == 4
+
+
+def test_features_of_a_stack_of_states():
+    batch = torch.stack([make_state(agent=(1.0, 0.0, 1.0)), make_state(agent=(2.0, 0.0, 1.0), heading=math.pi)])
+    f = features(batch, "default")
+    assert f.shape == (2, 5)
+    assert f[1].tolist() == pytest.approx([2.0, 0.0, 1.0, -1.0, 0.0], abs=1e-6)
+
+
+def test_unknown_feature_set_lists_the_valid_names():
+    with pytest.raises(ValueError, match="default.*gaze.*paper"):
+        features(make_state(), "xyz")
+    with pytest.raises(ValueError, match="expected one of"):
+        feature_dim("nope")
+    assert set(FEATURE_SETS) == {"paper", "default", "gaze"}
+
+
+# ---------------------------------------------------------------- pi_theta
+
+def test_policy_net_shape_and_parameter_count():
+    net = PolicyNet(feature_dim("paper"))
+    assert NUM_ACTIONS == 16
+    n = sum(p.numel() for p in net.parameters())
+    assert n == 3 * 100 + 100 + 100 * 100 + 100 + 100 * 16 + 16 == 12116
+    assert net(torch.zeros(7, 3)).shape == (7, 16)
+    assert sum(p.numel() for p in PolicyNet(5).parameters()) == 5 * 100 + 100 + 100 * 100 + 100 + 100 * 16 + 16
+    relus = [m for m in net.modules() if isinstance(m, torch.nn.ReLU)]
+    assert len(relus) == 2
+
+
+def test_greedy_is_the_argmax_and_respects_the_mask():
+    net = PolicyNet(3)
+    last = net.mlp[-1]
+    with torch.no_grad():  # logits = bias whatever the input
+        last.weight.zero_()
+        last.bias.copy_(torch.arange(16, dtype=torch.float32) % 7)  # max 6 at index 6 (and 13)
+        last.bias[3] = 10.0
+    x = torch.tensor([0.5, -1.0, 1.0])
+    assert net.greedy(x) == 3
+    mask = torch.ones(16, dtype=torch.bool)
+    mask[3] = False
+    assert net.greedy(x, mask) == 6     # first of the tied 6's
+    with pytest.raises(ValueError, match="allows no action"):
+        net.greedy(x, torch.zeros(16, dtype=torch.bool))
+    with pytest.raises(ValueError, match="shape"):
+        net.greedy(torch.zeros(2, 3))
 
 
