@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
 import pytest
 import torch
 from tensordict import TensorDict
@@ -15,6 +16,7 @@ from llftc_bench.envs import state as S
 from llftc_bench.envs.vocabulary import NUM_ACTIONS, Action
 from llftc_bench.llftc.diff import diff
 from llftc_bench.llftc.features import FEATURE_SETS, feature_dim, features
+from llftc_bench.llftc.initial_policy import INITIAL_POLICIES, RandomPolicy, RRTPolicy, applicable_verbs
 from llftc_bench.llftc.optimality import MIN_GOAL_DISTANCE, goal_state, optimality
 from llftc_bench.llftc.policy_net import PolicyNet
 from llftc_bench.tasks import Status, SubGoal
@@ -229,3 +231,212 @@ def test_greedy_is_the_argmax_and_respects_the_mask():
         net.greedy(torch.zeros(2, 3))
 
 
+# ---------------------------------------------------------------- initial policy pi
+
+BOUNDS = (-4.0, -4.0, 6.0, 6.0)
+
+
+def test_registry():
+    assert INITIAL_POLICIES == {"rrt": RRTPolicy, "random": RandomPolicy}
+
+
+@pytest.mark.parametrize("cls", [RRTPolicy, RandomPolicy])
+def test_goal_action_when_target_reachable(cls):
+    pi = cls()
+    s = make_state(visible=(APPLE, CUP), reachable=(APPLE, CUP))
+    pi.reset(s, BOUNDS)
+    rng = np.random.default_rng(0)
+    for _ in range(20):
+        assert pi.act(s, PICK_APPLE, NAMES, True, rng) == (Action.PickupObject, APPLE)
+    # Put: the verb goes to the receptacle
+    s_put = make_state(visible=(TABLE,), reachable=(TABLE,), held=(APPLE,))
+    assert pi.act(s_put, PUT_APPLE, NAMES, True, rng) == (Action.PutObject, TABLE)
+
+
+@pytest.mark.parametrize("cls", [RRTPolicy, RandomPolicy])
+def test_failed_goal_action_is_not_repeated_at_once(cls):
+    pi = cls()
+    s = make_state(visible=(APPLE,), reachable=(APPLE,))
+    pi.reset(s, BOUNDS)
+    rng = np.random.default_rng(1)
+    assert pi.act(s, PICK_APPLE, NAMES, True, rng) == (Action.PickupObject, APPLE)
+    other = pi.act(s, PICK_APPLE, NAMES, False, rng)   # the pickup failed: re-ask
+    assert other != (Action.PickupObject, APPLE)
+    assert pi.act(s, PICK_APPLE, NAMES, True, rng) == (Action.PickupObject, APPLE)  # then try again
+
+
+def quiet_rrt(**kw) -> RRTPolicy:
+    """RRT without the random interactions and gaze moves, so steering is deterministic."""
+    return RRTPolicy(p_interact=0.0, p_look=0.0, **kw)
+
+
+@pytest.mark.parametrize("y_range, turn", [((0.5, 0.6), Action.RotateLeft), ((-0.6, -0.5), Action.RotateRight)])
+def test_rrt_rotates_toward_a_target_behind_then_moves(y_range, turn):
+    pi = quiet_rrt()
+    s = make_state(agent=(0.0, 0.0, 1.0), heading=0.0)   # facing +x
+    # the room is a small box behind the robot, slightly to its left (y > 0) or right (y < 0):
+    # bearing atan2(0.55, -2.5) = +2.92 rad -> turn left (CCW); atan2(-0.55, -2.5) = -2.92 -> turn right
+    pi.reset(s, (-3.0, y_range[0], -2.0, y_range[1]))
+    rng = np.random.default_rng(2)
+    assert pi.act(s, PICK_APPLE, NAMES, True, rng) == (turn, -1)
+    target = pi.target
+    assert -3.0 <= target[0] <= -2.0 and y_range[0] <= target[1] <= y_range[1]
+    # keep turning while the bearing is off by more than pi/4 (heading pi/2: off by 1.35 rad)
+    h = math.pi / 2 if turn is Action.RotateLeft else -math.pi / 2
+    assert pi.act(make_state(heading=h), PICK_APPLE, NAMES, True, rng) == (turn, -1)
+    # facing it (heading pi: off by 0.22 rad): move ahead, same target
+    assert pi.act(make_state(heading=math.pi), PICK_APPLE, NAMES, True, rng) == (Action.MoveAhead, -1)
+    assert pi.target == target
+
+
+def test_rrt_resamples_after_a_failure_and_never_repeats_it():
+    pi = quiet_rrt()
+    s = make_state(agent=(0.0, 0.0, 1.0), heading=0.0)
+    pi.reset(s, BOUNDS)
+    rng = np.random.default_rng(3)
+    previous = pi.act(s, PICK_APPLE, NAMES, True, rng)
+    targets = {pi.target}
+    for _ in range(30):                   # the trainer re-asks after every failure, state unchanged
+        choice = pi.act(s, PICK_APPLE, NAMES, False, rng)
+        assert choice != previous, "a failing choice was repeated right away"
+        targets.add(pi.target)
+        previous = choice
+    assert len(targets) == 31             # a fresh target after every failed move or rotation
+
+
+def test_rrt_blocked_with_every_target_ahead_takes_another_move():
+    # the only free space is straight ahead, so every resampled target says MoveAhead again:
+    # after max_resamples the policy falls back to a random other navigation verb
+    pi = quiet_rrt()
+    s = make_state(agent=(0.0, 0.0, 1.0), heading=0.0)
+    pi.reset(s, (2.0, -0.2, 3.0, 0.2))
+    rng = np.random.default_rng(11)
+    assert pi.act(s, PICK_APPLE, NAMES, True, rng) == (Action.MoveAhead, -1)
+    nxt = pi.act(s, PICK_APPLE, NAMES, False, rng)
+    assert nxt[0] in (Action.MoveBack, Action.MoveLeft, Action.MoveRight, Action.RotateLeft, Action.RotateRight)
+    assert pi.act(s, PICK_APPLE, NAMES, True, rng) == (Action.MoveAhead, -1)   # that one worked: steer again
+
+
+def test_rrt_drops_a_blocked_target_even_when_it_does_something_else_next():
+    pi = quiet_rrt()
+    s = make_state(agent=(0.0, 0.0, 1.0), heading=0.0)
+    pi.reset(s, BOUNDS)
+    rng = np.random.default_rng(12)
+    pi.act(s, PICK_APPLE, NAMES, True, rng)
+    blocked = pi.target
+    pi.p_look = 1.0                         # force the next choice to be a gaze move
+    assert pi.act(s, PICK_APPLE, NAMES, False, rng)[0] in (Action.LookUp, Action.LookDown)
+    pi.p_look = 0.0
+    pi.act(s, PICK_APPLE, NAMES, True, rng)
+    assert pi.target is not None and pi.target != blocked
+
+
+def test_rrt_resamples_when_the_target_is_reached():
+    pi = quiet_rrt()
+    s = make_state(agent=(0.0, 0.0, 1.0))
+    pi.reset(s, BOUNDS)
+    rng = np.random.default_rng(4)
+    pi.act(s, PICK_APPLE, NAMES, True, rng)
+    tx, ty = pi.target
+    at = make_state(agent=(tx + 0.1, ty, 1.0))          # within goal_radius (0.3 m)
+    pi.act(at, PICK_APPLE, NAMES, True, rng)
+    assert pi.target != (tx, ty)
+    assert math.hypot(pi.target[0] - tx - 0.1, pi.target[1] - ty) >= pi.goal_radius
+
+
+def test_rrt_samples_only_free_points():
+    pi = quiet_rrt(is_free=lambda x, y: x > 1.0 and y < 0.0)
+    s = make_state(agent=(0.0, 0.0, 1.0))
+    pi.reset(s, BOUNDS)
+    rng = np.random.default_rng(5)
+    for _ in range(50):
+        pi.act(s, PICK_APPLE, NAMES, False, rng)  # every call a failure -> resample
+        assert pi.target[0] > 1.0 and pi.target[1] < 0.0
+    never = quiet_rrt(is_free=lambda x, y: False, max_samples=50)
+    never.reset(s, BOUNDS)
+    with pytest.raises(ValueError, match="no free target"):
+        never.act(s, PICK_APPLE, NAMES, True, rng)
+
+
+def test_rrt_occasional_interaction_and_look_rates():
+    # with a reachable cup (not the goal): interaction with prob p_interact = 0.1,
+    # else LookUp/LookDown with prob 0.9 * 0.05 = 0.045, else a move or rotation
+    pi = RRTPolicy()
+    s = make_state(visible=(CUP,), reachable=(CUP,))
+    pi.reset(s, BOUNDS)
+    rng = np.random.default_rng(6)
+    n = 10000
+    verbs = [pi.act(s, PICK_APPLE, NAMES, True, rng)[0] for _ in range(n)]
+    inter = sum(v in (Action.PickupObject, Action.OpenObject, Action.ToggleObjectOn) for v in verbs) / n
+    look = sum(v in (Action.LookUp, Action.LookDown) for v in verbs) / n
+    # 5 binomial standard deviations: sqrt(0.1 * 0.9 / 1e4) = 0.003 -> 0.015; sqrt(.045 * .955 / 1e4) = 0.002 -> 0.01
+    assert inter == pytest.approx(0.1, abs=0.015)
+    assert look == pytest.approx(0.045, abs=0.01)
+
+
+def test_rrt_needs_reset_and_valid_bounds():
+    pi = RRTPolicy()
+    with pytest.raises(RuntimeError, match="reset"):
+        pi.act(make_state(), PICK_APPLE, NAMES, True, np.random.default_rng(0))
+    with pytest.raises(ValueError, match="x_min, y_min, x_max, y_max"):
+        pi.reset(make_state(), (1.0, 0.0, 0.0, 1.0))
+
+
+def _frequencies(pi, s, n, seed):
+    rng = np.random.default_rng(seed)
+    counts: dict[tuple[Action, int], int] = {}
+    for _ in range(n):
+        c = pi.act(s, PICK_APPLE, NAMES, True, rng)
+        counts[c] = counts.get(c, 0) + 1
+    return {c: k / n for c, k in counts.items()}
+
+
+def _close(freq, p, n):
+    # 5 binomial standard deviations: a correct implementation fails with probability < 1e-6
+    # per check, while the likely mistakes (e.g. 1/5 instead of 1/6 for a move) are > 10 sigma off
+    return abs(freq - p) <= 5 * math.sqrt(p * (1 - p) / n)
+
+
+def test_random_policy_distribution_without_reachable_objects():
+    n = 12000
+    s = make_state(visible=(CUP,))   # visible but nothing reachable: k in {0, 1}
+    freq = _frequencies(RandomPolicy(), s, n, seed=7)
+    moves = (Action.MoveAhead, Action.MoveBack, Action.RotateLeft, Action.RotateRight)
+    assert set(freq) == {(m, -1) for m in moves}
+    for m in moves:              # 1/2 (k) x 1/2 (which of the pair) = 1/4
+        assert _close(freq[(m, -1)], 0.25, n), (m, freq[(m, -1)])
+
+
+def test_random_policy_distribution_with_reachable_objects():
+    n = 12000
+    s = make_state(visible=(CUP, BOWL), reachable=(CUP, BOWL))   # goal apple not reachable: k in {0, 1, 2}
+    freq = _frequencies(RandomPolicy(), s, n, seed=8)
+    for m in (Action.MoveAhead, Action.MoveBack, Action.RotateLeft, Action.RotateRight):
+        assert _close(freq[(m, -1)], 1 / 6, n), (m, freq[(m, -1)])   # 1/3 x 1/2
+    # k = 2 (1/3): object uniform over {cup, bowl} (1/2), verb uniform over its 3 applicable ones
+    # (gripper empty, closed, off: Pickup, Open, ToggleOn) -> 1/18 each
+    verbs = applicable_verbs(s, CUP)
+    assert verbs == [Action.PickupObject, Action.OpenObject, Action.ToggleObjectOn]
+    for obj in (CUP, BOWL):
+        for v in verbs:
+            assert _close(freq[(v, obj)], 1 / 18, n), (v, obj, freq[(v, obj)])
+    assert len(freq) == 4 + 6
+
+
+def test_random_policy_varies_when_reasked_after_failures():
+    pi = RandomPolicy()
+    s = make_state()
+    rng = np.random.default_rng(9)
+    choices = [pi.act(s, PICK_APPLE, NAMES, False, rng) for _ in range(40)]
+    assert len(set(choices)) == 4
+    # no run of 10 identical choices (chance for a fair draw: 40 x (1/4)^9 < 2e-4)
+    assert all(len(set(choices[i:i + 10])) > 1 for i in range(31))
+
+
+def test_object_verbs_restrict_interactions():
+    s = make_state(visible=(CUP, TABLE), reachable=(CUP, TABLE), held=(BOWL,))
+    pi = RandomPolicy(object_verbs={"cup": {Action.PickupObject}, "table": {Action.PutObject}})
+    freq = _frequencies(pi, s, 3000, seed=10)
+    # holding the bowl: cup's Pickup is not applicable, so only (Put, table) remains
+    inter = {c for c in freq if c[1] != -1}
+    assert inter == {(Action.PutObject, TABLE)}

@@ -1,0 +1,259 @@
+"""The initial policy pi (paper section 3.3 "Initial Policy"): exploration with one heuristic.
+
+Two variants share one interface, ``reset(state, room_bounds)`` at the start of an
+episode and ``act(state, subgoal, object_names, last_success, rng) -> (verb, object_index)``
+per step (``object_index`` -1 for verbs without an object):
+
+- :class:`RRTPolicy`, the paper's text ("a simple RRT with one heuristic"), DESIGN.md's
+  default: RRT-style sample-and-steer exploration.
+- :class:`RandomPolicy`, the paper's public code (REFERENCES.md): a uniform random walk.
+
+Both follow the paper's heuristic: if the current sub-goal's target is reachable, do the
+sub-goal's verb on it. Neither emits Done or DropHandObject (irreversible, B = +inf
+unless completing the goal, and no sub-goal status is reached by them). Multi-step
+prerequisites (open the fridge before taking the egg) are not pi's job: the caller passes
+the current sub-goal and advances it.
+
+``last_success`` is the outcome of the choice this policy returned last (the trainer
+re-asks pi after a failed action, "discard and pick another", section 3.4). So that a
+re-ask never loops on a deterministic failing choice, both variants skip the goal action
+right after it failed, and :class:`RRTPolicy` never returns the failed (verb, object)
+again on the next call; :class:`RandomPolicy`'s other draws are random (each repeats
+with probability at most 1/4).
+
+``room_bounds`` is ``(x_min, y_min, x_max, y_max)`` in metres, world frame (the frame
+of ``agent_pos``); ``heading`` is the base yaw, 0 = +x, counter-clockwise positive, so
+RotateLeft increases it.
+"""
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Collection, Mapping, Sequence
+
+import numpy as np
+from tensordict import TensorDictBase
+
+from llftc_bench.envs import state as S
+from llftc_bench.envs.vocabulary import NAVIGATION, Action
+from llftc_bench.tasks import SubGoal
+
+Choice = tuple[Action, int]
+RoomBounds = tuple[float, float, float, float]
+
+
+def _check_bounds(room_bounds: Sequence[float]) -> RoomBounds:
+    b = tuple(float(v) for v in np.asarray(room_bounds, dtype=float).reshape(-1))
+    if len(b) != 4 or not (b[0] < b[2] and b[1] < b[3]):
+        raise ValueError(f"room_bounds must be (x_min, y_min, x_max, y_max) with min < max, got {room_bounds!r}")
+    return b  # type: ignore[return-value]
+
+
+def applicable_verbs(state: TensorDictBase, i: int) -> list[Action]:
+    """Interactive verbs consistent with ``state`` for object ``i``, in vocabulary order.
+
+    Pickup if the gripper is empty, Put if it holds another object; Open or Close by
+    ``is_open``; ToggleOn or ToggleOff by ``is_on``. The state has no capability flags, so
+    an apple is offered OpenObject too; the simulator refuses it and the trainer re-asks.
+    Pass ``object_verbs`` to the policies to restrict by capability.
+    """
+    held = state[S.HELD]
+    verbs = [Action.PutObject] if bool(held.any()) and not bool(held[i]) else []
+    if not bool(held.any()):
+        verbs.insert(0, Action.PickupObject)
+    verbs.append(Action.CloseObject if bool(state[S.IS_OPEN][i]) else Action.OpenObject)
+    verbs.append(Action.ToggleObjectOff if bool(state[S.IS_ON][i]) else Action.ToggleObjectOn)
+    return sorted(verbs)
+
+
+class _InitialPolicy:
+    """The shared part: the goal heuristic, random interactions and the last choice."""
+
+    def __init__(self, object_verbs: Mapping[str, Collection[Action]] | None = None):
+        # name -> verbs the object supports (capabilities); None = every state-consistent verb
+        self.object_verbs = object_verbs
+        self._last: Choice | None = None
+        self.room_bounds: RoomBounds | None = None
+
+    def reset(self, state: TensorDictBase, room_bounds: Sequence[float]) -> None:
+        """Start an episode in ``state``, in a room of ``room_bounds`` (x_min, y_min, x_max, y_max)."""
+        self.room_bounds = _check_bounds(room_bounds)
+        self._last = None
+
+    def _emit(self, choice: Choice) -> Choice:
+        self._last = (Action(choice[0]), int(choice[1]))
+        return self._last
+
+    def _failed(self, last_success: bool) -> Choice | None:
+        """The choice that just failed, or None."""
+        return None if last_success else self._last
+
+    @staticmethod
+    def _goal_choice(state: TensorDictBase, subgoal: SubGoal, object_names: tuple[str, ...]) -> Choice | None:
+        """The paper's heuristic: the sub-goal's verb on its target, if the target is reachable."""
+        try:
+            i = object_names.index(subgoal.target)
+        except ValueError:
+            raise ValueError(f"sub-goal {subgoal.describe()} targets {subgoal.target!r}, not in object_names "
+                             f"{list(object_names)}; validate the task against the scene") from None
+        return (subgoal.verb, i) if bool(state[S.REACHABLE][i]) else None
+
+    def _interactions(self, state: TensorDictBase, object_names: tuple[str, ...]) -> dict[int, list[Action]]:
+        """Reachable object index -> its applicable verbs (objects with none left out)."""
+        out = {}
+        for i in np.flatnonzero(state[S.REACHABLE].numpy()):
+            verbs = applicable_verbs(state, int(i))
+            if self.object_verbs is not None:
+                allowed = self.object_verbs.get(object_names[int(i)], ())
+                verbs = [v for v in verbs if v in allowed]
+            if verbs:
+                out[int(i)] = verbs
+        return out
+
+    @staticmethod
+    def _random_interaction(options: dict[int, list[Action]], rng: np.random.Generator) -> Choice:
+        """A random reachable object (uniform), then one of its verbs (uniform)."""
+        objs = sorted(options)
+        i = objs[int(rng.integers(len(objs)))]
+        verbs = options[i]
+        return verbs[int(rng.integers(len(verbs)))], i
+
+
+class RandomPolicy(_InitialPolicy):
+    """pi as the paper's public code has it (REFERENCES.md): a random walk, no tree.
+
+    Goal target reachable -> the goal action. Otherwise draw ``k`` uniformly from
+    {0, 1}, or {0, 1, 2} if some reachable object has an applicable verb:
+    0 = MoveAhead or MoveBack (50/50), 1 = RotateLeft or RotateRight (50/50),
+    2 = a random applicable verb on a random reachable object (see ``_random_interaction``).
+    So without a reachable object each of the four moves has probability 1/4; with one,
+    each move has 1/6 and the interactions together 1/3.
+
+    Departure from the code: right after the goal action failed, the heuristic is skipped
+    for one call (the code would repeat it forever).
+    """
+
+    def act(self, state: TensorDictBase, subgoal: SubGoal, object_names: tuple[str, ...],
+            last_success: bool, rng: np.random.Generator) -> Choice:
+        """(verb, object_index) for ``state``; ``object_index`` is -1 for moves."""
+        goal = self._goal_choice(state, subgoal, object_names)
+        if goal is not None and goal != self._failed(last_success):
+            return self._emit(goal)
+        options = self._interactions(state, object_names)
+        k = int(rng.integers(3 if options else 2))
+        if k == 0:
+            return self._emit((Action.MoveAhead if rng.random() < 0.5 else Action.MoveBack, -1))
+        if k == 1:
+            return self._emit((Action.RotateLeft if rng.random() < 0.5 else Action.RotateRight, -1))
+        return self._emit(self._random_interaction(options, rng))
+
+
+class RRTPolicy(_InitialPolicy):
+    """pi as the paper's text has it: "a simple RRT with one heuristic" (DESIGN.md).
+
+    Per call, in order:
+
+    1. Goal heuristic: the target of ``subgoal`` is reachable -> its verb on it.
+    2. With probability ``p_interact`` (default 0.1), if some reachable object has an
+       applicable verb: a random one on a random reachable object (the paper: "randomly
+       choose to move, rotate, or interact with any reachable object"); else with
+       probability ``p_look`` (default 0.05): LookUp or LookDown (50/50), so objects on
+       the floor or high shelves can come into view. Both small so that the walk mostly
+       travels.
+    3. Sample-and-steer (the RRT's extend step): keep a target point, sampled uniformly
+       in the room bounds (rejection-sampled through ``is_free(x, y)`` when given, and at
+       least ``goal_radius`` from the robot); steer to it with discrete moves:
+       RotateLeft / RotateRight (toward the smaller turn) until the bearing is within
+       ``heading_tolerance`` (default pi/4, half of a 90-degree rotation step), then
+       MoveAhead. A new target is sampled when the robot is within ``goal_radius``
+       (default 0.3 m) of it, after ``max_steps_per_target`` (default 40) steps toward it
+       (stuck oscillating), and when a navigation move just failed (blocked).
+
+    Departures: no tree is stored, since the robot cannot jump to the tree's nearest node;
+    each sample is steered from the current pose. After a failed action the next call
+    never returns the same (verb, object): the target is resampled up to ``max_resamples``
+    times, then a random other navigation verb is taken.
+    """
+
+    def __init__(self, *, is_free: Callable[[float, float], bool] | None = None,
+                 heading_tolerance: float = math.pi / 4, goal_radius: float = 0.3,
+                 max_steps_per_target: int = 40, p_interact: float = 0.1, p_look: float = 0.05,
+                 max_samples: int = 1000, max_resamples: int = 20,
+                 object_verbs: Mapping[str, Collection[Action]] | None = None):
+        super().__init__(object_verbs)
+        for name, p in (("p_interact", p_interact), ("p_look", p_look)):
+            if not 0.0 <= p <= 1.0:
+                raise ValueError(f"RRTPolicy: {name}={p} is not a probability in [0, 1]")
+        if not 0.0 < heading_tolerance < math.pi:
+            raise ValueError(f"RRTPolicy: heading_tolerance={heading_tolerance} must be in (0, pi) radians")
+        self.is_free = is_free
+        self.heading_tolerance = heading_tolerance
+        self.goal_radius = goal_radius
+        self.max_steps_per_target = max_steps_per_target
+        self.p_interact = p_interact
+        self.p_look = p_look
+        self.max_samples = max_samples
+        self.max_resamples = max_resamples
+        self.target: tuple[float, float] | None = None
+        self._steps_on_target = 0
+
+    def reset(self, state: TensorDictBase, room_bounds: Sequence[float]) -> None:
+        super().reset(state, room_bounds)
+        self.target = None
+        self._steps_on_target = 0
+
+    def _sample_target(self, x: float, y: float, rng: np.random.Generator) -> tuple[float, float]:
+        x0, y0, x1, y1 = self.room_bounds
+        for _ in range(self.max_samples):
+            tx, ty = float(rng.uniform(x0, x1)), float(rng.uniform(y0, y1))
+            if math.hypot(tx - x, ty - y) < self.goal_radius:
+                continue
+            if self.is_free is None or self.is_free(tx, ty):
+                return tx, ty
+        raise ValueError(f"RRTPolicy: no free target point in {self.max_samples} uniform samples in room_bounds "
+                         f"{self.room_bounds} at least {self.goal_radius} m from the robot; check that is_free uses "
+                         "world-frame metres and that the room has free space")
+
+    def _steer(self, state: TensorDictBase, rng: np.random.Generator) -> Choice:
+        x, y = (float(v) for v in state[S.AGENT_POS][:2])
+        if (self.target is None or math.hypot(self.target[0] - x, self.target[1] - y) < self.goal_radius
+                or self._steps_on_target >= self.max_steps_per_target):
+            self.target = self._sample_target(x, y, rng)
+            self._steps_on_target = 0
+        self._steps_on_target += 1
+        bearing = math.atan2(self.target[1] - y, self.target[0] - x)
+        rel = math.remainder(bearing - float(state[S.HEADING][0]), 2 * math.pi)  # in [-pi, pi]
+        if abs(rel) <= self.heading_tolerance:
+            return Action.MoveAhead, -1
+        return (Action.RotateLeft if rel > 0 else Action.RotateRight), -1
+
+    def act(self, state: TensorDictBase, subgoal: SubGoal, object_names: tuple[str, ...],
+            last_success: bool, rng: np.random.Generator) -> Choice:
+        """(verb, object_index) for ``state``; ``object_index`` is -1 for moves."""
+        if self.room_bounds is None:
+            raise RuntimeError("RRTPolicy.act before reset(state, room_bounds); call reset at the start of each episode")
+        failed = self._failed(last_success)
+        goal = self._goal_choice(state, subgoal, object_names)
+        if goal is not None and goal != failed:
+            return self._emit(goal)
+        if failed is not None and failed[0] in NAVIGATION:
+            self.target = None  # blocked: resample
+        options = self._interactions(state, object_names)
+        if options and rng.random() < self.p_interact:
+            choice = self._random_interaction(options, rng)
+        elif rng.random() < self.p_look:
+            choice = (Action.LookUp if rng.random() < 0.5 else Action.LookDown), -1
+        else:
+            choice = self._steer(state, rng)
+        for _ in range(self.max_resamples):
+            if choice != failed:
+                break
+            self.target = None
+            choice = self._steer(state, rng)
+        if choice == failed:
+            others = sorted(v for v in NAVIGATION if v != failed[0])
+            choice = others[int(rng.integers(len(others)))], -1
+        return self._emit(choice)
+
+
+#: name -> class; the config's ``initial_policy`` picks one
+INITIAL_POLICIES: dict[str, type[_InitialPolicy]] = {"rrt": RRTPolicy, "random": RandomPolicy}
