@@ -1,0 +1,16 @@
+# Long studio split by a partition wall: the robot starts west of it, the apple lies on
+# a desk to the east, so the robot has to go around the partition's north end.
+name: studio
+room: [7.0, 3.5]
+furniture:
+  - {name: partition, kind: counter, center: [0.0, -0.45], half_size: [0.06, 1.3], height: 1.8, receptacle: false}
+  - {name: desk, kind: table, center: [2.6, -1.2], half_size: [0.5, 0.3], height: 0.75}
+  - {name: counter, kind: counter, center: [-2.6, 1.45], half_size: [0.8, 0.3], height: 0.9}
+fridge: {center: [-3.15, -0.8], yaw: 0}
+light_switch: {position: [1.5, 1.75], yaw: -90}
+objects:
+  apple: {support: desk, offset: [0.1, 0.0]}
+  mug: {support: counter, offset: [0.2, 0.0]}
+robot: {position: [-2.0, -0.6], yaw: 0}
+jitter: {position: 0.05, yaw: 8.6}
+task: pickup_apple

@@ -1,0 +1,363 @@
+"""Household scenes for Fetch, built from primitives (no downloaded assets).
+
+``HouseholdScene`` is a ManiSkill ``BaseEnv`` that builds a room from a
+:class:`~llftc_bench.scenes.layout.SceneLayout`: a floor, four walls, furniture as
+static boxes (tables have a top on four legs), an apple (dynamic sphere), a mug (dynamic
+cylinder), a fridge (an articulation with a revolute door and a shelf) and a light
+switch (a static plate with a logical on/off state). It runs with
+``sim_backend="cpu"``, ``render_backend="none"`` (or ``"cpu"`` for camera images).
+
+The five shipped scenes are subclasses registered as ``LLfTC-<Scene>-v0``; any scene
+file runs as ``gym.make("LLfTC-Household-v0", layout="path/to/scene.yaml")``.
+
+What is randomised by the episode seed: the robot's start position (uniform within
++- ``jitter.position`` metres on x and y) and heading (+- ``jitter.yaw``), and each
+pickable object's place on its support (+- ``jitter.position`` on both axes).
+
+Pitfalls handled here (found by the feasibility spike): the ground ignores Fetch's
+wheel and base collision bits (or the base rubs the floor); the arm starts tucked (the
+"rest" pose hits walls); the apple is damped (PhysX has no rolling friction).
+"""
+from __future__ import annotations
+
+import numpy as np
+import sapien
+import torch
+from mani_skill.agents.robots.fetch import FETCH_BASE_COLLISION_BIT, FETCH_WHEELS_COLLISION_BIT
+from mani_skill.envs.sapien_env import BaseEnv
+from mani_skill.sensors.camera import CameraConfig
+from mani_skill.utils.building import actors
+from mani_skill.utils.building.ground import build_ground
+from mani_skill.utils.registration import register_env
+from mani_skill.utils.structs import Pose
+from mani_skill.utils.structs.types import SimConfig
+
+from llftc_bench.scenes.fetch import ARM_TUCK, LLfTCFetch
+from llftc_bench.scenes.layout import SceneLayout, load_layout
+
+FRIDGE_W, FRIDGE_D, FRIDGE_H, FRIDGE_SHELF = 0.7, 0.6, 1.2, 0.75
+FRIDGE_OPEN_ANGLE = 1.57  # rad; the door counts as open above 1.0 rad
+APPLE_R = 0.035
+MUG_R, MUG_HALF_H = 0.035, 0.05
+WALL_T, WALL_H = 0.1, 2.5
+SWITCH_HEIGHT = 1.1
+#: collision group-2 bit shared by the robot and a held object, so they ignore each other
+HOLD_BIT = 28
+
+
+def yaw_quat(yaw: float) -> list[float]:
+    return [float(np.cos(yaw / 2)), 0.0, 0.0, float(np.sin(yaw / 2))]
+
+
+def rot2(yaw: float) -> np.ndarray:
+    c, s = np.cos(yaw), np.sin(yaw)
+    return np.array([[c, -s], [s, c]])
+
+
+class HouseholdScene(BaseEnv):
+    """A household room from a layout file, with the Fetch robot (``llftc_fetch``).
+
+    Objects (``object_names``, the index of every per-object state entry): the pickable
+    objects of the layout, ``fridge``, ``light_switch``, then the furniture in file order.
+    """
+
+    SUPPORTED_ROBOTS = ["llftc_fetch"]
+    agent: LLfTCFetch
+    layout_name: str | None = None  # set by the registered subclasses
+
+    def __init__(self, *args, layout: str | SceneLayout | None = None, robot_uids="llftc_fetch",
+                 camera_size: int = 128, **kwargs):
+        layout = layout if layout is not None else self.layout_name
+        if layout is None:
+            raise ValueError("LLfTC-Household-v0 needs layout=<scene name or .yaml path>, "
+                             "e.g. gym.make('LLfTC-Household-v0', layout='configs/scenes/kitchen.yaml')")
+        self.layout = layout if isinstance(layout, SceneLayout) else load_layout(layout)
+        self.camera_size = camera_size
+        lay = self.layout
+        self.pickable_names = tuple(lay.objects)
+        self.furniture_names = tuple(f.name for f in lay.furniture)
+        self.object_names = (*self.pickable_names, "fridge", "light_switch", *self.furniture_names)
+        self.receptacle_names = (*(f.name for f in lay.furniture if f.receptacle), "fridge")
+        self.light_on = False
+        self.held: str | None = None
+        self.held_magic = True
+        super().__init__(*args, robot_uids=robot_uids, **kwargs)
+
+    # ------------------------------------------------------------------ configs
+    @property
+    def _default_sim_config(self):
+        return SimConfig(sim_freq=100, control_freq=20)
+
+    @property
+    def _default_sensor_configs(self):
+        return []  # the state abstraction needs no camera; see head_camera_config for videos
+
+    @property
+    def _default_human_render_camera_configs(self):
+        L, W = self.layout.room
+        h = max(L, W) * 1.1
+        pose = sapien.Pose(p=[0, -0.01, h], q=[0.7071068, 0, 0.7071068, 0])
+        return [CameraConfig("top_view", Pose.create(pose), 256, 256, 1.2, 0.01, 100)]
+
+    # ------------------------------------------------------------------ building
+    def _load_agent(self, options: dict):
+        super()._load_agent(options, sapien.Pose())
+
+    def _build_furniture(self, f):
+        b = self.scene.create_actor_builder()
+        mat = sapien.render.RenderMaterial(base_color=[0.55, 0.4, 0.25, 1])
+        hx, hy = f.half_size
+        if f.kind == "table":
+            top_t = 0.02
+            b.add_box_collision(sapien.Pose([0, 0, f.height - top_t]), [hx, hy, top_t])
+            b.add_box_visual(sapien.Pose([0, 0, f.height - top_t]), [hx, hy, top_t], material=mat)
+            lh = (f.height - 2 * top_t) / 2
+            for sx in (-1, 1):
+                for sy in (-1, 1):
+                    p = [sx * (hx - 0.04), sy * (hy - 0.04), lh]
+                    b.add_box_collision(sapien.Pose(p), [0.025, 0.025, lh])
+                    b.add_box_visual(sapien.Pose(p), [0.025, 0.025, lh], material=mat)
+        else:  # counter / sofa / partition: one solid block
+            b.add_box_collision(sapien.Pose([0, 0, f.height / 2]), [hx, hy, f.height / 2])
+            b.add_box_visual(sapien.Pose([0, 0, f.height / 2]), [hx, hy, f.height / 2], material=mat)
+        b.initial_pose = sapien.Pose(p=[f.center[0], f.center[1], 0], q=yaw_quat(f.yaw))
+        return b.build_static(name=f.name)
+
+    def _build_fridge(self):
+        """Fixed-base articulation: body (5 panels + shelf) and a revolute door.
+        Local frame: front faces +x, hinge on the +y side, the door opens outward (q > 0)."""
+        lay = self.layout
+        ab = self.scene.create_articulation_builder()
+        ab.initial_pose = sapien.Pose(p=[*lay.fridge_center, 0], q=yaw_quat(lay.fridge_yaw))
+        W, D, H, t = FRIDGE_W, FRIDGE_D, FRIDGE_H, 0.03
+        white = sapien.render.RenderMaterial(base_color=[0.9, 0.9, 0.95, 1])
+        body = ab.create_link_builder()
+        body.set_name("fridge_body")
+        panels = [([-D / 2 + t / 2, 0, H / 2], [t / 2, W / 2, H / 2]),  # back
+                  ([0, W / 2 - t / 2, H / 2], [D / 2, t / 2, H / 2]),  # +y side
+                  ([0, -W / 2 + t / 2, H / 2], [D / 2, t / 2, H / 2]),  # -y side
+                  ([0, 0, H - t / 2], [D / 2, W / 2, t / 2]),  # top
+                  ([0, 0, 0.05], [D / 2, W / 2, 0.05]),  # plinth
+                  ([0, 0, FRIDGE_SHELF - t / 2], [D / 2 - t, W / 2 - t, t / 2])]  # shelf
+        for p, hs in panels:
+            body.add_box_collision(sapien.Pose(p), hs)
+            body.add_box_visual(sapien.Pose(p), hs, material=white)
+        door = ab.create_link_builder(body)
+        door.set_name("fridge_door")
+        qx2z = [0.7071068, 0, -0.7071068, 0]  # joint x-axis -> world z
+        door.set_joint_name("fridge_door_joint")
+        door.set_joint_properties(
+            "revolute", limits=[[0.0, 1.9]],
+            pose_in_parent=sapien.Pose([D / 2 + 0.02, W / 2, H / 2], qx2z),
+            pose_in_child=sapien.Pose([0, 0, 0], qx2z), friction=0.0, damping=1.0)
+        door.add_box_collision(sapien.Pose([0, -W / 2, 0]), [0.02, W / 2, H / 2])
+        door.add_box_visual(sapien.Pose([0, -W / 2, 0]), [0.02, W / 2, H / 2], material=white)
+        door.add_box_collision(sapien.Pose([0.05, -W + 0.06, 0.1]), [0.02, 0.015, 0.12])
+        door.add_box_visual(sapien.Pose([0.05, -W + 0.06, 0.1]), [0.02, 0.015, 0.12])
+        return ab.build(name="fridge", fix_root_link=True)
+
+    def _load_scene(self, options: dict):
+        lay = self.layout
+        self.ground = build_ground(self.scene, floor_width=20)
+        self.ground.set_collision_group_bit(group=2, bit_idx=FETCH_WHEELS_COLLISION_BIT, bit=1)
+        self.ground.set_collision_group_bit(group=2, bit_idx=FETCH_BASE_COLLISION_BIT, bit=1)
+        for lk in self.agent.robot.links:  # a magically held object (same bit) ignores the robot
+            lk.set_collision_group_bit(group=2, bit_idx=HOLD_BIT, bit=1)
+        L, W = lay.room
+        grey = [0.8, 0.8, 0.8, 1]
+        walls = [("wall_n", (0, W / 2 + WALL_T / 2), (L / 2 + WALL_T, WALL_T / 2)),
+                 ("wall_s", (0, -W / 2 - WALL_T / 2), (L / 2 + WALL_T, WALL_T / 2)),
+                 ("wall_e", (L / 2 + WALL_T / 2, 0), (WALL_T / 2, W / 2)),
+                 ("wall_w", (-L / 2 - WALL_T / 2, 0), (WALL_T / 2, W / 2))]
+        self.walls = [actors.build_box(self.scene, half_sizes=[hx, hy, WALL_H / 2], color=grey, name=n,
+                                       body_type="static", initial_pose=sapien.Pose(p=[cx, cy, WALL_H / 2]))
+                      for n, (cx, cy), (hx, hy) in walls]
+        self.furniture = {f.name: self._build_furniture(f) for f in lay.furniture}
+        self.fridge = self._build_fridge()
+        # never let PhysX put the door (or the robot) to sleep: a slowly moving door fell
+        # asleep half open, and a new drive target does not wake a sleeping articulation
+        self.fridge._objs[0].sleep_threshold = 0.0
+        self.agent.robot._objs[0].sleep_threshold = 0.0
+        self.fridge_door = self.fridge.active_joints_map["fridge_door_joint"]
+        self.fridge_door_link = self.fridge.links_map["fridge_door"]
+        c, s = np.cos(lay.switch_yaw), np.sin(lay.switch_yaw)
+        sx, sy = lay.switch_position
+        self.light_switch = actors.build_box(
+            self.scene, half_sizes=[0.01, 0.04, 0.06], color=[1, 1, 0.3, 1], name="light_switch",
+            body_type="static",
+            initial_pose=sapien.Pose(p=[sx + 0.01 * c, sy + 0.01 * s, SWITCH_HEIGHT], q=yaw_quat(lay.switch_yaw)))
+        self.pickables = {}
+        for name in self.pickable_names:
+            if name == "apple":
+                obj = actors.build_sphere(self.scene, radius=APPLE_R, color=[0.8, 0.1, 0.1, 1], name="apple",
+                                          initial_pose=sapien.Pose(p=[0, 0, 5]))
+                for b in obj._bodies:  # no rolling friction in PhysX: damp the sphere or it rolls away
+                    b.angular_damping = 2.0
+                    b.linear_damping = 0.5
+            else:
+                obj = actors.build_cylinder(self.scene, radius=MUG_R, half_length=MUG_HALF_H,
+                                            color=[0.2, 0.3, 0.9, 1], name=name,
+                                            initial_pose=sapien.Pose(p=[1, 0, 5]))
+            self.pickables[name] = obj
+        # names of the PhysX entities of each object, for ray casts and contact tests
+        self.entity_names = {n: {o._objs[0].name} for n, o in self.pickables.items()}
+        self.entity_names["fridge"] = {lk._objs[0].entity.name for lk in self.fridge.links}
+        self.entity_names["light_switch"] = {self.light_switch._objs[0].name}
+        for n, f in self.furniture.items():
+            self.entity_names[n] = {f._objs[0].name}
+
+    # ------------------------------------------------------------------ geometry
+    def support_height(self, support: str) -> float:
+        return FRIDGE_SHELF if support == "fridge" else self.layout.furniture_by_name[support].height
+
+    def support_frame(self, support: str) -> tuple[np.ndarray, np.ndarray, float]:
+        """(centre xy, half size xy, yaw) of a support's top surface."""
+        if support == "fridge":
+            yaw = self.layout.fridge_yaw
+            c = np.asarray(self.layout.fridge_center) + rot2(yaw) @ np.array([-0.03, 0.0])
+            return c, np.array([0.22, 0.25]), yaw
+        f = self.layout.furniture_by_name[support]
+        return np.asarray(f.center, dtype=float), np.asarray(f.half_size, dtype=float), f.yaw
+
+    def support_point(self, support: str, local_xy=(0.0, 0.0)) -> np.ndarray:
+        """World point on a support's top surface at ``local_xy`` from its centre."""
+        c, _, yaw = self.support_frame(support)
+        xy = c + rot2(yaw) @ np.asarray(local_xy, dtype=float)
+        return np.array([xy[0], xy[1], self.support_height(support)])
+
+    def object_half_height(self, name: str) -> float:
+        return APPLE_R if name == "apple" else MUG_HALF_H
+
+    def upright(self, name: str) -> list[float]:
+        return [1.0, 0, 0, 0] if name == "apple" else [0.7071068, 0, 0.7071068, 0]
+
+    def on_receptacle(self, obj: str, receptacle: str) -> bool:
+        """Whether ``obj`` rests on ``receptacle``'s top (within its footprint, at its height)."""
+        p = self.pickables[obj].pose.p[0].numpy()
+        c, h, yaw = self.support_frame(receptacle)
+        local = rot2(yaw).T @ (p[:2] - c)
+        z_ok = abs(p[2] - self.support_height(receptacle) - self.object_half_height(obj)) < 0.03
+        return bool(np.all(np.abs(local) <= h) and z_ok)
+
+    @property
+    def fridge_angle(self) -> float:
+        return float(self.fridge.qpos[0, 0])
+
+    # ------------------------------------------------------------------ episodes
+    def _initialize_episode(self, env_idx: torch.Tensor, options: dict):
+        rng = self._episode_rng
+        lay = self.layout
+        j = lay.jitter_position
+        self.release_held()
+        for name, place in lay.objects.items():
+            obj = self.pickables[name]
+            p = self.support_point(place.support, np.asarray(place.offset) + rng.uniform(-j, j, size=2))
+            obj.set_pose(Pose.create_from_pq(p=[p[0], p[1], p[2] + self.object_half_height(name) + 0.002],
+                                             q=self.upright(name)))
+            obj.set_linear_velocity(torch.zeros(1, 3))
+            obj.set_angular_velocity(torch.zeros(1, 3))
+        self.fridge.set_qpos(torch.zeros(1, 1))
+        self.fridge.set_qvel(torch.zeros(1, 1))
+        # the same holding drive that Open/Close leave (see ActionExecutor.open_close)
+        self.fridge_door.set_drive_properties(stiffness=200.0, damping=40.0, force_limit=200.0)
+        self.fridge_door.set_drive_target(torch.zeros(1, 1))
+        qpos = self.agent.keyframes["rest"].qpos.copy()
+        arm_idx = [i for i, jt in enumerate(self.agent.robot.active_joints) if jt.name in self.agent.arm_joint_names]
+        qpos[arm_idx] = ARM_TUCK
+        qpos[0] = lay.robot_position[0] + rng.uniform(-j, j)
+        qpos[1] = lay.robot_position[1] + rng.uniform(-j, j)
+        qpos[2] = lay.robot_yaw + rng.uniform(-lay.jitter_yaw, lay.jitter_yaw)
+        self.agent.reset(qpos)
+        self.agent.robot.set_pose(sapien.Pose())
+        self.light_on = False
+
+    # ------------------------------------------------------------------ holding
+    def hold(self, name: str, magic: bool = True) -> None:
+        """Mark ``name`` as held. ``magic`` (like AI2-THOR's pickup): the object becomes
+        kinematic and rides with the gripper, and it and the robot ignore each other's
+        collisions. Otherwise the fingers hold it by friction (it stays dynamic)."""
+        self.held, self.held_magic = name, magic
+        if magic:
+            obj = self.pickables[name]
+            obj.set_collision_group_bit(group=2, bit_idx=HOLD_BIT, bit=1)
+            for b in obj._bodies:
+                b.kinematic = True
+            self.carry_held()
+
+    def carry_held(self) -> None:
+        """Put a magically held object at the gripper (call after the robot moved)."""
+        if self.held is None or not self.held_magic:
+            return
+        tcp = self.agent.tcp.pose.sp
+        obj = self.pickables[self.held]
+        obj.set_pose(sapien.Pose(np.asarray((tcp * sapien.Pose([0.02, 0, 0])).p), self.upright(self.held)))
+
+    def release_held(self) -> None:
+        """Let go of the held object (it becomes dynamic again where it is)."""
+        if self.held is None:
+            return
+        obj = self.pickables[self.held]
+        if self.held_magic:
+            for b in obj._bodies:
+                b.kinematic = False
+            obj.set_collision_group_bit(group=2, bit_idx=HOLD_BIT, bit=0)
+        obj.set_linear_velocity(torch.zeros(1, 3))
+        obj.set_angular_velocity(torch.zeros(1, 3))
+        self.held = None
+
+    # ------------------------------------------------------------------ ManiSkill task API
+    def evaluate(self):
+        return dict(light_on=torch.tensor([self.light_on]))
+
+    def _get_obs_extra(self, info: dict):
+        return dict(fridge_qpos=self.fridge.qpos, light_on=torch.tensor([[float(self.light_on)]]))
+
+    def compute_dense_reward(self, obs, action, info):
+        return torch.zeros(1)
+
+    def compute_normalized_dense_reward(self, obs, action, info):
+        return self.compute_dense_reward(obs, action, info)
+
+
+def _scene_class(env_id: str, layout_name: str, doc: str) -> type[HouseholdScene]:
+    cls = type(f"{layout_name.title().replace('_', '')}Scene", (HouseholdScene,),
+               {"layout_name": layout_name, "__doc__": doc, "__module__": __name__})
+    return register_env(env_id, max_episode_steps=100_000)(cls)
+
+
+register_env("LLfTC-Household-v0", max_episode_steps=100_000)(HouseholdScene)
+
+_SHEET = """Task sheet: {what}
+
+    Randomised by the seed: robot start position +-0.05 m and heading +-8.6 deg; the apple's
+    and the mug's place on their support +-0.05 m. Layout: ``configs/scenes/{name}.yaml``.
+    Default goal task: PickUp apple ({note})."""
+
+KitchenScene = _scene_class("LLfTC-Kitchen-v0", "kitchen", _SHEET.format(
+    name="kitchen", note="on the counter, about 2.5 m from the start",
+    what="a 5 x 4 m kitchen: counter on the north wall (apple), table in the middle (mug), fridge "
+         "in the north-east corner, light switch on the west wall; the robot starts south-west."))
+KitchenIslandScene = _scene_class("LLfTC-KitchenIsland-v0", "kitchen_island", _SHEET.format(
+    name="kitchen_island", note="on the island's east end",
+    what="a 6 x 5 m kitchen: an island in the middle (apple), a counter on the north wall (mug), a "
+         "side table south-west, fridge on the west wall, switch on the east wall; the robot starts "
+         "south-east facing north."))
+DiningScene = _scene_class("LLfTC-Dining-v0", "dining", _SHEET.format(
+    name="dining", note="inside the closed fridge: open it first",
+    what="a 6 x 4 m dining room: dining table in the middle, sideboard on the south wall (mug), "
+         "fridge on the east wall with the apple on its shelf behind the closed door, switch on "
+         "the west wall; the robot starts west."))
+LivingScene = _scene_class("LLfTC-Living-v0", "living", _SHEET.format(
+    name="living", note="on the low coffee table in front of the sofa",
+    what="a 5 x 5 m living room: sofa on the north wall, coffee table in front of it (apple), side "
+         "table south-east (mug), bookshelf on the west wall, fridge north-east, switch on the "
+         "south wall; the robot starts south-west facing north-east."))
+StudioScene = _scene_class("LLfTC-Studio-v0", "studio", _SHEET.format(
+    name="studio", note="on the desk behind the partition",
+    what="a 7 x 3.5 m studio split by a 1.8 m partition wall: the robot starts west, the apple "
+         "lies on the desk east of the partition (go round its north end); counter north-west "
+         "(mug), fridge on the west wall, switch on the north wall."))
+
+#: scene name -> ManiSkill env id of the shipped scenes
+SCENE_IDS = {"kitchen": "LLfTC-Kitchen-v0", "kitchen_island": "LLfTC-KitchenIsland-v0",
+             "dining": "LLfTC-Dining-v0", "living": "LLfTC-Living-v0", "studio": "LLfTC-Studio-v0"}
