@@ -21,10 +21,10 @@ runs (:func:`validate_task`). Completion is a predicate on simulator state
 from __future__ import annotations
 
 import json
+from collections.abc import Mapping
 from dataclasses import dataclass
-from enum import Enum
+from enum import StrEnum
 from pathlib import Path
-from typing import Mapping
 
 from tensordict import TensorDictBase
 
@@ -32,7 +32,7 @@ from llftc_bench.envs import state as S
 from llftc_bench.envs.vocabulary import Action
 
 
-class Status(str, Enum):
+class Status(StrEnum):
     """The end status a sub-goal asks for, and the object capability it needs."""
 
     PickUp = "PickUp"
@@ -141,13 +141,22 @@ def parse_task(raw: object, name: str = "task") -> GoalTask:
     return GoalTask(name, (_parse_subgoal(raw, name),))
 
 
+TASK_DIR = Path(__file__).resolve().parents[1] / "configs" / "tasks"
+
+
+def task_path(name_or_path: str) -> Path:
+    """``pickup_apple`` -> ``configs/tasks/pickup_apple.json``; a ``.json`` path is kept."""
+    return Path(name_or_path) if str(name_or_path).endswith(".json") else TASK_DIR / f"{name_or_path}.json"
+
+
 def load_task(path: str | Path) -> GoalTask:
     """Read and parse a goal-task JSON file; errors name the file."""
     path = Path(path)
     try:
         raw = json.loads(path.read_text())
     except FileNotFoundError:
-        raise TaskError(f"goal-task file {path} does not exist; the shipped ones are in configs/tasks/") from None
+        shipped = sorted(p.stem for p in TASK_DIR.glob("*.json"))
+        raise TaskError(f"goal-task file {path} does not exist; shipped tasks: {shipped}") from None
     except json.JSONDecodeError as e:
         raise TaskError(f"{path}: not valid JSON ({e.msg} at line {e.lineno}, column {e.colno})") from None
     try:

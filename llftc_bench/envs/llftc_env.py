@@ -1,0 +1,217 @@
+"""``LLfTCEnv``: a TorchRL environment over one scene and one goal task.
+
+Action (two keys, both categorical): ``action``, a verb of
+:mod:`~llftc_bench.envs.vocabulary` (16 classes), and ``object``, the target object's
+index into ``object_names`` (ignored by verbs that take none).
+
+Observation: the state keys of :mod:`~llftc_bench.envs.state`, plus ``subgoal`` (index of
+the sub-goal being worked on). After each step the env also writes ``reward``, ``done``,
+``terminated``, ``truncated``, ``success`` (the whole goal task holds in the simulator),
+``action_success`` (the action did what it names) and ``reason`` (why it failed, a string).
+
+Episode end: the goal task completes (terminated, success), the policy says ``Done``
+(terminated; success only if the task holds), or ``max_actions`` actions (truncated).
+Reward: +1 for each sub-goal completed, -0.01 per action (benchmark methods here learn
+from the optimality cost B, not from this reward; it is there for RL users).
+
+Determinism: ``set_seed(s)`` then ``reset()`` uses episode seeds s, s+1, ...; ``reset(seed=k)``
+uses k. The same seed and actions give the same trajectory (PhysX on the CPU is
+deterministic for the same inputs on the same machine).
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+import gymnasium as gym
+import torch
+from tensordict import TensorDict, TensorDictBase
+from torchrl.data import Bounded, Categorical, Composite, NonTensor, Unbounded
+from torchrl.envs import EnvBase
+
+import llftc_bench.scenes.household  # noqa: F401  (registers the LLfTC-* ManiSkill envs)
+from llftc_bench.envs import state as S
+from llftc_bench.envs.actions import ActionExecutor, ActionResult, Snapshot
+from llftc_bench.envs.perception import Perception
+from llftc_bench.envs.vocabulary import NUM_ACTIONS, Action
+from llftc_bench.scenes.household import SCENE_IDS
+from llftc_bench.scenes.layout import SCENE_DIR, SceneLayout, load_layout
+from llftc_bench.tasks import GoalTask, SceneObjects, SubGoal, load_task, subgoal_done, task_path, validate_task
+
+STEP_PENALTY = 0.01
+
+
+@dataclass
+class EnvSnapshot:
+    """A saved simulator + episode state (for simulating candidate actions, Eq. 4)."""
+
+    executor: Snapshot
+    subgoal: int
+    steps: int
+    state: TensorDict
+
+
+def scene_objects(layout: SceneLayout) -> SceneObjects:
+    """What a scene file offers a goal task (for validation before anything is built)."""
+    furniture = tuple(f.name for f in layout.furniture)
+    return SceneObjects(
+        names=(*layout.objects, "fridge", "light_switch", *furniture),
+        pickable=frozenset(layout.objects), openable=frozenset({"fridge"}),
+        toggleable=frozenset({"light_switch"}),
+        receptacles=frozenset({*(f.name for f in layout.furniture if f.receptacle), "fridge"}))
+
+
+class LLfTCEnv(EnvBase):
+    """One scene + one goal task as a TorchRL ``EnvBase`` (unbatched, CPU).
+
+    Args:
+        scene: a shipped scene name (``kitchen``, ...) or the path of a scene file.
+        task: a :class:`GoalTask`, or a task name / path of a JSON file under ``configs/tasks``;
+            default: the scene file's ``task``.
+        navigation: ``physical`` or ``teleport``; grasp: ``magic`` or ``physical``.
+        max_actions: actions per episode before truncation (paper: 200).
+        seed: the first episode's seed.
+        render: build a head camera for images (``render_backend="cpu"``); off by default.
+        move_step, rotate_degrees, look_degrees, visibility_distance, interaction_distance:
+            the action and perception parameters (see :class:`ActionExecutor`, :class:`Perception`).
+    """
+
+    def __init__(self, scene: str, task: GoalTask | str | None = None, *, navigation: str = "physical",
+                 grasp: str = "magic", max_actions: int = 200, seed: int = 0, render: bool = False,
+                 move_step: float = 0.25, rotate_degrees: float = 90.0, look_degrees: float = 30.0,
+                 visibility_distance: float = 1.5, interaction_distance: float = 1.0):
+        super().__init__(device="cpu", batch_size=torch.Size([]))
+        if max_actions < 1:
+            raise ValueError(f"max_actions={max_actions}: expected a positive number of actions (paper: 200)")
+        self.layout = load_layout(scene)
+        if task is None:
+            task = self.layout.task
+        self.task = task if isinstance(task, GoalTask) else load_task(task_path(task))
+        validate_task(self.task, self.layout.name, scene_objects(self.layout))
+        shipped = Path(self.layout.source).resolve() == SCENE_DIR / f"{self.layout.name}.yaml"
+        env_id = SCENE_IDS.get(self.layout.name) if shipped else None
+        kwargs = dict(obs_mode="state", control_mode="discrete", sim_backend="cpu",
+                      render_backend="cpu" if render else "none", render_mode="rgb_array" if render else None)
+        if env_id is None:
+            self.gym_env = gym.make("LLfTC-Household-v0", layout=self.layout, **kwargs)
+        else:
+            self.gym_env = gym.make(env_id, **kwargs)
+        self.scene = self.gym_env.unwrapped
+        self.max_actions = max_actions
+        self._next_seed = seed
+        self.gym_env.reset(seed=seed)
+        self.perception = Perception(self.scene, visibility_distance, interaction_distance)
+        self.executor = ActionExecutor(self.scene, self.perception, navigation, grasp, move_step,
+                                       rotate_degrees, look_degrees)
+        self.object_names: tuple[str, ...] = self.scene.object_names
+        self.subgoal_index = 0
+        self.steps = 0
+        self.state = self.perception.read()
+        self._make_specs()
+
+    # ------------------------------------------------------------------ specs
+    def _make_specs(self) -> None:
+        n = len(self.object_names)
+        b = lambda *shape: Categorical(2, shape=shape, dtype=torch.bool)  # noqa: E731
+        self.observation_spec = Composite({
+            S.AGENT_POS: Unbounded(shape=(3,), dtype=torch.float32),
+            S.HEADING: Bounded(-torch.pi, torch.pi, shape=(1,), dtype=torch.float32),
+            S.HEAD_TILT: Unbounded(shape=(1,), dtype=torch.float32),
+            S.VISIBLE: b(n), S.REACHABLE: b(n), S.HELD: b(n), S.IS_OPEN: b(n), S.IS_ON: b(n),
+            S.OBJECT_POS: Unbounded(shape=(n, 3), dtype=torch.float32),
+            "subgoal": Bounded(0, len(self.task.subgoals), shape=(1,), dtype=torch.int64),
+            "success": b(1), "action_success": b(1),
+            "reason": NonTensor(shape=(), example_data=""),
+        })
+        self.action_spec = Composite(action=Categorical(NUM_ACTIONS, shape=(), dtype=torch.int64),
+                                     object=Categorical(n, shape=(), dtype=torch.int64))
+        self.reward_spec = Unbounded(shape=(1,), dtype=torch.float32)
+        self.done_spec = Composite(done=b(1), terminated=b(1), truncated=b(1))
+
+    # ------------------------------------------------------------------ goal
+    @property
+    def subgoal(self) -> SubGoal:
+        """The sub-goal being worked on (the last one once the task is complete)."""
+        return self.task.subgoals[min(self.subgoal_index, len(self.task.subgoals) - 1)]
+
+    @property
+    def complete(self) -> bool:
+        return self.subgoal_index >= len(self.task.subgoals)
+
+    def _on_receptacle(self) -> dict[tuple[str, str], bool]:
+        return {(g.object, g.receptacle): self.scene.on_receptacle(g.object, g.receptacle)
+                for g in self.task.subgoals if g.receptacle is not None}
+
+    def _advance(self) -> int:
+        """Advance past every sub-goal that now holds; returns how many completed."""
+        done = 0
+        while not self.complete and subgoal_done(self.subgoal, self.state, self.object_names,
+                                                 self._on_receptacle()):
+            self.subgoal_index += 1
+            done += 1
+        return done
+
+    # ------------------------------------------------------------------ TorchRL API
+    def _observation(self, result: ActionResult | None) -> TensorDict:
+        td = self.state.clone()
+        td["subgoal"] = torch.tensor([self.subgoal_index], dtype=torch.int64)
+        td["success"] = torch.tensor([self.complete])
+        td["action_success"] = torch.tensor([True if result is None else result.success])
+        td["reason"] = "" if result is None else result.reason
+        return td
+
+    def _reset(self, tensordict: TensorDictBase | None = None, seed: int | None = None, **kwargs) -> TensorDict:
+        if seed is None:
+            seed = self._next_seed
+        self._next_seed = seed + 1
+        self.gym_env.reset(seed=seed)
+        self.executor.reset()
+        self.steps = 0
+        self.subgoal_index = 0
+        self.state = self.perception.read()
+        self._advance()
+        td = self._observation(None)
+        td.update({"done": torch.tensor([False]), "terminated": torch.tensor([False]),
+                   "truncated": torch.tensor([False])})
+        return td
+
+    def step_action(self, verb: Action | int, obj: int = -1) -> tuple[ActionResult, int]:
+        """Execute one action outside TorchRL's step (the trainer's fast path): returns the
+        result and how many sub-goals it completed; updates ``state``."""
+        result = self.executor.execute(Action(int(verb)), int(obj))
+        self.steps += 1
+        self.state = self.perception.read()
+        return result, self._advance()
+
+    def _step(self, tensordict: TensorDictBase) -> TensorDict:
+        verb = int(tensordict["action"])
+        obj = int(tensordict["object"]) if "object" in tensordict.keys() else -1
+        result, completed = self.step_action(verb, obj)
+        terminated = self.complete or verb == Action.Done
+        truncated = not terminated and self.steps >= self.max_actions
+        td = self._observation(result)
+        td.update({
+            "reward": torch.tensor([completed - STEP_PENALTY], dtype=torch.float32),
+            "done": torch.tensor([terminated or truncated]),
+            "terminated": torch.tensor([terminated]), "truncated": torch.tensor([truncated]),
+        })
+        return td
+
+    def _set_seed(self, seed: int | None) -> None:
+        self._next_seed = 0 if seed is None else int(seed)
+
+    # ------------------------------------------------------------------ simulation from a saved state
+    def snapshot(self) -> EnvSnapshot:
+        return EnvSnapshot(self.executor.snapshot(), self.subgoal_index, self.steps, self.state.clone())
+
+    def restore(self, snap: EnvSnapshot) -> None:
+        self.executor.restore(snap.executor)
+        self.subgoal_index, self.steps, self.state = snap.subgoal, snap.steps, snap.state.clone()
+
+    @property
+    def room_bounds(self) -> tuple[float, float, float, float]:
+        return self.layout.bounds
+
+    def close(self, *, raise_if_closed: bool = True) -> None:
+        self.gym_env.close()
+        super().close(raise_if_closed=raise_if_closed)
