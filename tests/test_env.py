@@ -1,0 +1,251 @@
+"""The five scenes, the discrete actions and LLfTCEnv, on the real ManiSkill scenes."""
+from __future__ import annotations
+
+import math
+
+import gymnasium as gym
+import numpy as np
+import pytest
+import torch
+from torchrl.envs.utils import check_env_specs
+
+from llftc_bench.envs.llftc_env import LLfTCEnv
+from llftc_bench.envs.planner import plan_task
+from llftc_bench.envs.vocabulary import Action
+from llftc_bench.scenes.household import SCENE_IDS
+
+SCENES = tuple(SCENE_IDS)
+
+# Found by llftc_bench.envs.planner.plan_task (teleport search) for episode seed 0; written
+# out so that they test the scenes independently of the planner.
+PLANS = {
+    "kitchen": "MoveAhead MoveAhead MoveAhead MoveAhead RotateLeft MoveAhead MoveAhead MoveAhead MoveAhead MoveAhead "
+               "MoveAhead MoveAhead MoveAhead MoveRight MoveAhead PickupObject:apple",
+    "kitchen_island": "MoveAhead MoveAhead MoveAhead MoveAhead MoveLeft MoveLeft MoveLeft MoveLeft PickupObject:apple",
+    "dining": "MoveAhead MoveAhead MoveAhead MoveRight MoveAhead MoveAhead MoveAhead MoveAhead MoveAhead MoveAhead "
+              "MoveAhead MoveAhead MoveAhead MoveAhead MoveAhead OpenObject:fridge MoveAhead PickupObject:apple",
+    "living": "MoveAhead MoveAhead MoveAhead MoveAhead MoveAhead MoveAhead MoveAhead PickupObject:apple",
+    "studio": "MoveAhead MoveAhead MoveAhead MoveAhead MoveAhead MoveAhead MoveLeft MoveLeft MoveLeft MoveLeft MoveLeft "
+              "MoveLeft MoveLeft MoveAhead MoveAhead MoveAhead MoveAhead MoveAhead MoveAhead MoveAhead MoveAhead MoveAhead "
+              "MoveRight MoveRight MoveRight MoveRight MoveRight MoveRight MoveRight MoveRight PickupObject:apple",
+}
+
+
+def parse_plan(env: LLfTCEnv, text: str) -> list[tuple[Action, int]]:
+    out = []
+    for tok in text.split():
+        verb, _, obj = tok.partition(":")
+        out.append((Action[verb], env.object_names.index(obj) if obj else -1))
+    return out
+
+
+@pytest.mark.parametrize("scene", SCENES)
+def test_scene_builds_and_resets_with_jitter(env_cache, scene):
+    env = env_cache(scene)
+    td = env.reset(seed=0)
+    lay = env.layout
+    x, y, _ = td["agent_pos"].tolist()
+    assert abs(x - lay.robot_position[0]) <= lay.jitter_position + 1e-3
+    assert abs(y - lay.robot_position[1]) <= lay.jitter_position + 1e-3
+    assert env.object_names[:4] == ("apple", "mug", "fridge", "light_switch")
+    assert td["object_pos"].shape == (len(env.object_names), 3)
+    assert not td["success"].item() and not td["held"].any()
+    # objects rest on their support, placed within the jitter of their offset
+    apple = td["object_pos"][0].numpy()
+    support = lay.objects["apple"].support
+    assert env.scene.on_receptacle("apple", support)
+    expect = env.scene.support_point(support, lay.objects["apple"].offset)
+    assert np.all(np.abs(apple[:2] - expect[:2]) <= lay.jitter_position + 1e-3)
+    # another seed moves the robot and the apple
+    td2 = env.reset(seed=1)
+    assert not torch.equal(td["agent_pos"], td2["agent_pos"])
+    assert not torch.equal(td["object_pos"][0], td2["object_pos"][0])
+
+
+@pytest.mark.parametrize("navigation", ["teleport", "physical"])
+@pytest.mark.parametrize("scene", SCENES)
+def test_scripted_plan_picks_up_the_apple(env_cache, scene, navigation):
+    env = env_cache(scene, navigation)
+    env.reset(seed=0)
+    plan = parse_plan(env, PLANS[scene])
+    for i, (verb, obj) in enumerate(plan):
+        assert not env.complete, f"complete early at step {i}"
+        result, _ = env.step_action(verb, obj)
+        assert result.success, f"step {i} {verb.name}: {result.reason}"
+    assert env.complete
+    apple = env.object_names.index("apple")
+    assert env.state["held"][apple].item()
+    # the held apple rides with the gripper
+    tcp = env.scene.agent.tcp.pose.p[0].numpy()
+    assert np.linalg.norm(env.state["object_pos"][apple].numpy() - tcp) < 0.05
+
+
+@pytest.mark.parametrize("navigation", ["teleport", "physical"])
+def test_move_into_wall_fails_and_leaves_pose(env_cache, navigation):
+    env = env_cache("kitchen", navigation)
+    env.reset(seed=0)
+    # face south (start heading ~0 rad, RotateRight = -90 deg) and drive to the wall at y = -2
+    assert env.step_action(Action.RotateRight)[0].success
+    for _ in range(10):
+        before = env.executor.base_pose()
+        state_before = env.state.clone()
+        result, _ = env.step_action(Action.MoveAhead)
+        if not result.success:
+            break
+    else:
+        pytest.fail("never reached the wall")
+    assert result.reason == "blocked by wall_s"
+    after = env.executor.base_pose()
+    assert np.allclose(before, after, atol=2e-3), (before, after)
+    assert torch.allclose(env.state["agent_pos"], state_before["agent_pos"], atol=2e-3)
+    assert after[1] - (-2.0) < 0.6  # it really is at the south wall
+
+
+def test_impossible_actions_report_why_and_change_nothing(env_cache):
+    env = env_cache("kitchen", "teleport")
+    env.reset(seed=0)
+    names = env.object_names
+    snap_pos = env.state["object_pos"].clone()
+    cases = [
+        ((Action.PickupObject, names.index("apple")), "apple is not visible"),
+        ((Action.PickupObject, names.index("fridge")), "fridge cannot be picked up"),
+        ((Action.PutObject, names.index("table")), "the hand is empty"),
+        ((Action.DropHandObject, -1), "the hand is empty"),
+        ((Action.ToggleObjectOff, names.index("light_switch")), "the light is already off"),
+        ((Action.CloseObject, names.index("fridge")), "the fridge is already closed"),
+        ((Action.OpenObject, names.index("mug")), "mug cannot be opened"),
+        ((Action.PickupObject, 99), "needs an object index in [0, 6), got 99"),
+    ]
+    for (verb, obj), reason in cases:
+        result, _ = env.step_action(verb, obj)
+        assert not result.success and reason in result.reason, (verb, result.reason)
+    assert torch.allclose(env.state["object_pos"], snap_pos, atol=1e-4)
+    for _ in range(8):  # the head tilt stops at its limit
+        result, _ = env.step_action(Action.LookUp)
+    assert not result.success and result.reason == "head tilt at its limit"
+
+
+def test_check_env_specs_and_rollout(env_cache):
+    env = env_cache("living", "teleport")
+    check_env_specs(env)
+    torch.manual_seed(0)
+    ro = env.rollout(30, break_when_any_done=False)
+    assert ro.batch_size == torch.Size([30])
+    assert ro["next", "reward"].shape == (30, 1)
+    failed = ~ro["next", "action_success"].squeeze(-1)
+    reasons = ro["next", "reason"]
+    assert all(reasons[i] != "" for i in range(30) if failed[i])
+    assert all(reasons[i] == "" for i in range(30) if not failed[i])
+
+
+def test_episode_ends_at_max_actions_and_on_done():
+    env = LLfTCEnv("living", navigation="teleport", max_actions=3)
+    try:
+        env.reset(seed=0)
+        action = {"action": torch.tensor(int(Action.RotateLeft)), "object": torch.tensor(0)}
+        for _ in range(3):
+            nxt = env.step(env.full_action_spec.zero().update(action))["next"]
+        assert nxt["truncated"].item() and nxt["done"].item() and not nxt["terminated"].item()
+        env.reset(seed=0)
+        out = env.step(env.full_action_spec.zero().update({"action": torch.tensor(int(Action.Done))}))
+        assert out["next", "terminated"].item() and not out["next", "success"].item()
+    finally:
+        env.close()
+
+
+def _trajectory(seed: int, navigation: str) -> list[torch.Tensor]:
+    env = LLfTCEnv("kitchen", navigation=navigation, seed=seed)
+    try:
+        env.set_seed(seed)
+        torch.manual_seed(seed)
+        ro = env.rollout(25, break_when_any_done=False)
+        return [ro["next", "agent_pos"], ro["next", "object_pos"], ro["next", "heading"], ro["action"]]
+    finally:
+        env.close()
+
+
+def test_same_seed_same_trajectory():
+    a, b = _trajectory(3, "physical"), _trajectory(3, "physical")
+    for x, y in zip(a, b, strict=True):
+        assert torch.equal(x, y)
+    c = _trajectory(4, "physical")
+    assert not torch.equal(a[0], c[0])
+
+
+def test_gymnasium_make_runs_each_scene():
+    for scene, env_id in SCENE_IDS.items():
+        env = gym.make(env_id, obs_mode="state", control_mode="discrete", sim_backend="cpu", render_backend="none")
+        try:
+            obs, _ = env.reset(seed=0)
+            obs2, *_ = env.step(env.action_space.sample())
+            assert obs.shape == obs2.shape and torch.isfinite(obs2).all(), scene
+        finally:
+            env.close()
+
+
+def test_sixth_scene_from_a_file(tmp_path):
+    text = (
+        "name: hallway\nroom: [4.0, 3.0]\n"
+        "furniture:\n  - {name: bench, kind: table, center: [1.0, 0.9], half_size: [0.4, 0.3], height: 0.7}\n"
+        "fridge: {center: [-1.65, 1.0], yaw: 0}\nlight_switch: {position: [2.0, -1.0], yaw: 180}\n"
+        "objects:\n  apple: {support: bench, offset: [0.0, 0.0]}\n"
+        "robot: {position: [0.0, -0.8], yaw: 90}\n")
+    path = tmp_path / "hallway.yaml"
+    path.write_text(text)
+    env = LLfTCEnv(str(path), "pickup_apple", navigation="teleport")
+    try:
+        env.reset(seed=0)
+        assert env.object_names == ("apple", "fridge", "light_switch", "bench")
+        plan = plan_task(env)
+        assert env.complete and plan[-1][0] is Action.PickupObject
+    finally:
+        env.close()
+
+
+def test_multi_step_task_open_pick_put(env_cache):
+    env = env_cache("dining", "teleport", task="fridge_apple_to_table")
+    env.reset(seed=0)
+    plan = plan_task(env)
+    verbs = [v for v, _ in plan if v not in (Action.MoveAhead, Action.MoveBack, Action.MoveLeft, Action.MoveRight,
+                                              Action.RotateLeft, Action.RotateRight)]
+    assert verbs == [Action.OpenObject, Action.PickupObject, Action.PutObject]
+    assert env.complete
+    assert env.scene.on_receptacle("apple", "dining_table") and env.scene.held is None
+    assert env.state["is_open"][env.object_names.index("fridge")].item()
+
+
+def test_toggle_light_switch(env_cache):
+    env = env_cache("living", "teleport", task="light_on")
+    env.reset(seed=0)
+    plan_task(env)
+    assert env.complete and env.scene.light_on
+    assert env.state["is_on"][env.object_names.index("light_switch")].item()
+
+
+def test_physical_grasp_picks_the_mug_from_the_table():
+    env = LLfTCEnv("kitchen", "pickup_mug", navigation="teleport", grasp="physical")
+    try:
+        env.reset(seed=0)
+        plan = plan_task(env)
+        assert env.complete, plan
+        mug = env.scene.pickables["mug"]
+        assert env.scene.agent.is_grasping(mug).item()
+        assert float(mug.pose.p[0, 2]) > 0.75 + 0.05 + 0.05  # lifted off the table top
+        assert env.scene.held == "mug" and not env.scene.held_magic
+    finally:
+        env.close()
+
+
+def test_snapshot_restore_is_exact(env_cache):
+    env = env_cache("kitchen", "physical")
+    env.reset(seed=0)
+    for a in (Action.MoveAhead, Action.RotateLeft):
+        env.step_action(a)
+    snap = env.snapshot()
+    first = [env.step_action(a)[0] for a in (Action.MoveAhead, Action.MoveAhead)]
+    s1 = env.state.clone()
+    env.restore(snap)
+    second = [env.step_action(a)[0] for a in (Action.MoveAhead, Action.MoveAhead)]
+    assert first == second
+    assert torch.allclose(env.state["agent_pos"], s1["agent_pos"], atol=1e-5)
+    assert math.isclose(env.executor.nominal[0], snap.executor.nominal[0] + 0.0, abs_tol=1.0)
