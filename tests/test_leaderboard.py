@@ -1,0 +1,265 @@
+"""Leaderboard from synthetic result files: numbers against means and intervals worked out
+by hand (two seeds: the 90% bootstrap interval of the mean is [min, max]; one seed: the
+value itself) and against scipy's percentile bootstrap; groups never mixed; unfinished
+runs skipped; reproducible bytes."""
+
+from __future__ import annotations
+
+import csv
+import json
+import re
+from pathlib import Path
+
+import numpy as np
+import pytest
+import scipy.stats
+
+from llftc_bench import leaderboard
+from llftc_bench.leaderboard import aggregate, collect, main, write
+
+ORDER = ["kitchen", "kitchen_island", "dining", "living", "studio"]
+
+
+def make_result(
+    method="gem",
+    protocol="cyclic",
+    seed=0,
+    config_hash="aaaaaaaaaaaa",
+    git_commit="c" * 40,
+    status="finished",
+    acc=0.6,
+    bwt=-0.1,
+    fwt=0.2,
+    forgetting=0.1,
+    mean_actions=(10.0, 20.0, 30.0, 40.0, 50.0),
+    ratio=0.5,
+    wall=100.0,
+    rss=600.0,
+    task_order=ORDER,
+):
+    T = len(task_order)
+    R = [[0.0] * T for _ in range(T + 1)]
+    return {
+        "schema": 1,
+        "run": f"{method}-{protocol}-s{seed}-{config_hash}",
+        "method": method,
+        "protocol": protocol,
+        "seed": seed,
+        "task_order": list(task_order),
+        "config": {"lr": 0.001, "buffer": {"capacity": 300}},
+        "config_hash": config_hash,
+        "git_commit": git_commit,
+        "versions": {"llftc_bench": "0.1.0", "torch": "2.13.0", "python": "3.11.7"},
+        "status": status,
+        "episodes": [],
+        "matrices": {"success": R, "actions": R},
+        "policies": {},
+        "metrics": {
+            "acc": acc,
+            "bwt": bwt,
+            "fwt": fwt,
+            "forgetting": forgetting,
+            "mean_actions": list(mean_actions),
+            "action_forgetting": 0.0,
+            "action_ratio_vs_pi": ratio,
+        },
+        "metrics_by_policy": {},
+        "wall_time_s": wall,
+        "peak_rss_mb": rss,
+        "method_stats": {},
+        "an_extra_key_from_a_later_schema": {"ignored": True},
+    }
+
+
+def put(root: Path, res: dict) -> Path:
+    d = root / res["run"]
+    d.mkdir(parents=True)
+    (d / "results.json").write_text(json.dumps(res))
+    return d / "results.json"
+
+
+@pytest.fixture
+def three_runs(tmp_path):
+    """2 seeds of config A (gem), 1 seed of config B (gem, other hash), 1 unfinished run of A."""
+    runs = tmp_path / "runs"
+    put(runs, make_result(seed=0, acc=0.6, bwt=-0.2, fwt=0.1, forgetting=0.3, mean_actions=(10, 20, 30, 40, 50), ratio=0.4, wall=100.0, rss=600.0))
+    put(runs, make_result(seed=1, acc=0.8, bwt=0.0, fwt=0.3, forgetting=0.1, mean_actions=(20, 20, 20, 20, 20), ratio=0.6, wall=120.0, rss=640.0))
+    put(runs, make_result(seed=0, config_hash="bbbbbbbbbbbb", acc=0.3, bwt=-0.5, fwt=0.0, forgetting=0.5, mean_actions=(50, 50, 50, 50, 100), ratio=0.9, wall=90.0, rss=500.0))
+    # unfinished: a 1.0 ACC that would shift config A's mean if it were counted
+    put(runs, make_result(seed=2, status="running", acc=1.0))
+    return runs
+
+
+def _parse_cell(cell: str) -> tuple[float, float, float]:
+    m = re.fullmatch(r"(-?[\d.]+) \[(-?[\d.]+), (-?[\d.]+)\]", cell)
+    assert m, cell
+    return tuple(float(x) for x in m.groups())
+
+
+def _readme_table(readme: str) -> list[dict[str, str]]:
+    lines = [ln for ln in readme.splitlines() if ln.startswith("|")]
+    header = [c.strip() for c in lines[0].strip("|").split("|")]
+    return [dict(zip(header, [c.strip() for c in ln.strip("|").split("|")], strict=True)) for ln in lines[2:]]
+
+
+def test_numbers_equal_hand_computed_means_and_intervals(three_runs, tmp_path):
+    out = tmp_path / "lb"
+    assert main(["--runs", str(three_runs), "--out", str(out)]) == 0
+    rows = list(csv.DictReader((out / "results.csv").open()))
+    assert len(rows) == 2  # A (2 seeds, the running one skipped) and B: never mixed
+    a, b = sorted(rows, key=lambda r: r["config_hash"])
+    assert (a["config_hash"], a["seeds"], a["task_orders"], a["method"], a["protocol"]) == ("aaaaaaaaaaaa", "2", "1", "gem", "cyclic")
+    assert (b["config_hash"], b["seeds"]) == ("bbbbbbbbbbbb", "1")
+
+    # Config A, seeds 0 and 1. Mean = (x0 + x1) / 2. Bootstrap of the mean of 2 values: each
+    # resample mean is x0, (x0+x1)/2 or x1 with probability 1/4, 1/2, 1/4, so with 4000
+    # resamples the 5% and 95% quantiles are min and max.
+    # mean actions per seed: (10+20+30+40+50)/5 = 30 and 20 -> mean 25, interval [20, 30].
+    expect_a = {
+        "acc": (0.7, 0.6, 0.8),
+        "bwt": (-0.1, -0.2, 0.0),
+        "fwt": (0.2, 0.1, 0.3),
+        "forgetting": (0.2, 0.1, 0.3),
+        "mean_actions": (25.0, 20.0, 30.0),
+        "action_ratio_vs_pi": (0.5, 0.4, 0.6),
+        "wall_time_s": (110.0, 100.0, 120.0),
+        "peak_rss_mb": (620.0, 600.0, 640.0),
+    }
+    # Config B, one seed: the interval is the value itself. mean actions (4*50+100)/5 = 60.
+    expect_b = {
+        "acc": (0.3,) * 3,
+        "bwt": (-0.5,) * 3,
+        "fwt": (0.0,) * 3,
+        "forgetting": (0.5,) * 3,
+        "mean_actions": (60.0,) * 3,
+        "action_ratio_vs_pi": (0.9,) * 3,
+        "wall_time_s": (90.0,) * 3,
+        "peak_rss_mb": (500.0,) * 3,
+    }
+    for row, expect in ((a, expect_a), (b, expect_b)):
+        for key, (mean, low, high) in expect.items():
+            got = tuple(float(row[f"{key}_{p}"]) for p in ("mean", "low", "high"))
+            assert got == pytest.approx((mean, low, high), abs=1e-12), (row["config_hash"], key)
+
+    # README: same numbers, formatted, one row per group, ACC descending within the protocol
+    readme = (out / "README.md").read_text()
+    table = _readme_table(readme)
+    assert [r["config hash"] for r in table] == ["aaaaaaaaaaaa", "bbbbbbbbbbbb"]
+    assert table[0]["seeds (n)"] == "2" and table[0]["task orders (n distinct)"] == "1"
+    assert table[0]["ACC"] == "0.70 [0.60, 0.80]"
+    assert table[0]["BWT"] == "-0.10 [-0.20, 0.00]"
+    assert _parse_cell(table[0]["mean actions"]) == (25.0, 20.0, 30.0)
+    assert _parse_cell(table[0]["peak memory (MB)"]) == (620.0, 600.0, 640.0)
+    assert table[1]["ACC"] == "0.30 [0.30, 0.30]"
+    assert _parse_cell(table[1]["action ratio vs pi"]) == (0.9, 0.9, 0.9)
+    # how it was generated, and no date (regenerating is reproducible)
+    assert f"python -m llftc_bench.leaderboard --runs {three_runs} --out {out}" in readme
+    assert not re.search(r"\b20\d\d-\d\d-\d\d\b", readme)
+    assert "running" not in readme and "s2-" not in readme
+
+
+def test_regenerating_gives_the_same_bytes(three_runs, tmp_path):
+    main(["--runs", str(three_runs), "--out", str(tmp_path / "one")])
+    main(["--runs", str(three_runs), "--out", str(tmp_path / "one")])
+    first = {p: (tmp_path / "one" / p).read_bytes() for p in ("results.csv", "README.md")}
+    write(aggregate(collect([three_runs])), tmp_path / "two", command="x")
+    assert (tmp_path / "two" / "results.csv").read_bytes() == first["results.csv"]
+    main(["--runs", str(three_runs), "--out", str(tmp_path / "one")])
+    assert {p: (tmp_path / "one" / p).read_bytes() for p in first} == first
+
+
+def test_interval_matches_scipy_percentile_bootstrap(tmp_path):
+    # Five seeds: no hand formula, so compare with scipy's independent percentile bootstrap
+    # (another random stream, so within Monte Carlo error) and the mean exactly.
+    accs = [0.2, 0.5, 0.55, 0.7, 0.9]
+    runs = tmp_path / "runs"
+    for s, v in enumerate(accs):
+        put(runs, make_result(seed=s, acc=v))
+    (row,) = aggregate(collect([runs]))
+    st = row.stats["acc"]
+    assert st.mean == pytest.approx(sum(accs) / 5)
+    ref = scipy.stats.bootstrap(
+        (np.array(accs),), np.mean, n_resamples=40000, confidence_level=0.9, method="percentile", rng=np.random.default_rng(1)
+    ).confidence_interval
+    assert st.low == pytest.approx(ref.low, abs=0.02)
+    assert st.high == pytest.approx(ref.high, abs=0.02)
+    assert st.low < st.mean < st.high
+
+
+def test_commits_and_protocols_are_separate_rows_sorted_by_protocol_then_acc():
+    results = [
+        make_result(method="ewc", acc=0.5),
+        make_result(method="gem", acc=0.9),
+        make_result(method="gem", acc=0.1, git_commit="d" * 40),  # same config, other code: own row
+        make_result(method="finetune", protocol="sequential", acc=0.99),
+        make_result(method="gem", protocol="sequential", acc=0.4),
+    ]
+    for i, r in enumerate(results):
+        r["_path"] = f"r{i}"
+    rows = aggregate(results)
+    assert [(r.protocol, r.method, r.git_commit[0], r.acc) for r in rows] == [
+        ("cyclic", "gem", "c", 0.9),
+        ("cyclic", "ewc", "c", 0.5),
+        ("cyclic", "gem", "d", 0.1),
+        ("sequential", "finetune", "c", 0.99),
+        ("sequential", "gem", "c", 0.4),
+    ]
+
+
+def test_undefined_metrics_and_version_warning(tmp_path):
+    runs = tmp_path / "runs"
+    put(runs, make_result(seed=0, bwt=None, ratio=None))
+    r1 = make_result(seed=1, bwt=-0.3, ratio=None)
+    r1["versions"]["torch"] = "2.14.0"
+    put(runs, r1)
+    out = tmp_path / "lb"
+    main(["--runs", str(runs), "--out", str(out)])
+    (row,) = _readme_table((out / "README.md").read_text())
+    assert row["BWT"] == "-0.30 [-0.30, -0.30] (1/2 seeds)"
+    assert row["action ratio vs pi"] == "n/a"
+    (crow,) = csv.DictReader((out / "results.csv").open())
+    assert crow["action_ratio_vs_pi_mean"] == "" and float(crow["bwt_mean"]) == -0.3
+    assert "package versions differ" in (out / "README.md").read_text()
+
+
+def test_duplicate_seed_is_an_error_naming_both_files(tmp_path):
+    put(tmp_path / "x", make_result(seed=0))
+    put(tmp_path / "y", make_result(seed=0))
+    with pytest.raises(ValueError, match=r"results.json and .*results.json .*seed=0"):
+        aggregate(collect([tmp_path / "x", tmp_path / "y"]))
+
+
+def test_folder_without_finished_results_is_named(tmp_path, capsys):
+    runs = tmp_path / "only_running"
+    put(runs, make_result(status="running"))
+    with pytest.raises(FileNotFoundError, match="only_running.*no finished result"):
+        collect([runs])
+    assert main(["--runs", str(runs), "--out", str(tmp_path / "lb")]) == 2
+    err = capsys.readouterr().err
+    assert str(runs) in err and "1 not finished" in err
+    assert not (tmp_path / "lb").exists()
+    with pytest.raises(FileNotFoundError, match="does_not_exist"):
+        collect([tmp_path / "does_not_exist"])
+
+
+def test_default_runs_folder_is_the_committed_one(monkeypatch, tmp_path):
+    monkeypatch.chdir(tmp_path)
+    put(tmp_path / "leaderboards" / "runs", make_result(acc=0.25))
+    put(tmp_path / "runs", make_result(method="not_committed", acc=1.0))  # never read by default
+    assert main([]) == 0
+    rows = list(csv.DictReader((tmp_path / "leaderboards" / "results.csv").open()))
+    assert [(r["method"], float(r["acc_mean"])) for r in rows] == [("gem", 0.25)]
+    assert leaderboard.DEFAULT_RUNS == Path("leaderboards/runs")
+
+
+def test_wandb_offline_table(three_runs, tmp_path, monkeypatch):
+    monkeypatch.setenv("WANDB_DIR", str(tmp_path / "wb"))
+    monkeypatch.setenv("WANDB_SILENT", "true")
+    monkeypatch.setenv("WANDB_BASE_URL", "http://127.0.0.1:9")
+    monkeypatch.delenv("WANDB_API_KEY", raising=False)
+    (tmp_path / "wb").mkdir()
+    out = tmp_path / "lb"
+    assert main(["--runs", str(three_runs), "--out", str(out), "--wandb", "offline", "--log-dir", str(tmp_path / "logs")]) == 0
+    assert len(list((tmp_path / "wb").glob("wandb/offline-run-*/files/media/table/leaderboard_*.table.json"))) == 1
+    logged = list(csv.reader((tmp_path / "logs" / "leaderboard" / "leaderboard.csv").open()))
+    assert logged[1][leaderboard.table_rows([])[0].index("ACC")] == "0.70 [0.60, 0.80]"
