@@ -1,0 +1,199 @@
+"""Figures: the PNGs exist, are real images of a sensible size, and the numbers drawn into
+them are the numbers of the result file."""
+
+from __future__ import annotations
+
+import json
+
+import matplotlib.image
+import matplotlib.pyplot as plt
+import numpy as np
+import pytest
+
+from llftc_bench import plot
+from llftc_bench.leaderboard import main as leaderboard_main
+
+ORDER = ["kitchen", "kitchen_island", "dining", "living", "studio"]
+
+
+def synthetic_result(seed=0, method="gem", protocol="cyclic", acc_shift=0.0, epochs=3, per_task=4):
+    rng = np.random.default_rng(seed)
+    T = len(ORDER)
+    R = np.clip(np.tril(np.full((T + 1, T), 0.7), -1) + 0.1 + acc_shift, 0, 1).round(2).tolist()
+    A = (200 - 150 * np.array(R)).round(1).tolist()
+    episodes = []
+    for epoch in range(epochs):
+        for t, scene in enumerate(ORDER):
+            for _ in range(per_task):
+                actions = int(max(3, 200 - 40 * epoch - 10 * t + rng.integers(-15, 15)))
+                episodes.append(
+                    {
+                        "task": t,
+                        "scene": scene,
+                        "epoch": epoch,
+                        "phase": "train",
+                        "policy": "pi",
+                        "after_task": None,
+                        "seed": int(rng.integers(1000)),
+                        "success": actions < 200,
+                        "actions": actions,
+                        "failed_actions": 2,
+                        "chosen_by": {"pi": actions},
+                        "wall_time": 0.3,
+                        "reason": "",
+                    }
+                )
+        episodes.append(
+            {
+                "task": 0,
+                "scene": "kitchen",
+                "epoch": epoch,
+                "phase": "test",
+                "policy": "llftc",
+                "after_task": 1,
+                "seed": 3,
+                "success": True,
+                "actions": 12,
+            }
+        )
+    return {
+        "schema": 1,
+        "run": f"{method}-{protocol}-s{seed}-ab12cd34ef56",
+        "method": method,
+        "protocol": protocol,
+        "seed": seed,
+        "task_order": ORDER,
+        "config": {},
+        "config_hash": "ab12cd34ef56",
+        "git_commit": "unknown",
+        "versions": {},
+        "status": "finished",
+        "episodes": episodes,
+        "matrices": {"success": R, "actions": A},
+        "policies": {},
+        "metrics": {
+            "acc": float(np.mean(R[-1])),
+            "bwt": -0.1,
+            "fwt": 0.1,
+            "forgetting": 0.1,
+            "mean_actions": A[-1],
+            "action_forgetting": 1.0,
+            "action_ratio_vs_pi": 0.6,
+        },
+        "metrics_by_policy": {},
+        "wall_time_s": 10.0,
+        "peak_rss_mb": 500.0,
+        "method_stats": {},
+    }
+
+
+def write_run(root, res):
+    d = root / res["run"]
+    d.mkdir(parents=True)
+    (d / "results.json").write_text(json.dumps(res))
+    return d
+
+
+def _check_png(path, min_h=300, min_w=400):
+    assert path.is_file()
+    assert path.stat().st_size > 10_000, path.stat().st_size
+    img = matplotlib.image.imread(path)
+    assert img.ndim == 3 and img.shape[2] in (3, 4)
+    assert img.shape[0] >= min_h and img.shape[1] >= min_w, img.shape
+    # not blank: many distinct colours
+    assert len(np.unique(img.reshape(-1, img.shape[2])[::7], axis=0)) > 50
+    return img
+
+
+@pytest.fixture
+def runs(tmp_path):
+    root = tmp_path / "lb_runs"
+    dirs = [
+        write_run(root, synthetic_result(seed=0)),
+        write_run(root, synthetic_result(seed=1, acc_shift=0.1)),
+        write_run(root, synthetic_result(seed=0, method="finetune", acc_shift=-0.1)),
+        write_run(root, synthetic_result(seed=0, method="gem", protocol="sequential", acc_shift=0.05)),
+        write_run(root, synthetic_result(seed=0, method="ewc", protocol="sequential", acc_shift=-0.05)),
+    ]
+    return root, dirs
+
+
+def test_cli_writes_three_pngs(runs, tmp_path, capsys):
+    root, dirs = runs
+    lb = tmp_path / "lb"
+    assert leaderboard_main(["--runs", str(root), "--out", str(lb)]) == 0
+    capsys.readouterr()
+    out = tmp_path / "figs"
+    assert plot.main([str(dirs[0]), "--leaderboard", str(lb / "results.csv"), "--out", str(out)]) == 0
+    for name in ("success_matrix.png", "actions_over_training.png", "leaderboard.png"):
+        _check_png(out / name)
+    assert capsys.readouterr().out.count("wrote ") == 3
+
+
+def test_default_out_and_missing_default_leaderboard_is_skipped(runs, monkeypatch, tmp_path, capsys):
+    _, dirs = runs
+    monkeypatch.chdir(tmp_path)  # no leaderboards/results.csv here
+    assert plot.main([str(dirs[0])]) == 0
+    assert sorted(p.name for p in (dirs[0] / "plots").iterdir()) == ["actions_over_training.png", "success_matrix.png"]
+    assert "leaderboard.png skipped" in capsys.readouterr().out
+    assert plot.main([str(dirs[0]), "--leaderboard", "nope.csv"]) == 2
+    assert "nope.csv" in capsys.readouterr().err
+
+
+def test_missing_run_is_named(tmp_path, capsys):
+    assert plot.main([str(tmp_path / "no_such_run")]) == 2
+    assert "no_such_run" in capsys.readouterr().err
+
+
+def test_success_matrix_cells_hold_the_matrix_numbers(runs, tmp_path, monkeypatch):
+    _, dirs = runs
+    res = plot.load_results(dirs[0])
+    captured = {}
+    real_close = plt.close
+
+    def keep(fig=None):  # read the figure's texts before it is closed
+        if fig is not None and hasattr(fig, "axes") and fig.axes:
+            ax = fig.axes[0]
+            captured["cells"] = [t.get_text() for t in ax.texts]
+            captured["yticks"] = [t.get_text() for t in ax.get_yticklabels()]
+            captured["xticks"] = [t.get_text() for t in ax.get_xticklabels()]
+            captured["title"] = ax.get_title()
+        real_close(fig)
+
+    monkeypatch.setattr(plt, "close", keep)
+    _check_png(plot.plot_success_matrix(res, tmp_path / "R.png"))
+    R = res["matrices"]["success"]
+    assert captured["cells"] == [f"{v:.2f}" for row in R for v in row]
+    assert captured["yticks"] == ["before training"] + [f"after {t}" for t in ORDER]
+    assert captured["xticks"] == ORDER
+    assert "gem / cyclic / seed 0" in captured["title"]
+
+
+def test_actions_lines_one_per_task_with_the_episode_actions(runs, tmp_path, monkeypatch):
+    _, dirs = runs
+    res = plot.load_results(dirs[0])
+    captured = {}
+    real_close = plt.close
+
+    def keep(fig=None):
+        if fig is not None and hasattr(fig, "axes") and fig.axes:
+            ax = fig.axes[0]
+            captured["lines"] = {
+                ln.get_label(): (list(ln.get_xdata()), list(ln.get_ydata()))
+                for ln in ax.get_lines()
+                if not ln.get_label().startswith("_")
+            }
+            captured["labels"] = (ax.get_xlabel(), ax.get_ylabel())
+        real_close(fig)
+
+    monkeypatch.setattr(plt, "close", keep)
+    _check_png(plot.plot_actions_over_training(res, tmp_path / "a.png"))
+    train = [e for e in res["episodes"] if e["phase"] == "train"]
+    assert len(captured["lines"]) == 5
+    for t, scene in enumerate(ORDER):
+        xs, ys = captured["lines"][f"task {t}: {scene}"]
+        # NaN breaks the line where other tasks' episodes come in between (one per later epoch)
+        assert sum(map(np.isnan, xs)) == 2 and np.array_equal(np.isnan(xs), np.isnan(ys))
+        assert [x for x in xs if not np.isnan(x)] == [i for i, e in enumerate(train) if e["task"] == t]
+        assert [y for y in ys if not np.isnan(y)] == [float(e["actions"]) for e in train if e["task"] == t]
+    assert all(captured["labels"])
