@@ -125,7 +125,9 @@ def collect(paths: Sequence[Path | str]) -> list[dict]:
             try:
                 res = json.loads(f.read_text())
             except (OSError, json.JSONDecodeError) as err:
-                raise ValueError(f"{f}: could not be read as JSON ({err}). Fix: re-run or remove this result file.") from err
+                raise ValueError(
+                    f"{f}: could not be read as JSON ({err}). Fix: re-run or remove this result file."
+                ) from err
             if not isinstance(res, dict):
                 raise ValueError(f"{f}: expected a JSON object (a results.json), got {type(res).__name__}.")
             if res.get("status") != "finished":
@@ -190,7 +192,14 @@ def _stat(values: list[float]) -> Stat:
 
 def _sort_key(row: Row):
     acc = row.acc
-    return (row.protocol, 0 if math.isfinite(acc) else 1, -acc if math.isfinite(acc) else 0.0, row.method, row.config_hash, row.git_commit)
+    return (
+        row.protocol,
+        0 if math.isfinite(acc) else 1,
+        -acc if math.isfinite(acc) else 0.0,
+        row.method,
+        row.config_hash,
+        row.git_commit,
+    )
 
 
 def aggregate(results: Sequence[dict]) -> list[Row]:
@@ -199,7 +208,12 @@ def aggregate(results: Sequence[dict]) -> list[Row]:
     (same seed and task order twice in one group), naming both files."""
     groups: dict[tuple[str, str, str, str], list[dict]] = {}
     for res in results:
-        key = (str(res["method"]), str(res["protocol"]), str(res["config_hash"]), str(res.get("git_commit") or "unknown"))
+        key = (
+            str(res["method"]),
+            str(res["protocol"]),
+            str(res["config_hash"]),
+            str(res.get("git_commit") or "unknown"),
+        )
         groups.setdefault(key, []).append(res)
     rows = []
     for (method, protocol, chash, commit), members in groups.items():
@@ -311,7 +325,10 @@ def write(rows: Sequence[Row], out_dir: Path | str, command: str | None = None) 
         lines += ["", "## Warnings", ""] + [f"- {w}" for w in warnings]
     lines += ["", "## Result files", ""]
     for r in rows:
-        lines.append(f"- {r.method} / {r.protocol} / {r.config_hash} / {_short(r.git_commit)}: " + ", ".join(f"`{p}`" for p in r.runs))
+        lines.append(
+            f"- {r.method} / {r.protocol} / {r.config_hash} / {_short(r.git_commit)}: "
+            + ", ".join(f"`{p}`" for p in r.runs)
+        )
     readme = out_dir / "README.md"
     readme.write_text("\n".join(lines) + "\n")
     return csv_path, readme

@@ -282,7 +282,10 @@ class RunLogger:
                 f"{len(row_labels)} row labels and {len(col_labels)} column labels. "
                 f"Fix: pass one row label per row and one column label per column."
             )
-        rows = [[str(lbl), *[(None if v is None else float(v)) for v in r]] for lbl, r in zip(row_labels, matrix, strict=True)]
+        rows = [
+            [str(lbl), *[(None if v is None else float(v)) for v in r]]
+            for lbl, r in zip(row_labels, matrix, strict=True)
+        ]
         rows = [[c if not (isinstance(c, float) and not math.isfinite(c)) else None for c in r] for r in rows]
         return self.log_table(name, ["row", *[str(c) for c in col_labels]], rows)
 
@@ -300,7 +303,9 @@ class RunLogger:
         safe = _json_safe(dict(config))
         self.run_dir.mkdir(parents=True, exist_ok=True)
         (self.run_dir / "config.json").write_text(json.dumps(safe, indent=2, sort_keys=True) + "\n")
-        self._to_wandb("wandb config update failed", lambda wb: wb.experiment.config.update(safe, allow_val_change=True))
+        self._to_wandb(
+            "wandb config update failed", lambda wb: wb.experiment.config.update(safe, allow_val_change=True)
+        )
 
     def close(self) -> None:
         """Finish the wandb run and close the CSV files. Safe to call twice."""

@@ -82,9 +82,49 @@ def put(root: Path, res: dict) -> Path:
 def three_runs(tmp_path):
     """2 seeds of config A (gem), 1 seed of config B (gem, other hash), 1 unfinished run of A."""
     runs = tmp_path / "runs"
-    put(runs, make_result(seed=0, acc=0.6, bwt=-0.2, fwt=0.1, forgetting=0.3, mean_actions=(10, 20, 30, 40, 50), ratio=0.4, wall=100.0, rss=600.0))
-    put(runs, make_result(seed=1, acc=0.8, bwt=0.0, fwt=0.3, forgetting=0.1, mean_actions=(20, 20, 20, 20, 20), ratio=0.6, wall=120.0, rss=640.0))
-    put(runs, make_result(seed=0, config_hash="bbbbbbbbbbbb", acc=0.3, bwt=-0.5, fwt=0.0, forgetting=0.5, mean_actions=(50, 50, 50, 50, 100), ratio=0.9, wall=90.0, rss=500.0))
+    put(
+        runs,
+        make_result(
+            seed=0,
+            acc=0.6,
+            bwt=-0.2,
+            fwt=0.1,
+            forgetting=0.3,
+            mean_actions=(10, 20, 30, 40, 50),
+            ratio=0.4,
+            wall=100.0,
+            rss=600.0,
+        ),
+    )
+    put(
+        runs,
+        make_result(
+            seed=1,
+            acc=0.8,
+            bwt=0.0,
+            fwt=0.3,
+            forgetting=0.1,
+            mean_actions=(20, 20, 20, 20, 20),
+            ratio=0.6,
+            wall=120.0,
+            rss=640.0,
+        ),
+    )
+    put(
+        runs,
+        make_result(
+            seed=0,
+            config_hash="bbbbbbbbbbbb",
+            acc=0.3,
+            bwt=-0.5,
+            fwt=0.0,
+            forgetting=0.5,
+            mean_actions=(50, 50, 50, 50, 100),
+            ratio=0.9,
+            wall=90.0,
+            rss=500.0,
+        ),
+    )
     # unfinished: a 1.0 ACC that would shift config A's mean if it were counted
     put(runs, make_result(seed=2, status="running", acc=1.0))
     return runs
@@ -108,7 +148,13 @@ def test_numbers_equal_hand_computed_means_and_intervals(three_runs, tmp_path):
     rows = list(csv.DictReader((out / "results.csv").open()))
     assert len(rows) == 2  # A (2 seeds, the running one skipped) and B: never mixed
     a, b = sorted(rows, key=lambda r: r["config_hash"])
-    assert (a["config_hash"], a["seeds"], a["task_orders"], a["method"], a["protocol"]) == ("aaaaaaaaaaaa", "2", "1", "gem", "cyclic")
+    assert (a["config_hash"], a["seeds"], a["task_orders"], a["method"], a["protocol"]) == (
+        "aaaaaaaaaaaa",
+        "2",
+        "1",
+        "gem",
+        "cyclic",
+    )
     assert (b["config_hash"], b["seeds"]) == ("bbbbbbbbbbbb", "1")
 
     # Config A, seeds 0 and 1. Mean = (x0 + x1) / 2. Bootstrap of the mean of 2 values: each
@@ -179,7 +225,12 @@ def test_interval_matches_scipy_percentile_bootstrap(tmp_path):
     st = row.stats["acc"]
     assert st.mean == pytest.approx(sum(accs) / 5)
     ref = scipy.stats.bootstrap(
-        (np.array(accs),), np.mean, n_resamples=40000, confidence_level=0.9, method="percentile", rng=np.random.default_rng(1)
+        (np.array(accs),),
+        np.mean,
+        n_resamples=40000,
+        confidence_level=0.9,
+        method="percentile",
+        rng=np.random.default_rng(1),
     ).confidence_interval
     assert st.low == pytest.approx(ref.low, abs=0.02)
     assert st.high == pytest.approx(ref.high, abs=0.02)
@@ -259,7 +310,10 @@ def test_wandb_offline_table(three_runs, tmp_path, monkeypatch):
     monkeypatch.delenv("WANDB_API_KEY", raising=False)
     (tmp_path / "wb").mkdir()
     out = tmp_path / "lb"
-    assert main(["--runs", str(three_runs), "--out", str(out), "--wandb", "offline", "--log-dir", str(tmp_path / "logs")]) == 0
+    assert (
+        main(["--runs", str(three_runs), "--out", str(out), "--wandb", "offline", "--log-dir", str(tmp_path / "logs")])
+        == 0
+    )
     assert len(list((tmp_path / "wb").glob("wandb/offline-run-*/files/media/table/leaderboard_*.table.json"))) == 1
     logged = list(csv.reader((tmp_path / "logs" / "leaderboard" / "leaderboard.csv").open()))
     assert logged[1][leaderboard.table_rows([])[0].index("ACC")] == "0.70 [0.60, 0.80]"

@@ -84,7 +84,9 @@ def test_csv_files_hold_the_logged_numbers(tmp_path, monkeypatch, capsys):
     log.log_scalars({"train/loss": 0.125}, step=7)
     log.log_episode(EPISODE, step=4)
     R = [[0.1, 0.0], [0.8, 0.2], [0.6, 0.9]]
-    path = log.log_matrix("success_matrix", R, ["before training", "after kitchen", "after dining"], ["kitchen", "dining"])
+    path = log.log_matrix(
+        "success_matrix", R, ["before training", "after kitchen", "after dining"], ["kitchen", "dining"]
+    )
     log.log_summary({"acc": 0.75, "bwt": float("nan")})
     log.log_summary({"fwt": 0.2, "mean_actions": [10.0, 20.0]})
     log.close()
@@ -105,7 +107,11 @@ def test_csv_files_hold_the_logged_numbers(tmp_path, monkeypatch, capsys):
         "fwt": 0.2,
         "mean_actions": [10.0, 20.0],
     }
-    assert json.loads((run_dir / "config.json").read_text()) == {"method": "gem", "buffer": {"capacity": 300}, "lr": None}
+    assert json.loads((run_dir / "config.json").read_text()) == {
+        "method": "gem",
+        "buffer": {"capacity": 300},
+        "lr": None,
+    }
     assert log.wandb_error is None
     assert _our_lines(capsys.readouterr().err) == []
 
