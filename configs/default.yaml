@@ -1,0 +1,23 @@
+# The default run: `python -m llftc_bench.run --method gem` loads this preset when no
+# --config is given. Chosen to finish in a few minutes on 2 CPU cores (an estimate from the
+# spike's per-action timings, not yet measured end to end); it departs from the
+# paper (configs/paper.yaml) only where noted. Fields left out keep the dataclass defaults
+# of llftc_bench/config.py.
+method: gem              # the paper's method
+protocol: cyclic         # the paper's protocol: every epoch visits all five tasks in order
+epochs: 3                # paper: 10; 3 cycles are the fewest that show a task revisited twice
+scenes: [kitchen, kitchen_island, dining, living, studio]   # all five shipped scenes
+tasks: [pickup_apple, pickup_apple, pickup_apple, pickup_apple, pickup_apple]  # the paper's task
+wandb: offline           # log locally; `wandb sync` later, nothing leaves the machine by default
+env:
+  navigation: teleport   # about 1 ms per move vs 20 ms physical (spike/README.md); both PhysX
+  grasp: magic           # 1.5 ms per PickUp; the friction grasp takes ~100 ms and fails in the fridge
+  max_actions: 200       # the paper's episode budget, kept so action counts compare with Table 2
+policy:
+  initial: rrt           # the paper's text (the `random` variant is the paper's code)
+  features: default      # (x, y, z, heading): the paper's 3 inputs cannot tell headings apart
+  optimizer: adam        # one SGD step at lr 0.001 barely moves an MLP in this short a run
+  steps: 20              # gradient steps per update, so 3 epochs are enough to learn something
+eval:
+  test_episodes: 1       # one test episode per task per test point: the cheapest R and A matrices
+  every_cycle: false     # test after each task of the first pass and at the end only
