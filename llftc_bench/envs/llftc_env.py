@@ -20,6 +20,7 @@ deterministic for the same inputs on the same machine).
 """
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -32,6 +33,7 @@ from torchrl.envs import EnvBase
 import llftc_bench.scenes.household  # noqa: F401  (registers the LLfTC-* ManiSkill envs)
 from llftc_bench.envs import state as S
 from llftc_bench.envs.actions import ActionExecutor, ActionResult, Snapshot
+from llftc_bench.envs.navgrid import NavGrid
 from llftc_bench.envs.perception import Perception
 from llftc_bench.envs.vocabulary import NUM_ACTIONS, Action
 from llftc_bench.scenes.household import SCENE_IDS
@@ -106,6 +108,7 @@ class LLfTCEnv(EnvBase):
         self.object_names: tuple[str, ...] = self.scene.object_names
         self.subgoal_index = 0
         self.steps = 0
+        self._navgrid: NavGrid | None = None
         self.state = self.perception.read()
         self._make_specs()
 
@@ -166,6 +169,7 @@ class LLfTCEnv(EnvBase):
         self._next_seed = seed + 1
         self.gym_env.reset(seed=seed)
         self.executor.reset()
+        self._navgrid = None
         self.steps = 0
         self.subgoal_index = 0
         self.state = self.perception.read()
@@ -211,6 +215,32 @@ class LLfTCEnv(EnvBase):
     @property
     def room_bounds(self) -> tuple[float, float, float, float]:
         return self.layout.bounds
+
+    @property
+    def navgrid(self) -> NavGrid | None:
+        """The reachable positions of this episode's lattice (None unless rotations are 90
+        degrees, the only angle whose moves stay on a lattice)."""
+        if self._navgrid is None and abs(self.executor.rotate - math.pi / 2) < 1e-9:
+            self._navgrid = NavGrid(self.layout, self.executor.nominal, self.executor.move_step)
+        return self._navgrid
+
+    @property
+    def object_verbs(self) -> dict[str, tuple[Action, ...]]:
+        """What each object of the scene supports (its capabilities), for the policies."""
+        objs = scene_objects(self.layout)
+        out: dict[str, tuple[Action, ...]] = {}
+        for n in self.object_names:
+            verbs = []
+            if n in objs.pickable:
+                verbs.append(Action.PickupObject)
+            if n in objs.receptacles:
+                verbs.append(Action.PutObject)
+            if n in objs.openable:
+                verbs += [Action.OpenObject, Action.CloseObject]
+            if n in objs.toggleable:
+                verbs += [Action.ToggleObjectOn, Action.ToggleObjectOff]
+            out[n] = tuple(verbs)
+        return out
 
     def close(self, *, raise_if_closed: bool = True) -> None:
         self.gym_env.close()
