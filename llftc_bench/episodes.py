@@ -86,7 +86,7 @@ class ExploreActor:
         self.pi, self.rng = pi, rng
 
     def reset(self, env: LLfTCEnv) -> None:
-        self.pi.reset(env.state, env.room_bounds)
+        self.pi.reset(env.state, env.room_bounds, grid=env.navgrid, object_verbs=env.object_verbs)
 
     def propose(self, env: LLfTCEnv, last_success: bool) -> Proposal:
         verb, obj = self.pi.act(env.state, env.subgoal, env.object_names, last_success, self.rng)

@@ -91,17 +91,26 @@ def test_diff_rejects_states_of_different_scenes():
 
 # ---------------------------------------------------------------- goal state and B (Eq. 2)
 
-def test_goal_state_is_agent_at_target_seeing_only_it():
+def test_goal_state_is_agent_at_target_also_seeing_it():
     s = make_state(agent=(0.0, 0.0, 1.0), visible=(CUP,), reachable=(CUP,))
     g = goal_state(s, PICK_APPLE, NAMES)
     assert g[S.AGENT_POS].tolist() == [3.0, 4.0, 1.0]          # the apple's position
-    assert g[S.VISIBLE].tolist() == [True, False, False, False]
-    assert g[S.REACHABLE].tolist() == [True, False, False, False]
+    assert g[S.VISIBLE].tolist() == [True, True, False, False]  # what it sees, plus the apple
+    assert g[S.REACHABLE].tolist() == [True, True, False, False]
     assert s[S.AGENT_POS].tolist() == [0.0, 0.0, 1.0]           # input untouched
+    assert s[S.VISIBLE].tolist() == [False, True, False, False]
     # Put: the target is the receptacle
     gp = goal_state(s, PUT_APPLE, NAMES)
     assert gp[S.AGENT_POS].tolist() == pytest.approx([5.0, 5.0, 0.7])
-    assert gp[S.VISIBLE].tolist() == [False, False, False, True]
+    assert gp[S.VISIBLE].tolist() == [False, True, False, True]
+
+
+def test_B_does_not_reward_looking_away_from_other_objects():
+    # the cup is in view and stays out of view after turning: diff(s, g) = 5 + 10 * |{cup} sym-diff
+    # {cup, apple}| = 15; diff(s', g) = 5 + 10 * |{} sym-diff {cup, apple}| = 25 -> B = (25 - 15) / 5 = +2
+    s = make_state(agent=(0.0, 0.0, 1.0), visible=(CUP,))
+    s2 = make_state(agent=(0.0, 0.0, 1.0))
+    assert optimality(s, Action.RotateLeft, s2, PICK_APPLE, NAMES, completes_goal=False) == pytest.approx(2.0)
 
 
 # Apple at (3, 4, 1), agent at (0, 0, 1): distance 5; apple not visible.
@@ -359,8 +368,8 @@ def test_rrt_samples_only_free_points():
 
 
 def test_rrt_occasional_interaction_and_look_rates():
-    # with a reachable cup (not the goal): interaction with prob p_interact = 0.1,
-    # else LookUp/LookDown with prob 0.9 * 0.05 = 0.045, else a move or rotation
+    # with a reachable cup (not the goal): interaction with prob p_interact = 1/3,
+    # else LookUp/LookDown with prob 2/3 * 0.05 = 0.0333, else a move or rotation
     pi = RRTPolicy()
     s = make_state(visible=(CUP,), reachable=(CUP,))
     pi.reset(s, BOUNDS)
@@ -369,9 +378,9 @@ def test_rrt_occasional_interaction_and_look_rates():
     verbs = [pi.act(s, PICK_APPLE, NAMES, True, rng)[0] for _ in range(n)]
     inter = sum(v in (Action.PickupObject, Action.OpenObject, Action.ToggleObjectOn) for v in verbs) / n
     look = sum(v in (Action.LookUp, Action.LookDown) for v in verbs) / n
-    # 5 binomial standard deviations: sqrt(0.1 * 0.9 / 1e4) = 0.003 -> 0.015; sqrt(.045 * .955 / 1e4) = 0.002 -> 0.01
-    assert inter == pytest.approx(0.1, abs=0.015)
-    assert look == pytest.approx(0.045, abs=0.01)
+    # 5 binomial standard deviations: sqrt(1/3 * 2/3 / 1e4) = 0.0047 -> 0.024; sqrt(.0333 * .9667 / 1e4) = 0.0018 -> 0.009
+    assert inter == pytest.approx(1 / 3, abs=0.024)
+    assert look == pytest.approx(0.0333, abs=0.009)
 
 
 def test_rrt_needs_reset_and_valid_bounds():

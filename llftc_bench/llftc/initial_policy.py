@@ -34,6 +34,7 @@ import numpy as np
 from tensordict import TensorDictBase
 
 from llftc_bench.envs import state as S
+from llftc_bench.envs.navgrid import NavGrid
 from llftc_bench.envs.vocabulary import NAVIGATION, Action
 from llftc_bench.tasks import SubGoal
 
@@ -74,10 +75,17 @@ class _InitialPolicy:
         self._last: Choice | None = None
         self.room_bounds: RoomBounds | None = None
 
-    def reset(self, state: TensorDictBase, room_bounds: Sequence[float]) -> None:
-        """Start an episode in ``state``, in a room of ``room_bounds`` (x_min, y_min, x_max, y_max)."""
+    def reset(self, state: TensorDictBase, room_bounds: Sequence[float], *, grid: NavGrid | None = None,
+              object_verbs: Mapping[str, Collection[Action]] | None = None) -> None:
+        """Start an episode in ``state``, in a room of ``room_bounds`` (x_min, y_min, x_max, y_max).
+
+        ``grid``: the room's reachable positions (used by :class:`RRTPolicy`); ``object_verbs``:
+        the scene's object capabilities, replacing the constructor's.
+        """
         self.room_bounds = _check_bounds(room_bounds)
         self._last = None
+        if object_verbs is not None:
+            self.object_verbs = object_verbs
 
     def _emit(self, choice: Choice) -> Choice:
         self._last = (Action(choice[0]), int(choice[1]))
@@ -153,33 +161,37 @@ class RRTPolicy(_InitialPolicy):
     Per call, in order:
 
     1. Goal heuristic: the target of ``subgoal`` is reachable -> its verb on it.
-    2. With probability ``p_interact`` (default 0.1), if some reachable object has an
+    2. With a reachable-positions ``grid`` (:class:`~llftc_bench.envs.navgrid.NavGrid`, given
+       to :meth:`reset`; the paper's AI2-THOR has the same API) and ``goal_seek``: the
+       paper's second heuristic, "moving towards the goal object if visible", which the
+       paper dropped because the agent got stuck in collision avoidance; a lattice path
+       avoids that (see :meth:`_seek`).
+    3. With probability ``p_interact`` (default 1/3, the share the paper's code gives
+       interactions when something is reachable), if some reachable object has an
        applicable verb: a random one on a random reachable object (the paper: "randomly
        choose to move, rotate, or interact with any reachable object"); else with
-       probability ``p_look`` (default 0.05): LookUp or LookDown (50/50), so objects on
-       the floor or high shelves can come into view. Both small so that the walk mostly
-       travels.
-    3. Sample-and-steer (the RRT's extend step): keep a target point, sampled uniformly
-       in the room bounds (rejection-sampled through ``is_free(x, y)`` when given, and at
-       least ``goal_radius`` from the robot); steer to it with discrete moves:
-       RotateLeft / RotateRight (toward the smaller turn) until the bearing is within
-       ``heading_tolerance`` (default pi/4, half of a 90-degree rotation step), then
-       MoveAhead. A new target is sampled when the robot is within ``goal_radius``
-       (default 0.3 m) of it, after ``max_steps_per_target`` (default 40) steps toward it
-       (stuck oscillating), and when a navigation move just failed (blocked).
+       probability ``p_look`` (default 0.05): LookUp or LookDown (50/50).
+    4. Sample-and-steer (the RRT's extend step). With a grid: sample a reachable lattice
+       point not yet visited this episode (the RRT's bias towards unexplored space) and
+       follow the shortest lattice path to it, rotating to face the next point, then
+       MoveAhead; a blocked move removes that lattice edge and replans. Without a grid: a
+       target point sampled uniformly in the room bounds (through ``is_free(x, y)`` when
+       given, at least ``goal_radius`` away), steered to by rotating until the bearing is
+       within ``heading_tolerance`` (pi/4) and moving ahead; resampled when reached, after
+       ``max_steps_per_target`` (40) steps, or when a move failed.
 
     Departures: no tree is stored, since the robot cannot jump to the tree's nearest node;
     each sample is steered from the current pose. After a failed action the next call
-    never returns the same (verb, object): the target is resampled up to ``max_resamples``
-    times, then a random other navigation verb is taken.
+    never returns the same (verb, object).
     """
 
     def __init__(self, *, is_free: Callable[[float, float], bool] | None = None,
                  heading_tolerance: float = math.pi / 4, goal_radius: float = 0.3,
-                 max_steps_per_target: int = 40, p_interact: float = 0.1, p_look: float = 0.05,
+                 max_steps_per_target: int = 40, p_interact: float = 1 / 3, p_look: float = 0.05,
                  max_samples: int = 1000, max_resamples: int = 20,
-                 object_verbs: Mapping[str, Collection[Action]] | None = None):
+                 object_verbs: Mapping[str, Collection[Action]] | None = None, goal_seek: bool = True):
         super().__init__(object_verbs)
+        self.goal_seek = goal_seek
         for name, p in (("p_interact", p_interact), ("p_look", p_look)):
             if not 0.0 <= p <= 1.0:
                 raise ValueError(f"RRTPolicy: {name}={p} is not a probability in [0, 1]")
@@ -196,10 +208,84 @@ class RRTPolicy(_InitialPolicy):
         self.target: tuple[float, float] | None = None
         self._steps_on_target = 0
 
-    def reset(self, state: TensorDictBase, room_bounds: Sequence[float]) -> None:
-        super().reset(state, room_bounds)
+    def reset(self, state: TensorDictBase, room_bounds: Sequence[float], *, grid: NavGrid | None = None,
+              object_verbs: Mapping[str, Collection[Action]] | None = None) -> None:
+        super().reset(state, room_bounds, grid=grid, object_verbs=object_verbs)
         self.target = None
         self._steps_on_target = 0
+        self.grid = grid
+        self._path: list = []
+        self._move_from = None
+        self._seek_cell = None
+        self._seek_done: set = set()
+        self._visited: set = set()
+        self._seen: dict = {}
+
+    def _seek(self, state: TensorDictBase, subgoal: SubGoal, object_names: tuple[str, ...],
+              rng: np.random.Generator) -> Choice | None:
+        """The paper's second heuristic ("moving towards the goal object if visible", which it
+        could not make work for collision avoidance; the lattice path solves that): when the
+        target is visible but not reachable, go to the free lattice point nearest to it and
+        face it. The robot remembers where it last saw the target, so turning away on the
+        way does not end the approach. Each approach point is tried once per episode."""
+        i = object_names.index(subgoal.target)
+        if bool(state[S.VISIBLE][i]):
+            self._seen[subgoal.target] = tuple(float(v) for v in state[S.OBJECT_POS][i][:2])
+        if subgoal.target not in self._seen or bool(state[S.REACHABLE][i]):
+            return None
+        g = self.grid
+        ox, oy = self._seen[subgoal.target]
+        x, y = (float(v) for v in state[S.AGENT_POS][:2])
+        cur = g.cell_of(x, y)
+        if self._seek_cell is None or self._seek_cell in self._seek_done:
+            options = sorted((c for c in g.free if c not in self._seek_done),
+                             key=lambda c: (math.dist(g.world(c), (ox, oy)), c))
+            self._seek_cell = next((c for c in options[:8] if c == cur or g.path(cur, c)), None)
+            if self._seek_cell is None:
+                return None
+        if cur != self._seek_cell:
+            path = g.path(cur, self._seek_cell)
+            if not path:
+                self._seek_done.add(self._seek_cell)
+                self._seek_cell = None
+                return None
+            self._path = path
+            return self._steer_grid(state, rng)
+        rel = math.remainder(math.atan2(oy - y, ox - x) - float(state[S.HEADING][0]), 2 * math.pi)
+        if abs(rel) <= self.heading_tolerance:  # there and facing it, yet not reachable: give up on this point
+            self._seek_done.add(self._seek_cell)
+            self._seek_cell = None
+            return None
+        return (Action.RotateLeft if rel > 0 else Action.RotateRight), -1
+
+    def _steer_grid(self, state: TensorDictBase, rng: np.random.Generator) -> Choice:
+        """Sample a reachable lattice point, follow the shortest lattice path to it (rotate
+        to face the next point, then MoveAhead); a blocked move marks that edge and replans."""
+        g = self.grid
+        x, y = (float(v) for v in state[S.AGENT_POS][:2])
+        cur = g.cell_of(x, y)
+        self._visited.add(cur)
+        while self._path and self._path[0] == cur:
+            self._path.pop(0)
+        if not self._path or self._steps_on_target >= self.max_steps_per_target:
+            self._path, self._steps_on_target = [], 0
+            unvisited = sorted(g.free - self._visited)  # RRT's bias towards unexplored space
+            for _ in range(self.max_resamples):
+                goal = unvisited[int(rng.integers(len(unvisited)))] if unvisited else g.sample(rng)
+                path = g.path(cur, goal) if goal != cur else None
+                if path:
+                    self._path = path
+                    break
+            if not self._path:
+                return (Action.RotateLeft if rng.random() < 0.5 else Action.RotateRight), -1
+        self._steps_on_target += 1
+        nxt = self._path[0]
+        tx, ty = g.world(nxt)
+        rel = math.remainder(math.atan2(ty - y, tx - x) - float(state[S.HEADING][0]), 2 * math.pi)
+        if abs(rel) <= self.heading_tolerance:
+            self._move_from = (cur, nxt)
+            return Action.MoveAhead, -1
+        return (Action.RotateLeft if rel > 0 else Action.RotateRight), -1
 
     def _sample_target(self, x: float, y: float, rng: np.random.Generator) -> tuple[float, float]:
         x0, y0, x1, y1 = self.room_bounds
@@ -232,16 +318,26 @@ class RRTPolicy(_InitialPolicy):
         if self.room_bounds is None:
             raise RuntimeError("RRTPolicy.act before reset(state, room_bounds); call reset at the start of each episode")
         failed = self._failed(last_success)
+        if self.grid is not None and self._move_from is not None and failed is not None:
+            self.grid.block(*self._move_from)  # the MoveAhead along this lattice edge was blocked
+            self._path = []
+        self._move_from = None
         goal = self._goal_choice(state, subgoal, object_names)
         if goal is not None and goal != failed:
             return self._emit(goal)
         if failed is not None and failed[0] in NAVIGATION:
             self.target = None  # blocked: resample
+        if self.grid is not None and self.goal_seek:
+            seek = self._seek(state, subgoal, object_names, rng)
+            if seek is not None and seek != failed:
+                return self._emit(seek)
         options = self._interactions(state, object_names)
         if options and rng.random() < self.p_interact:
             choice = self._random_interaction(options, rng)
         elif rng.random() < self.p_look:
             choice = (Action.LookUp if rng.random() < 0.5 else Action.LookDown), -1
+        elif self.grid is not None:
+            return self._emit(self._steer_grid(state, rng))
         else:
             choice = self._steer(state, rng)
         for _ in range(self.max_resamples):

@@ -36,13 +36,16 @@ def _target_index(subgoal: SubGoal, object_names: tuple[str, ...]) -> int:
 def goal_state(state: TensorDictBase, subgoal: SubGoal, object_names: tuple[str, ...]) -> TensorDictBase:
     """The goal state of Eq. 2 for ``subgoal``, built from the current ``state``.
 
-    The paper uses a "goalState" without defining it. Here it is the state of an agent
-    that has reached the sub-goal's target object and looks only at it:
+    The paper uses a "goalState" without defining it. Here it is the current state changed
+    only in what the sub-goal needs: the agent at the target object, with the target
+    visible and reachable:
 
     - ``agent_pos`` = the target's ``object_pos`` (all of x, y, z), so diff's position
       term is exactly the distance that normalises B (Eq. 2's denominator);
-    - ``visible`` = ``reachable`` = only the target, so every visible non-target object
-      costs ``10`` and an unseen target costs ``10`` (diff's visible-set term);
+    - ``visible`` / ``reachable`` = the current sets plus the target, so diff's visible-set
+      term charges 10 for an unseen target and 10 for every object that came into or went
+      out of view. An earlier choice (only the target visible) charged 10 for every other
+      visible object, so B rewarded turning to face blank walls, and pi_theta learned that;
     - ``object_pos``, ``heading``, ``head_tilt``, ``held``, ``is_open``, ``is_on`` are
       copied from ``state`` (diff ignores all but ``object_pos``; copying positions makes
       the commonly-visible term measure only how far the target itself has moved).
@@ -52,11 +55,11 @@ def goal_state(state: TensorDictBase, subgoal: SubGoal, object_names: tuple[str,
     """
     i = _target_index(subgoal, object_names)
     goal = state.clone()
-    only = torch.zeros_like(state[S.VISIBLE], dtype=torch.bool)
-    only[i] = True
     goal[S.AGENT_POS] = state[S.OBJECT_POS][i].to(state[S.AGENT_POS].dtype).clone()
-    goal[S.VISIBLE] = only
-    goal[S.REACHABLE] = only.clone()
+    goal[S.VISIBLE] = state[S.VISIBLE].clone()
+    goal[S.VISIBLE][i] = True
+    goal[S.REACHABLE] = state[S.REACHABLE].clone()
+    goal[S.REACHABLE][i] = True
     return goal
 
 
