@@ -1,11 +1,11 @@
 # The default run: `python -m llftc_bench.run --method gem` loads this preset when no
-# --config is given. Chosen to finish in a few minutes on 2 CPU cores (an estimate from the
-# spike's per-action timings, not yet measured end to end); it departs from the
+# --config is given. It finishes in about 80 s on 2 CPU cores (measured: 79 s wall for
+# gem, seed 0); it departs from the
 # paper (configs/paper.yaml) only where noted. Fields left out keep the dataclass defaults
 # of llftc_bench/config.py.
 method: gem              # the paper's method
 protocol: cyclic         # the paper's protocol: every epoch visits all five tasks in order
-epochs: 3                # paper: 10; 3 cycles are the fewest that show a task revisited twice
+epochs: 10               # the paper's 10 passes; the whole run takes about 80 s on 2 cores
 scenes: [kitchen, kitchen_island, dining, living, studio]   # all five shipped scenes
 tasks: [pickup_apple, pickup_apple, pickup_apple, pickup_apple, pickup_apple]  # the paper's task
 wandb: offline           # log locally; `wandb sync` later, nothing leaves the machine by default

@@ -152,7 +152,7 @@ def test_shipped_presets():
     assert (smoke.eval.test_episodes, smoke.policy.steps, smoke.wandb) == (1, 2, "disabled")
     default = load_preset(DEFAULT)
     validate(default)
-    assert default.epochs == 3 and default.eval.test_episodes == 1
+    assert default.epochs == 10 and default.eval.test_episodes == 1
 
 
 # ----------------------------------------------------------------------------- CLI
