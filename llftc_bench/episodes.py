@@ -51,7 +51,7 @@ class EpisodeResult:
     failed_actions: int
     chosen_by: dict[str, int]
     wall_time: float
-    pairs: list[tuple[torch.Tensor, int, int, float]] = field(default_factory=list)  # (features, verb, obj, B)
+    pairs: list[tuple] = field(default_factory=list)  # (features, verb, obj, B, pose key) of executed actions
     reason: str = ""  # why the episode ended without success
 
 
@@ -69,6 +69,31 @@ def object_for(verb: Action, env: LLfTCEnv) -> int:
         if verb in applicable_verbs(env.state, int(i)):
             return int(i)
     return target
+
+
+def pose_key(state: TensorDict) -> tuple:
+    """Where the robot is, as a hashable key: position (5 cm), heading (5 degrees), held object."""
+    x, y = (float(v) for v in state["agent_pos"][:2])
+    return (round(x / 0.05), round(y / 0.05), round(math.degrees(float(state["heading"][0])) / 5) % 72,
+            tuple(state["held"].nonzero().flatten().tolist()))
+
+
+def erase_loops(pairs: list[tuple]) -> list[tuple]:
+    """The loop-free path of an episode: when the robot comes back to a pose it acted from
+    before, the pairs in between were a detour and are dropped (hindsight: only the
+    actions on the way that led to success are "successful (state, action) pairs")."""
+    path: list[tuple] = []
+    index: dict[tuple, int] = {}
+    for pair in pairs:
+        key = pair[4]
+        if key in index:
+            cut = index[key]
+            for dropped in path[cut:]:
+                index.pop(dropped[4], None)
+            path = path[:cut]
+        index[key] = len(path)
+        path.append(pair)
+    return path
 
 
 def cost(before: TensorDict, env: LLfTCEnv, goal: SubGoal, verb: Action, obj: int, succeeded: bool,
@@ -211,7 +236,7 @@ def run_episode(env: LLfTCEnv, actor, seed: int, max_actions: int, feature_set: 
     env.reset(seed=seed)
     actor.reset(env)
     chosen: Counter[str] = Counter()
-    pairs: list[tuple[torch.Tensor, int, int, float]] = []
+    pairs: list[tuple] = []
     actions = failed = 0
     last_success = True
     reason = ""
@@ -232,7 +257,7 @@ def run_episode(env: LLfTCEnv, actor, seed: int, max_actions: int, feature_set: 
             failed += 1
             reason = result.reason
         elif keep_pairs:
-            pairs.append((features(before, feature_set), int(prop.verb), int(prop.obj), float(b)))
+            pairs.append((features(before, feature_set), int(prop.verb), int(prop.obj), float(b), pose_key(before)))
     done = env.complete
     return EpisodeResult(done, actions, failed, dict(chosen), time.perf_counter() - t0, pairs,
                          "" if done else f"no completion in {max_actions} actions (last failure: {reason or 'none'})")
