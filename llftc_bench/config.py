@@ -433,10 +433,11 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
-def parse_cli(argv: Sequence[str] | None = None) -> Config:
+def parse_cli(argv: Sequence[str] | None = None, base: Config | None = None) -> Config:
     """The validated Config of a command line: ``--config`` preset first, then the flags.
 
-    Without ``--config``, :data:`DEFAULT_PRESET` is the preset. Raises :class:`ConfigError`
+    Without ``--config``, ``base`` is the starting point when given (``run.py --resume``
+    passes the resumed run's config), else :data:`DEFAULT_PRESET`. Raises :class:`ConfigError`
     with every bad flag value and every :func:`validate` problem at once (each naming the
     flag or preset it came from); argparse itself exits (status 2) on an unknown flag or a
     missing flag argument. ``run.py`` prints the ConfigError and exits with status 2.
@@ -444,7 +445,7 @@ def parse_cli(argv: Sequence[str] | None = None) -> Config:
     parser = build_parser()
     ns = vars(parser.parse_args(argv))
     preset = ns.pop("config")
-    config = load_preset(DEFAULT_PRESET if preset is None else preset)
+    config = base if preset is None and base is not None else load_preset(DEFAULT_PRESET if preset is None else preset)
     by_name = {leaf.name: leaf for leaf in _leaves()}
     problems: list[str] = []
     values: dict[str, Any] = {}
