@@ -21,6 +21,7 @@ from __future__ import annotations
 import math
 import time
 from collections import Counter
+from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -205,17 +206,24 @@ class LLfTCActor:
 
 
 def run_episode(env: LLfTCEnv, actor, seed: int, max_actions: int, feature_set: str,
-                keep_pairs: bool = False) -> EpisodeResult:
-    """Reset ``env`` with ``seed`` and act until the goal task holds or ``max_actions``."""
+                keep_pairs: bool = False,
+                on_step: Callable[[LLfTCEnv, int], str | None] | None = None) -> EpisodeResult:
+    """Reset ``env`` with ``seed`` and act until the goal task holds or ``max_actions``.
+
+    ``on_step(env, actions)`` is called after the reset (``actions`` = 0) and after every
+    executed action; a non-empty string it returns ends the episode at once as a failure
+    with that string as its reason (the trainer's simulator-fault check; video frames).
+    """
     t0 = time.perf_counter()
     env.reset(seed=seed)
     actor.reset(env)
+    stop = on_step(env, 0) if on_step is not None else None
     chosen: Counter[str] = Counter()
     pairs: list[tuple[torch.Tensor, int, int, float]] = []
     actions = failed = 0
     last_success = True
     reason = ""
-    while not env.complete and actions < max_actions:
+    while not stop and not env.complete and actions < max_actions:
         before, goal = env.state, env.subgoal
         if isinstance(actor, LLfTCActor):
             choice, by = actor.choose(env, last_success)
@@ -233,6 +241,9 @@ def run_episode(env: LLfTCEnv, actor, seed: int, max_actions: int, feature_set: 
             reason = result.reason
         elif keep_pairs:
             pairs.append((features(before, feature_set), int(prop.verb), int(prop.obj), float(b)))
-    done = env.complete
+        if on_step is not None:
+            stop = on_step(env, actions)
+    done = env.complete and not stop
     return EpisodeResult(done, actions, failed, dict(chosen), time.perf_counter() - t0, pairs,
-                         "" if done else f"no completion in {max_actions} actions (last failure: {reason or 'none'})")
+                         "" if done else stop or
+                         f"no completion in {max_actions} actions (last failure: {reason or 'none'})")
