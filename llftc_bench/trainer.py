@@ -25,6 +25,14 @@ and ``results.json`` atomically (temporary file, then rename); :meth:`Trainer.re
 continues from the last one and ends with the results an uninterrupted run gives,
 because every episode's randomness comes from its own seed and all learning state
 (pi_theta, optimizer, method state, buffer, the method's generator) is checkpointed.
+A stop requested from outside (:meth:`Trainer.request_stop`: Ctrl-C, SIGTERM) takes effect
+between two steps, after a checkpoint, so a checkpoint never holds half a step.
+
+Faults: a NaN/inf loss or gradient raises the method's ``NonFiniteLossError`` out of
+:meth:`Trainer.run` before anything of that step is saved (the last checkpoint stays the
+last good one). A simulator fault (:func:`simulator_fault`: an object below the floor or
+out of the room, a non-finite or out-of-room robot state), checked once per action, ends
+that episode as a failure with the fault as its ``reason``; the run goes on.
 """
 from __future__ import annotations
 
@@ -42,17 +50,60 @@ import torch
 from tensordict import TensorDict
 
 from llftc_bench.buffer import SharedBuffer
+from llftc_bench.envs import state as S
 from llftc_bench.envs.llftc_env import LLfTCEnv
 from llftc_bench.episodes import EpisodeResult, ExploreActor, GreedyActor, LLfTCActor, PiActor, RandomActor, run_episode
 from llftc_bench.evaluation.metrics import all_metrics
 from llftc_bench.methods.base import Method
+from llftc_bench.video import EpisodeVideo, HeadCamera
 
 PROTOCOLS = ("cyclic", "sequential")
 TRAIN_SEED_BASE = 1_000_003  # episode seed = seed * TRAIN_SEED_BASE + episode number (no overlap with tests)
 
 
 class RunInterrupted(Exception):
-    """Raised by a step hook to stop after the current checkpoint (tests, Ctrl-C)."""
+    """Raised by :meth:`Trainer.run` when it stopped early, after writing a checkpoint
+    (``stop_after`` or :meth:`Trainer.request_stop`)."""
+
+
+#: how far (m) an object or the robot base may be outside the room's floor before it is a fault
+ROOM_MARGIN = 0.25
+#: an object whose centre is this far (m) below the floor has fallen through it
+FLOOR_MARGIN = 0.05
+
+
+def simulator_fault(env: LLfTCEnv) -> str | None:
+    """Why ``env``'s current state is physically impossible, or None when it is fine.
+
+    Reads only the state TensorDict (``env.state``, already read after each action), so it
+    costs microseconds: a non-finite robot pose or object position ("diverged"), the robot
+    base or a pickable object more than :data:`ROOM_MARGIN` outside the floor ("left the
+    room"), a pickable object's centre more than :data:`FLOOR_MARGIN` below the floor ("fell
+    through the floor").
+    """
+    st = env.state
+    base = torch.cat([st[S.AGENT_POS].reshape(-1), st[S.HEADING].reshape(-1)])
+    if not bool(torch.isfinite(base).all()):
+        return f"simulator fault: the robot state diverged (agent_pos, heading = {base.tolist()})"
+    x0, y0, x1, y1 = env.room_bounds
+    m = ROOM_MARGIN
+    x, y = float(base[0]), float(base[1])
+    if not (x0 - m <= x <= x1 + m and y0 - m <= y <= y1 + m):
+        return (f"simulator fault: the robot base left the room: at ({x:.2f}, {y:.2f}), the floor spans "
+                f"({x0:.2f}, {y0:.2f}) to ({x1:.2f}, {y1:.2f})")
+    pos = st[S.OBJECT_POS]
+    bad = ~torch.isfinite(pos).all(dim=-1)
+    if bool(bad.any()):
+        name = env.object_names[int(torch.nonzero(bad)[0])]
+        return f"simulator fault: the state of {name!r} diverged (position {pos[int(torch.nonzero(bad)[0])].tolist()})"
+    for i, name in enumerate(env.layout.objects):  # pickables come first in object_names
+        px, py, pz = (float(v) for v in pos[i])
+        if pz < -FLOOR_MARGIN:
+            return f"simulator fault: {name!r} fell through the floor (z = {pz:.2f} m at ({px:.2f}, {py:.2f}))"
+        if not (x0 - m <= px <= x1 + m and y0 - m <= py <= y1 + m):
+            return (f"simulator fault: {name!r} left the room: at ({px:.2f}, {py:.2f}, {pz:.2f}), the floor spans "
+                    f"({x0:.2f}, {y0:.2f}) to ({x1:.2f}, {y1:.2f})")
+    return None
 
 
 @dataclass(frozen=True)
@@ -138,13 +189,18 @@ class Trainer:
         checkpoint_every: steps between checkpoints.
         meta: the fixed part of the result file (config, versions, ...).
         on_episode: called with each episode record (logging, progress).
+        video_dir: when set, the test episodes of ``video_policies`` are recorded from the
+            head camera into ``video_dir/<row>-<scene>-<policy>.mp4`` (the envs must be
+            built with ``render=True``); None records nothing.
+        video_policies: which test policies are recorded (default: the method's main one).
     """
 
     def __init__(self, *, slots: list[TaskSlot], method: Method, buffer: SharedBuffer,
                  make_pi: Callable[[], object], feature_set: str, protocol: str, epochs: int,
                  max_actions: int, seed: int, test_episodes: int, test_seed_offset: int,
                  every_cycle: bool, run_dir: Path, checkpoint_every: int, meta: dict,
-                 on_episode: Callable[[dict, int, int], None] | None = None):
+                 on_episode: Callable[[dict, int, int], None] | None = None,
+                 video_dir: Path | None = None, video_policies: tuple[str, ...] | None = None):
         if epochs < 1 or test_episodes < 0 or checkpoint_every < 1:
             raise ValueError(f"epochs={epochs} (>= 1), test_episodes={test_episodes} (>= 0), "
                              f"checkpoint_every={checkpoint_every} (>= 1): a value is out of range")
@@ -164,6 +220,14 @@ class Trainer:
         self.train_episode = 0
         self.method_stats: dict[str, float] = {}
         self.wall_time = 0.0
+        self.video_dir = None if video_dir is None else Path(video_dir)
+        self.video_policies = (tp,) if video_policies is None else tuple(video_policies)
+        self.stop_requested: str | None = None
+        #: wall seconds of each save() of this process, and the last checkpoint's size in bytes
+        self.checkpoint_times: list[float] = []
+        self.checkpoint_bytes = 0
+        #: steps done at the last checkpoint written or loaded (0: none yet)
+        self.saved_cursor = 0
 
     # ------------------------------------------------------------------ one step
     def _actor(self, policy: str, rng: np.random.Generator):
@@ -192,7 +256,7 @@ class Trainer:
         seed = self.seed * TRAIN_SEED_BASE + self.train_episode
         rng = np.random.default_rng([self.seed, self.train_episode, 1])
         res = run_episode(slot.env, ExploreActor(self.make_pi(), rng), seed, self.max_actions,
-                          self.feature_set, keep_pairs=True)
+                          self.feature_set, keep_pairs=True, on_step=lambda env, n: simulator_fault(env))
         if res.success and res.pairs:
             n = len(res.pairs)
             self.buffer.extend(TensorDict({
@@ -221,14 +285,41 @@ class Trainer:
         j, p, i = step["task"], step["policy"], step["i"]
         seed = self.seed * TRAIN_SEED_BASE + self.test_seed_offset + j * 1000 + i
         rng = np.random.default_rng([self.seed, j, i, 2])
-        res = run_episode(self.slots[j].env, self._actor(p, rng), seed, self.max_actions, self.feature_set)
+        video = None
+        if self.video_dir is not None and p in self.video_policies:
+            video = EpisodeVideo(HeadCamera(self.slots[j].env), self.video_dir / self.video_name(step))
+
+        def on_step(env: LLfTCEnv, n: int) -> str | None:
+            if video is not None:
+                video.on_step(env, n)
+            return simulator_fault(env)
+
+        res = run_episode(self.slots[j].env, self._actor(p, rng), seed, self.max_actions, self.feature_set,
+                          on_step=on_step)
+        if video is not None:
+            video.write()
         return self._record(step, seed, res, p)
+
+    def video_name(self, step: dict) -> str:
+        """``<row>-<scene>-<policy>[-<i>].mp4`` of a test step (the task number is added to
+        the scene when a scene occurs twice in the task order)."""
+        j = step["task"]
+        scene = self.slots[j].scene
+        if sum(s.scene == scene for s in self.slots) > 1:
+            scene = f"{scene}{j + 1}"
+        i = f"-{step['i']}" if self.test_episodes > 1 else ""
+        return f"{step['row']}-{scene}-{step['policy']}{i}.mp4"
+
+    def request_stop(self, why: str) -> None:
+        """Stop after the step in progress (with a checkpoint): :meth:`run` then raises
+        :class:`RunInterrupted`. Safe to call from a signal handler."""
+        self.stop_requested = why
 
     def run(self, stop_after: int | None = None) -> dict:
         """Work off the schedule from the cursor; returns the results dict.
 
-        ``stop_after`` steps (tests of resuming) raises :class:`RunInterrupted` after the
-        checkpoint that follows them.
+        ``stop_after`` steps (tests of resuming), or a :meth:`request_stop`, raises
+        :class:`RunInterrupted` after the checkpoint that follows the step in progress.
         """
         done_now = 0
         total = len(self.schedule)
@@ -244,9 +335,11 @@ class Trainer:
                 self.on_episode(rec, self.cursor, total)
             if self.cursor % self.checkpoint_every == 0 or self.cursor == total:
                 self.save()
-            if stop_after is not None and done_now >= stop_after and self.cursor < total:
-                self.save()
-                raise RunInterrupted(f"stopped after {done_now} steps")
+            if self.cursor < total and (self.stop_requested or (stop_after is not None and done_now >= stop_after)):
+                if self.cursor % self.checkpoint_every != 0:
+                    self.save()
+                raise RunInterrupted(f"stopped after step {self.cursor} of {total}"
+                                     + (f" ({self.stop_requested})" if self.stop_requested else ""))
         return self.results()
 
     # ------------------------------------------------------------------ results
@@ -322,6 +415,8 @@ class Trainer:
         return self.run_dir / "checkpoint.pt"
 
     def save(self) -> None:
+        """Write ``checkpoint.pt`` and ``results.json`` (each atomically) for the steps done."""
+        t0 = time.perf_counter()
         self.run_dir.mkdir(parents=True, exist_ok=True)
         state = {"cursor": self.cursor, "episodes": self.episodes, "train_episode": self.train_episode,
                  "method": self.method.state_dict(), "buffer": self.buffer.state_dict(),
@@ -330,6 +425,9 @@ class Trainer:
         atomic_write(self.checkpoint_path, lambda p: torch.save(state, p))
         results = self.results()
         atomic_write(self.run_dir / "results.json", lambda p: p.write_text(json.dumps(results, indent=1)))
+        self.checkpoint_times.append(time.perf_counter() - t0)
+        self.checkpoint_bytes = self.checkpoint_path.stat().st_size
+        self.saved_cursor = self.cursor
 
     def resume(self) -> None:
         """Load the last checkpoint of ``run_dir``; the next :meth:`run` continues there."""
@@ -343,3 +441,4 @@ class Trainer:
         self.wall_time = state["wall_time"]
         self.method.load_state_dict(state["method"])
         self.buffer.load_state_dict(state["buffer"])
+        self.saved_cursor = self.cursor

@@ -1,0 +1,81 @@
+"""Videos of episodes from the robot's head camera (``--video``).
+
+:class:`HeadCamera` reads RGB frames from Fetch's head camera (ManiSkill's ``fetch_head``
+sensor, 128 x 128, mounted on ``head_camera_link``). The sensor exists only in an
+:class:`~llftc_bench.envs.llftc_env.LLfTCEnv` built with ``render=True`` (SAPIEN's CPU
+renderer, ``render_backend="cpu"``; about 20 to 45 ms a frame on llvmpipe, plus about
+1.5 s for the first frame of a scene), so runs without ``--video`` build no camera and
+render nothing.
+
+:class:`EpisodeVideo` collects one frame after the reset and one after every executed
+action (pass :meth:`EpisodeVideo.on_step` as ``run_episode``'s ``on_step``) and writes an
+MP4 (H.264 through imageio-ffmpeg) or, when no ffmpeg can be loaded, a GIF. Rendering
+reads the simulator's poses and does not change them: a run's numbers are the same with
+and without ``--video``.
+"""
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+import numpy as np
+
+from llftc_bench.envs.llftc_env import LLfTCEnv
+
+#: ManiSkill's name of Fetch's head camera sensor
+HEAD_SENSOR = "fetch_head"
+
+
+class HeadCamera:
+    """RGB frames (H, W, 3) uint8 from ``env``'s head camera."""
+
+    def __init__(self, env: LLfTCEnv):
+        sensors = getattr(env.scene, "_sensors", {})  # ManiSkill keeps its sensors there
+        if HEAD_SENSOR not in sensors:
+            raise ValueError(f"the env of scene {env.layout.name!r} has no {HEAD_SENSOR!r} camera "
+                             f"(sensors: {sorted(sensors)}); build it with LLfTCEnv(..., render=True)")
+        self.env = env
+        self.sensor = sensors[HEAD_SENSOR]
+
+    def frame(self) -> np.ndarray:
+        self.env.scene.scene.update_render()  # copy the PhysX poses into the renderer
+        self.sensor.capture()
+        return self.sensor.get_obs(rgb=True)["rgb"][0].cpu().numpy()
+
+
+class EpisodeVideo:
+    """Frames of one episode, written to ``path`` by :meth:`write`.
+
+    Args:
+        camera: where the frames come from.
+        path: the target file; ``.mp4`` (a ``.gif`` is written instead when ffmpeg is missing).
+        fps: frames (actions) per second of the video.
+    """
+
+    def __init__(self, camera: HeadCamera, path: Path, fps: int = 4):
+        self.camera, self.path, self.fps = camera, Path(path), fps
+        self.frames: list[np.ndarray] = []
+
+    def on_step(self, env: LLfTCEnv, actions: int) -> None:
+        """``run_episode``'s hook: take a frame; never stops the episode."""
+        self.frames.append(self.camera.frame())
+
+    def write(self) -> Path:
+        """Write the video atomically (temporary file, then rename); returns its path."""
+        import imageio.v2 as imageio
+
+        self.path.parent.mkdir(parents=True, exist_ok=True)
+        frames = self.frames or [self.camera.frame()]
+        path = self.path
+        tmp = path.with_name(path.stem + ".tmp" + path.suffix)
+        try:
+            import imageio_ffmpeg  # noqa: F401 - only to know whether MP4 can be written
+
+            # 128 x 128 frames are multiples of 16: no resizing by imageio's macro blocks
+            imageio.mimwrite(tmp, frames, fps=self.fps, codec="libx264", quality=7, macro_block_size=16)
+        except (ImportError, RuntimeError, OSError):
+            path = path.with_suffix(".gif")
+            tmp = path.with_name(path.stem + ".tmp.gif")
+            imageio.mimwrite(tmp, frames, duration=1000 / self.fps, loop=0)
+        os.replace(tmp, path)
+        return path
