@@ -1,0 +1,254 @@
+"""``python -m llftc_bench.run`` as a user runs it: subprocesses on the real scenes.
+
+Determinism (two runs, one seed), resuming after SIGKILL and after SIGTERM (identical to an
+uninterrupted run), videos, and bad input (each problem's message, exit status 2, no
+traceback). The runs use ``configs/smoke.yaml`` with 2 epochs and 80-action episodes, so
+that training episodes complete, the buffer fills and pi_theta learns: a resume that lost
+learning state would change the numbers. Each subprocess takes about 5 to 10 s.
+"""
+from __future__ import annotations
+
+import json
+import os
+import shutil
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+import torch
+
+REPO = Path(__file__).resolve().parents[1]
+#: a small run that learns: 22 steps (row 0: 6 tests; epoch 1: 2 x (train + 4 tests); epoch 2: 2 trains; final: 4 tests)
+SMOKE2 = ["--config", "configs/smoke.yaml", "--epochs", "2", "--env.max-actions", "80", "--wandb", "disabled"]
+#: what may differ between two runs of one seed and config (results.json keys, at any depth)
+UNSTABLE = ("wall_time", "wall_time_s", "peak_rss_mb")
+
+
+def cli(*args: str, timeout: float = 300) -> subprocess.CompletedProcess:
+    env = {**os.environ, "PYTHONPATH": str(REPO)}
+    return subprocess.run([sys.executable, "-m", "llftc_bench.run", *args], cwd=REPO, env=env,
+                          capture_output=True, text=True, timeout=timeout)
+
+
+def popen(*args: str) -> subprocess.Popen:
+    env = {**os.environ, "PYTHONPATH": str(REPO)}
+    return subprocess.Popen([sys.executable, "-m", "llftc_bench.run", *args], cwd=REPO, env=env,
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+
+
+def stable(x):
+    """``x`` without the keys of :data:`UNSTABLE`, at any depth."""
+    if isinstance(x, dict):
+        return {k: stable(v) for k, v in x.items() if k not in UNSTABLE}
+    if isinstance(x, list):
+        return [stable(v) for v in x]
+    return x
+
+
+def wait_for_progress(proc: subprocess.Popen, results: Path, steps: int, timeout: float = 120) -> int:
+    """Poll ``results`` until at least ``steps`` steps are done; returns the count seen."""
+    t0 = time.monotonic()
+    while time.monotonic() - t0 < timeout:
+        assert proc.poll() is None, f"the run ended early: {proc.communicate()}"
+        try:
+            done = json.loads(results.read_text())["progress"]["steps_done"]
+        except (FileNotFoundError, json.JSONDecodeError, KeyError):
+            done = 0
+        if done >= steps:
+            return done
+        time.sleep(0.02)
+    raise AssertionError(f"no progress to {steps} steps in {timeout} s")
+
+
+@pytest.fixture(scope="module")
+def reference(tmp_path_factory):
+    """Two uninterrupted runs of SMOKE2 into one folder (the second with --overwrite):
+    (first results, second results, output folder, run folder, a copy of the first run folder)."""
+    out = tmp_path_factory.mktemp("runs")
+    first = cli(*SMOKE2, "--output", str(out))
+    assert first.returncode == 0, first.stderr
+    (run_dir,) = out.iterdir()
+    a = json.loads((run_dir / "results.json").read_text())
+    copy = tmp_path_factory.mktemp("finished") / run_dir.name
+    shutil.copytree(run_dir, copy)
+    second = cli(*SMOKE2, "--output", str(out), "--overwrite")
+    assert second.returncode == 0, second.stderr
+    b = json.loads((run_dir / "results.json").read_text())
+    return a, b, out, run_dir, copy
+
+
+def scalar_lines(run_dir: Path) -> dict[str, list[str]]:
+    return {str(f.relative_to(run_dir)): f.read_text().splitlines() for f in (run_dir / "scalars").rglob("*.csv")}
+
+
+def test_reference_run_learns(reference):
+    """The comparisons below cover learning state: training episodes completed, filled the
+    buffer and took gradient steps."""
+    a = reference[0]
+    assert a["status"] == "finished" and a["progress"] == {"steps_done": 22, "steps_total": 22}
+    train = [e for e in a["episodes"] if e["phase"] == "train"]
+    assert len(train) == 4 and sum(e["success"] for e in train) >= 2
+    assert train[-1]["buffer_size"] > 0 and all(e["loss"] is not None for e in train[1:])
+
+
+def test_same_seed_same_results(reference):
+    a, b = reference[:2]
+    assert stable(a) == stable(b)
+
+
+def test_sigkill_then_resume_equals_uninterrupted(reference):
+    a, _, out, run_dir, _ = reference
+    shutil.rmtree(run_dir)  # else the poll could read the finished results.json of the last run
+    proc = popen(*SMOKE2, "--output", str(out))
+    done = wait_for_progress(proc, run_dir / "results.json", 8)
+    proc.send_signal(signal.SIGKILL)
+    proc.communicate(timeout=60)
+    killed = json.loads((run_dir / "results.json").read_text())
+    assert killed["status"] == "running" and done <= killed["progress"]["steps_done"] < 22
+    res = cli("--resume", str(run_dir))
+    assert res.returncode == 0, res.stderr
+    assert "Traceback" not in res.stderr
+    resumed = json.loads((run_dir / "results.json").read_text())
+    assert stable(resumed) == stable(a)
+    # the episode logged after the last checkpoint of the killed run is not logged twice
+    for name, lines in scalar_lines(run_dir).items():
+        steps = [int(ln.split(",")[0]) for ln in lines]
+        assert steps == sorted(set(steps)), name
+
+
+def test_sigterm_stops_cleanly_then_resume_equals_uninterrupted(reference):
+    a, _, out, run_dir, _ = reference
+    shutil.rmtree(run_dir)  # else the poll could read the finished results.json of the last run
+    proc = popen(*SMOKE2, "--output", str(out))
+    wait_for_progress(proc, run_dir / "results.json", 4)
+    proc.send_signal(signal.SIGTERM)
+    _, err = proc.communicate(timeout=60)
+    assert proc.returncode == 128 + signal.SIGTERM, err
+    assert "Traceback" not in err
+    assert f"python -m llftc_bench.run --resume {run_dir}" in err
+    ckpt = torch.load(run_dir / "checkpoint.pt", weights_only=False)
+    stopped = json.loads((run_dir / "results.json").read_text())
+    assert ckpt["cursor"] == stopped["progress"]["steps_done"] == len(stopped["episodes"]) < 22
+    res = cli("--resume", str(run_dir))
+    assert res.returncode == 0, res.stderr
+    assert stable(json.loads((run_dir / "results.json").read_text())) == stable(a)
+
+
+def test_finished_run_is_not_overwritten(reference):
+    copy = reference[4]
+    before = (copy / "results.json").read_bytes()
+    res = cli(*SMOKE2, "--output", str(copy.parent))
+    assert res.returncode == 2 and "Traceback" not in res.stderr
+    assert f"{copy} already holds a finished run; pass --overwrite to replace it" in res.stderr
+    assert (copy / "results.json").read_bytes() == before
+
+
+@pytest.mark.parametrize("flags, expected", [
+    (["--epochs", "3"], "changing epochs 2 -> 3"),
+    (["--seed", "1"], "(seed 0); these flags make config"),
+])
+def test_resume_from_another_config_is_refused(reference, flags, expected):
+    copy = reference[4]
+    before = (copy / "results.json").read_bytes()
+    res = cli("--resume", str(copy), *flags)
+    assert res.returncode == 2 and "Traceback" not in res.stderr
+    assert "A resume folder from another config cannot continue" in res.stderr
+    assert expected in res.stderr
+    assert (copy / "results.json").read_bytes() == before
+
+
+def test_resume_of_a_finished_run_changes_nothing(reference):
+    copy = reference[4]
+    before = (copy / "results.json").read_bytes()
+    res = cli("--resume", str(copy))
+    assert res.returncode == 0 and "is a finished run; nothing to resume" in res.stderr
+    assert (copy / "results.json").read_bytes() == before
+
+
+def test_video_records_the_test_episodes_and_changes_no_number(reference):
+    import imageio.v2 as imageio
+
+    a, _, out, run_dir, _ = reference
+    res = cli(*SMOKE2, "--output", str(out), "--overwrite", "--video")
+    assert res.returncode == 0, res.stderr
+    v = json.loads((run_dir / "results.json").read_text())
+    assert v["config"].pop("video") is True
+    a = json.loads(json.dumps(a))
+    assert a["config"].pop("video") is False
+    assert stable(v) == stable(a)  # rendering does not touch the simulation
+    llftc = [e for e in v["episodes"] if e["phase"] == "test" and e["policy"] == "llftc"]
+    names = sorted(p.name for p in (run_dir / "videos").iterdir())
+    assert names == sorted(f"{e['after_task']}-{e['scene']}-llftc.mp4" for e in llftc)
+    first = llftc[0]
+    frames = np.stack(imageio.mimread(run_dir / "videos" / f"0-{first['scene']}-llftc.mp4"))
+    assert frames.shape == (first["actions"] + 1, 128, 128, 3)  # after the reset and after each action
+    assert 20 < frames.mean() < 235 and frames.std() > 10  # an image of a room, not a blank frame
+
+
+# ----------------------------------------------------------------------------- bad input
+
+EGG = '{"object": "egg", "status": "PickUp"}'
+
+
+#: (case, flags, messages): each case's flags and what its error must say ({tmp}: a folder
+#: holding egg.json, broken.json and broken.yaml)
+BAD_INPUT = [
+    ("negative capacity", ["--buffer.capacity", "-1"],
+     ["buffer.capacity = -1 (from flag --buffer.capacity): expected a finite number >= 1"]),
+    ("negative memory strength", ["--gem.memory-strength", "-0.5"],
+     ["gem.memory_strength = -0.5 (from flag --gem.memory-strength): expected a finite number >= 0"]),
+    ("both at once", ["--buffer.capacity", "-1", "--gem.memory-strength", "-0.5"],
+     ["2 config problems", "buffer.capacity = -1", "gem.memory_strength = -0.5"]),
+    ("unknown scene", ["--scenes", "kitchen,attic"],
+     ["scenes[1] = 'attic' (from flag --scenes): unknown scene; shipped scenes: ['dining', 'kitchen'"]),
+    ("goal object the scene lacks", ["--tasks", "pickup_apple,{tmp}/egg.json"],
+     ["tasks[1] = '{tmp}/egg.json'", "does not fit scene 'living'", "has no object 'egg'"]),
+    ("malformed task JSON", ["--tasks", "pickup_apple,{tmp}/broken.json"],
+     ["tasks[1] = '{tmp}/broken.json'", "not valid JSON"]),
+    ("malformed scene YAML", ["--scenes", "kitchen,{tmp}/broken.yaml"],
+     ["scenes[1] = '{tmp}/broken.yaml'", "not valid YAML"]),
+    ("unknown method", ["--method", "gemm"],
+     ["method = 'gemm' (from flag --method): expected one of ['gem', 'finetune', 'ewc', 'ewc_online', 'agem', "
+      "'er', 'joint', 'pi_only', 'random']; did you mean 'gem'?"]),
+    ("resume folder that is no run", ["--resume", "{tmp}"], ["holds no results.json: not a run folder"]),
+]
+
+
+@pytest.fixture(scope="module")
+def bad_runs(tmp_path_factory):
+    """Every BAD_INPUT case run at once (they only validate: a few seconds each):
+    case -> (folder, exit status, stderr)."""
+    procs = {}
+    for case, flags, _ in BAD_INPUT:
+        tmp = tmp_path_factory.mktemp("bad")
+        (tmp / "egg.json").write_text(EGG)
+        (tmp / "broken.json").write_text('{"object": "apple", "status": ')
+        (tmp / "broken.yaml").write_text("name: broken\nroom: [5, 4\nfurniture:\n")
+        procs[case] = tmp, popen("--config", "configs/smoke.yaml", "--output", str(tmp / "runs"),
+                                 *[f.format(tmp=tmp) for f in flags])
+    out = {}
+    for case, (tmp, proc) in procs.items():
+        _, err = proc.communicate(timeout=300)
+        out[case] = tmp, proc.returncode, err
+    return out
+
+
+@pytest.mark.parametrize("case, flags, messages", BAD_INPUT, ids=[c[0] for c in BAD_INPUT])
+def test_bad_input_is_reported_without_traceback(bad_runs, case, flags, messages):
+    tmp, rc, err = bad_runs[case]
+    assert rc == 2, (case, err)
+    assert "Traceback" not in err, case
+    assert err.startswith("error: "), err
+    for m in messages:
+        assert m.format(tmp=tmp) in err, (case, err)
+    assert not (tmp / "runs").exists()  # refused before anything was built or written
+
+
+def test_stable_drops_the_unstable_keys():
+    """Sanity of this file's helper: ``stable`` drops the unstable keys at any depth."""
+    x = {"wall_time_s": 1, "a": [{"wall_time": 2, "b": np.int64(3).item()}], "peak_rss_mb": 4}
+    assert stable(x) == {"a": [{"b": 3}]}

@@ -1,0 +1,206 @@
+"""The trainer in-process on the real scenes: resuming, stop requests, numerical faults,
+GEM's QP fallback, simulator faults, and what run.py logs.
+
+Runs use ``configs/smoke.yaml`` with 2 epochs and 80-action episodes (training episodes
+complete, so the buffer fills and pi_theta takes gradient steps); a run takes about 3 s.
+"""
+from __future__ import annotations
+
+import csv
+import json
+import math
+import sys
+from pathlib import Path
+from types import SimpleNamespace
+
+import pytest
+import quadprog
+import torch
+from mani_skill.utils.structs import Pose
+from tensordict import TensorDict
+
+from llftc_bench import run
+from llftc_bench.config import parse_cli
+from llftc_bench.envs import state as S
+from llftc_bench.methods.gem import GEM
+from llftc_bench.trainer import RunInterrupted, simulator_fault
+
+SMOKE2 = ["--config", "configs/smoke.yaml", "--epochs", "2", "--env.max-actions", "80", "--wandb", "disabled"]
+UNSTABLE = ("wall_time", "wall_time_s", "peak_rss_mb")
+#: the smoke schedule: 6 tests of row 0, then the first training episode (kitchen)
+FIRST_TRAIN = 6
+
+
+def stable(x):
+    if isinstance(x, dict):
+        return {k: stable(v) for k, v in x.items() if k not in UNSTABLE}
+    if isinstance(x, list):
+        return [stable(v) for v in x]
+    return x
+
+
+def make(run_dir: Path, *flags: str):
+    cfg = parse_cli([*SMOKE2, *flags])
+    return run.build(cfg, run_dir)
+
+
+def close(envs) -> None:
+    for env in envs:
+        env.close()
+
+
+def test_stop_after_then_resume_equals_uninterrupted(tmp_path):
+    trainer, envs = make(tmp_path / "a" / "run")
+    full = trainer.run()
+    close(envs)
+    assert full["status"] == "finished"
+    assert sum(e["success"] for e in full["episodes"] if e["phase"] == "train") >= 2  # it learned something
+
+    trainer, envs = make(tmp_path / "b" / "run")
+    with pytest.raises(RunInterrupted):
+        trainer.run(stop_after=FIRST_TRAIN + 3)  # past the first training episode: net, buffer, optimizer
+    close(envs)
+    assert torch.load(trainer.checkpoint_path, weights_only=False)["cursor"] == FIRST_TRAIN + 3
+
+    trainer, envs = make(tmp_path / "b" / "run")
+    trainer.resume()
+    assert trainer.cursor == FIRST_TRAIN + 3 and len(trainer.buffer) > 0
+    resumed = trainer.run()
+    close(envs)
+    assert stable(resumed) == stable(full)
+
+
+def test_request_stop_stops_after_the_step_with_a_checkpoint(tmp_path):
+    trainer, envs = make(tmp_path / "run", "--checkpoint-every", "5")
+    trainer.request_stop("SIGTERM")
+    with pytest.raises(RunInterrupted, match=r"stopped after step 1 of 22 \(SIGTERM\)"):
+        trainer.run()
+    close(envs)
+    # a checkpoint is written at the stop even between two regular checkpoints
+    assert torch.load(trainer.checkpoint_path, weights_only=False)["cursor"] == 1
+    assert json.loads((tmp_path / "run" / "results.json").read_text())["progress"]["steps_done"] == 1
+
+
+def nan_penalty(self, task, buffer):
+    return torch.tensor(float("nan"))
+
+
+def test_nonfinite_loss_stops_with_a_message_and_keeps_the_last_checkpoint(tmp_path, monkeypatch, capsys):
+    monkeypatch.setattr(GEM, "loss_penalty", nan_penalty)
+    rc = run.main([*SMOKE2, "--output", str(tmp_path)])
+    err = capsys.readouterr().err
+    assert rc == run.EXIT_NONFINITE
+    assert "Traceback" not in err
+    assert "error: non-finite training loss, method 'gem', step 7 of 22 (train episode, task 0 = kitchen" in err
+    assert "method 'gem', task 0, step 0: loss is nan" in err  # the method's own message
+    (run_dir,) = tmp_path.iterdir()
+    assert f"the last good checkpoint, {run_dir / 'checkpoint.pt'}, holds the 6 steps before it" in err
+    ckpt = torch.load(run_dir / "checkpoint.pt", weights_only=False)
+    assert ckpt["cursor"] == FIRST_TRAIN and len(ckpt["episodes"]) == FIRST_TRAIN
+    assert all(e["phase"] == "test" for e in ckpt["episodes"])
+    assert json.loads((run_dir / "results.json").read_text())["progress"]["steps_done"] == FIRST_TRAIN
+
+
+def test_gem_qp_failure_falls_back_and_is_counted(tmp_path, monkeypatch, capsys):
+    def fail(*args, **kwargs):
+        raise ValueError("constraints are inconsistent, no solution")
+
+    monkeypatch.setattr(quadprog, "solve_qp", fail)
+    # 30 steps per update: the current task's gradient conflicts with the past task's
+    rc = run.main([*SMOKE2, "--policy.steps", "30", "--output", str(tmp_path)])
+    assert rc == 0, capsys.readouterr().err
+    (run_dir,) = tmp_path.iterdir()
+    stats = json.loads((run_dir / "results.json").read_text())["method_stats"]
+    assert stats["fallbacks"] > 0
+    assert stats["fallbacks"] == stats["projections"]  # every solve failed, every one fell back
+
+
+def test_apple_below_the_floor_ends_the_episode_as_a_failure(tmp_path, monkeypatch):
+    trainer, envs = make(tmp_path / "run")
+    kitchen = trainer.slots[0].env
+    real = kitchen.step_action
+    calls = {"n": 0}
+
+    def step_then_drop(verb, obj=-1):
+        out = real(verb, obj)
+        calls["n"] += 1
+        if calls["n"] >= 3:  # from the third action on: the apple is under the floor
+            apple = kitchen.scene.pickables["apple"]
+            apple.set_pose(Pose.create_from_pq(p=[0.5, 0.5, -0.8]))
+            kitchen.state = kitchen.perception.read()
+        return out
+
+    monkeypatch.setattr(kitchen, "step_action", step_then_drop)
+    with pytest.raises(RunInterrupted):
+        trainer.run(stop_after=FIRST_TRAIN + 1)  # row 0's tests and the first (kitchen) training episode
+    close(envs)
+    eps = json.loads((tmp_path / "run" / "results.json").read_text())["episodes"]
+    kitchen_eps = [e for e in eps if e["scene"] == "kitchen"]
+    assert [e["phase"] for e in kitchen_eps] == ["test"] * 3 + ["train"]
+    for e in kitchen_eps:
+        assert not e["success"]
+        assert e["reason"] == "simulator fault: 'apple' fell through the floor (z = -0.80 m at (0.50, 0.50))"
+    living = [e for e in eps if e["scene"] == "living"]
+    assert living and not any(e["reason"].startswith("simulator fault") for e in living)
+
+
+def fake_env(agent=(0.0, 0.0, 1.1), heading=0.0, apple=(1.0, 1.0, 0.9), mug=(0.0, -1.0, 0.8)):
+    state = TensorDict({S.AGENT_POS: torch.tensor(agent), S.HEADING: torch.tensor([heading]),
+                        S.OBJECT_POS: torch.tensor([apple, mug, (2.0, 1.9, 0.0)])}, batch_size=[])
+    return SimpleNamespace(state=state, room_bounds=(-2.5, -2.0, 2.5, 2.0),
+                           object_names=("apple", "mug", "fridge"),
+                           layout=SimpleNamespace(objects={"apple": None, "mug": None}))
+
+
+@pytest.mark.parametrize("kwargs, reason", [
+    ({}, None),
+    ({"apple": (2.7, 1.0, 0.9)}, None),  # within the 0.25 m margin
+    ({"agent": (math.nan, 0.0, 1.1)}, "simulator fault: the robot state diverged (agent_pos, heading = "
+                                      "[nan, 0.0, 1.100000023841858, 0.0])"),
+    ({"heading": math.inf}, "simulator fault: the robot state diverged"),
+    ({"agent": (3.0, 0.0, 1.1)}, "simulator fault: the robot base left the room: at (3.00, 0.00), the floor "
+                                 "spans (-2.50, -2.00) to (2.50, 2.00)"),
+    ({"mug": (0.0, -1.0, -0.06)}, "simulator fault: 'mug' fell through the floor (z = -0.06 m at (0.00, -1.00))"),
+    ({"apple": (1.0, 2.3, 0.9)}, "simulator fault: 'apple' left the room: at (1.00, 2.30, 0.90)"),
+    ({"mug": (0.0, math.nan, 0.8)}, "simulator fault: the state of 'mug' diverged"),
+])
+def test_simulator_fault_by_hand(kwargs, reason):
+    got = simulator_fault(fake_env(**kwargs))
+    if reason is None:
+        assert got is None
+    else:
+        assert got is not None and got.startswith(reason), got
+
+
+def read_csv(path: Path) -> list[list[str]]:
+    with path.open() as fh:
+        return list(csv.reader(fh))
+
+
+def test_run_logs_matrices_summary_config_and_episodes(tmp_path, monkeypatch, capsys):
+    """--wandb offline without the wandb package: one line says so, CSV has everything."""
+    monkeypatch.setitem(sys.modules, "wandb", None)  # import wandb -> ImportError
+    rc = run.main([*SMOKE2, "--wandb", "offline", "--output", str(tmp_path)])
+    err = capsys.readouterr().err
+    assert rc == 0, err
+    assert err.count("wandb (offline) is off") == 1
+    (run_dir,) = tmp_path.iterdir()
+    res = json.loads((run_dir / "results.json").read_text())
+    for policy in ("llftc", "pi_theta", "pi"):
+        for what in ("success", "actions"):
+            rows = read_csv(run_dir / "matrices" / f"{policy}_{what}.csv")
+            assert rows[0] == ["row", "kitchen", "living"]
+            assert [r[0] for r in rows[1:]] == ["before training", "after kitchen", "after living",
+                                                "after all training"]
+            m = res["policies"][policy]
+            want = [*m[what], m["final"][what]]
+            assert [[float(c) for c in r[1:]] for r in rows[1:]] == want
+    summary = json.loads((run_dir / "summary.json").read_text())
+    assert summary["acc"] == res["metrics"]["acc"] and summary["status"] == "finished"
+    assert summary["pi_theta/acc"] == res["metrics_by_policy"]["pi_theta"]["acc"]
+    assert summary["method_stats/fallbacks"] == res["method_stats"]["fallbacks"]
+    config = json.loads((run_dir / "config.json").read_text())
+    assert config["config_hash"] == res["config_hash"] and config["epochs"] == 2
+    actions = [ln.split(",") for ln in (run_dir / "scalars" / "train" / "pi" / "actions.csv").read_text().split()]
+    train = [(i, e) for i, e in enumerate(res["episodes"]) if e["phase"] == "train"]
+    assert [(int(s), float(v)) for s, v in actions] == [(i, float(e["actions"])) for i, e in train]
