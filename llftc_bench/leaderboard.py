@@ -55,6 +55,9 @@ METRICS: tuple[tuple[str, str, int], ...] = (
     ("forgetting", "forgetting", 2),
     ("mean_actions", "mean actions", 1),
     ("action_ratio_vs_pi", "action ratio vs pi", 2),
+    ("theta_acc", "pi_theta ACC", 2),
+    ("theta_bwt", "pi_theta BWT", 2),
+    ("theta_forgetting", "pi_theta forgetting", 2),
     ("wall_time_s", "wall time (s)", 1),
     ("peak_rss_mb", "peak memory (MB)", 0),
 )
@@ -164,6 +167,7 @@ def _num(v) -> float:
 
 def _values(res: dict) -> dict[str, float]:
     m = res.get("metrics") or {}
+    theta = (res.get("metrics_by_policy") or {}).get("pi_theta") or {}
     ma = m.get("mean_actions")
     if isinstance(ma, list):
         xs = [_num(v) for v in ma]
@@ -177,6 +181,10 @@ def _values(res: dict) -> dict[str, float]:
         "forgetting": _num(m.get("forgetting")),
         "mean_actions": mean_actions,
         "action_ratio_vs_pi": _num(m.get("action_ratio_vs_pi")),
+        # pi_theta alone (greedy), where forgetting shows: the main test also uses pi, which never forgets
+        "theta_acc": _num(theta.get("acc")),
+        "theta_bwt": _num(theta.get("bwt")),
+        "theta_forgetting": _num(theta.get("forgetting")),
         "wall_time_s": _num(res.get("wall_time_s")),
         "peak_rss_mb": _num(res.get("peak_rss_mb")),
     }

@@ -317,3 +317,18 @@ def test_wandb_offline_table(three_runs, tmp_path, monkeypatch):
     assert len(list((tmp_path / "wb").glob("wandb/offline-run-*/files/media/table/leaderboard_*.table.json"))) == 1
     logged = list(csv.reader((tmp_path / "logs" / "leaderboard" / "leaderboard.csv").open()))
     assert logged[1][leaderboard.table_rows([])[0].index("ACC")] == "0.70 [0.60, 0.80]"
+
+
+def test_pi_theta_columns_come_from_metrics_by_policy(tmp_path):
+    a = make_result(seed=0)
+    a["metrics_by_policy"] = {"pi_theta": {"acc": 0.2, "bwt": -0.5, "forgetting": 0.5}}
+    b = make_result(seed=1)
+    b["metrics_by_policy"] = {"pi_theta": {"acc": 0.4, "bwt": -0.25, "forgetting": 0.25}}
+    c = make_result(method="pi_only", seed=0)  # no pi_theta: n/a
+    for r in (a, b, c):
+        put(tmp_path, r)
+    rows = {r.method: r for r in aggregate(collect([tmp_path]))}
+    # two seeds: mean of (0.2, 0.4) = 0.3, 90% bootstrap interval of two values = [min, max]
+    assert rows["gem"].stats["theta_acc"].mean == pytest.approx(0.3)
+    assert (rows["gem"].stats["theta_bwt"].low, rows["gem"].stats["theta_bwt"].high) == pytest.approx((-0.5, -0.25))
+    assert rows["pi_only"].stats["theta_acc"].n_defined == 0
