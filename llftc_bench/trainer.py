@@ -65,7 +65,7 @@ from llftc_bench.episodes import (
     erase_loops,
     run_episode,
 )
-from llftc_bench.evaluation.metrics import all_metrics
+from llftc_bench.evaluation.metrics import all_metrics, cycle_metrics
 from llftc_bench.methods.base import Method
 from llftc_bench.video import EpisodeVideo, HeadCamera
 
@@ -161,6 +161,25 @@ def build_schedule(n_tasks: int, protocol: str, epochs: int, policies: list[str]
                 steps.append({"kind": "train", "task": k, "epoch": e, "first": e == 0, "last": e == epochs - 1})
             test_row(str(k + 1))
     return steps
+
+
+def cycle_matrices(policies: dict, n_tasks: int, epochs: int) -> dict[str, dict[str, list]]:
+    """Per policy, the (T+1, T) success and action matrices of every pass of the cyclic
+    protocol from rows ``c<e>.<k>`` (tested with ``every_cycle``): pass 1 is rows 0..T of
+    the first pass; pass e > 1 has as its row 0 the last row of pass e - 1. Empty when
+    the run did not test every pass."""
+    out = {}
+    for p, m in policies.items():
+        Rs, As = [m["success"]], [m["actions"]]
+        for e in range(1, epochs):
+            rows = [f"c{e}.{k}" for k in range(1, n_tasks + 1)]
+            if not all(r in m for r in rows):
+                break
+            Rs.append([Rs[-1][-1]] + [m[r]["success"] for r in rows])
+            As.append([As[-1][-1]] + [m[r]["actions"] for r in rows])
+        if len(Rs) > 1:
+            out[p] = {"success": Rs, "actions": As}
+    return out
 
 
 def _json_safe(x):
@@ -406,6 +425,7 @@ class Trainer:
                 metrics_by_policy[p] = all_metrics(np.array(m["success"], dtype=float),
                                                    np.array(m["actions"], dtype=float),
                                                    None if pi_final is None else np.array(pi_final, dtype=float))
+        cycles = cycle_matrices(policies, len(self.slots), self.epochs) if finished and self.protocol == "cyclic" else {}
         main = policies[self.main_policy]
         out = dict(self.meta)
         out.update({
@@ -416,6 +436,7 @@ class Trainer:
             "policies": policies,
             "metrics": metrics_by_policy.get(self.main_policy, {}),
             "metrics_by_policy": metrics_by_policy,
+            "cycle_metrics": {p: cycle_metrics(c["success"], c["actions"]) for p, c in cycles.items()},
             "wall_time_s": round(self.wall_time, 2),
             "peak_rss_mb": round(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024, 1),
             "method_stats": self.method_stats,
