@@ -16,7 +16,7 @@ $(VENV)/bin/python:
 # torch first, pinned to the CPU wheel on disk, so the package's torch range is already met
 $(STAMP): pyproject.toml | $(VENV)/bin/python
 	$(PY) -m pip install -q torch==2.13.0
-	$(PY) -m pip install -q -e '.[dev]'
+	$(PY) -m pip install -q -e '.[dev,ray]'
 	touch $@
 
 $(VULKAN): $(STAMP) .ci/setup_vulkan.sh
