@@ -1,0 +1,243 @@
+"""The sweep runner on real smoke runs (baselines/smoke.yaml: 4 runs of configs/smoke.yaml).
+
+Numbers checked: the grid sizes (9 methods x 3 seeds x 2 orders x 2 protocols = 108
+reference runs; 2 x 1 x 2 x 1 = 4 smoke runs), run names equal to what
+``python -m llftc_bench.run`` gives by default, and the leaderboard rows of the Ray
+launcher, of an interrupted-then-resumed run and of restarted runs equal to those of the
+local launcher's uninterrupted runs (every column but wall time and peak memory, which
+measure the machine). Runs are seeded, so equal rows are the independent reference.
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+import os
+import shutil
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+from llftc_bench import compare
+from llftc_bench.compare import SweepError, expand, load_sweep, plan
+
+REPO = Path(__file__).resolve().parents[1]
+SMOKE = REPO / "baselines" / "smoke.yaml"
+REFERENCE = REPO / "baselines" / "reference.yaml"
+MACHINE_COLUMNS = ("wall_time_s", "peak_rss_mb")  # measure the machine, not the method
+
+
+def sweep(*args: str, timeout: float = 150) -> subprocess.CompletedProcess:
+    """``python -m llftc_bench.compare`` in a subprocess, as a user runs it."""
+    env = {**os.environ, "PYTHONPATH": os.pathsep.join(p for p in (str(REPO), os.environ.get("PYTHONPATH")) if p)}
+    return subprocess.run(
+        [sys.executable, "-m", "llftc_bench.compare", *args],
+        cwd=REPO,
+        env=env,
+        capture_output=True,
+        text=True,
+        timeout=timeout,
+    )
+
+
+def rows(leaderboard_dir: Path) -> dict[str, dict[str, str]]:
+    """results.csv rows by config hash, without the machine-dependent columns."""
+    with (leaderboard_dir / "results.csv").open() as fh:
+        out = {}
+        for r in csv.DictReader(fh):
+            out[r["config_hash"]] = {k: v for k, v in r.items() if not k.startswith(MACHINE_COLUMNS)}
+        return out
+
+
+def result(run_dir: Path) -> dict:
+    return json.loads((run_dir / "results.json").read_text())
+
+
+def set_status(run_dir: Path, status: str) -> None:
+    res = result(run_dir)
+    res["status"] = status
+    (run_dir / "results.json").write_text(json.dumps(res))
+
+
+@pytest.fixture(scope="module")
+def smoke_specs():
+    return expand(load_sweep(SMOKE))
+
+
+@pytest.fixture(scope="module")
+def local_sweep(tmp_path_factory):
+    """The 4 smoke runs with the local launcher, 2 workers: (runs folder, leaderboard folder)."""
+    root = tmp_path_factory.mktemp("local")
+    p = sweep(
+        str(SMOKE),
+        "--launcher",
+        "local",
+        "--workers",
+        "2",
+        "--output",
+        str(root / "runs"),
+        "--leaderboard-out",
+        str(root / "lb"),
+    )
+    assert p.returncode == 0, p.stdout + p.stderr
+    assert "sweep wall time:" in p.stdout
+    return root / "runs", root / "lb"
+
+
+# ----------------------------------------------------------------------------- expansion
+
+
+def test_reference_grid_covers_every_method():
+    from llftc_bench.methods import METHODS
+
+    s = load_sweep(REFERENCE)
+    assert set(s.methods) == set(METHODS)
+    runs = expand(s)
+    assert len(runs) == len(METHODS) * 3 * 2 * 2 == 108
+    assert len({r.name for r in runs}) == 108
+    assert {(r.protocol, r.order) for r in runs} == {
+        (p, o) for p in ("cyclic", "sequential") for o in ("default", "reversed")
+    }
+
+
+def test_smoke_names_are_the_runners_defaults(smoke_specs):
+    from llftc_bench.config import parse_cli
+    from llftc_bench.run import run_name
+
+    assert len(smoke_specs) == 4
+    by_hand = parse_cli(["--config", "configs/smoke.yaml", "--method", "gem", "--scenes", "living,kitchen"])
+    gem_reversed = next(r for r in smoke_specs if r.method == "gem" and r.order == "reversed")
+    assert gem_reversed.name == run_name(by_hand)
+
+
+def test_bad_sweep_lists_every_problem(tmp_path):
+    f = tmp_path / "bad.yaml"
+    f.write_text(
+        "preset: configs/nope.yaml\nmethods: []\nseeds: [0, 0]\nprotocols: [cyclic]\n"
+        "orders: {a: {scenes: [kitchen], tasks: [x, y]}}\nflags: {seed: 3}\nextra: 1\n"
+    )
+    with pytest.raises(SweepError) as e:
+        load_sweep(f)
+    text = str(e.value)
+    for needle in (
+        "unknown key 'extra'",
+        "preset = 'configs/nope.yaml'",
+        "methods = []",
+        "seeds = [0, 0]",
+        "orders.a.tasks",
+        "flags.seed",
+    ):
+        assert needle in text
+    assert len(e.value.problems) == 6
+
+
+def test_invalid_run_fails_before_any_launch(tmp_path):
+    f = tmp_path / "typo.yaml"
+    f.write_text(
+        SMOKE.read_text()
+        .replace("methods: [gem, finetune]", "methods: [gem, gemm]")
+        .replace("preset: configs/smoke.yaml", f"preset: {REPO / 'configs/smoke.yaml'}")
+    )
+    p = sweep(str(f), "--output", str(tmp_path / "runs"), "--leaderboard-out", str(tmp_path / "lb"))
+    assert p.returncode == 2
+    assert "method=gemm" in p.stderr and "'gemm'" in p.stderr
+    assert not (tmp_path / "runs").exists()
+
+
+def test_ray_missing_gives_the_install_hint(monkeypatch, capsys, tmp_path):
+    monkeypatch.setitem(sys.modules, "ray", None)  # makes `import ray` raise ImportError
+    rc = compare.main([str(SMOKE), "--launcher", "ray", "--output", str(tmp_path / "runs")])
+    assert rc == 2
+    assert "pip install -e '.[ray]'" in capsys.readouterr().err
+    assert not (tmp_path / "runs").exists()
+
+
+# ----------------------------------------------------------------------------- real sweeps
+
+
+def test_ray_launcher_gives_the_local_leaderboard(local_sweep, tmp_path):
+    pytest.importorskip("ray", reason="the ray extra is not installed: pip install -e '.[ray]'")
+    local_runs, local_lb = local_sweep
+    p = sweep(
+        str(SMOKE),
+        "--launcher",
+        "ray",
+        "--workers",
+        "2",
+        "--output",
+        str(tmp_path / "runs"),
+        "--leaderboard-out",
+        str(tmp_path / "lb"),
+    )
+    assert p.returncode == 0, p.stdout + p.stderr
+    assert "launcher ray, 2 worker(s)" in p.stdout
+    expected = rows(local_lb)
+    assert len(expected) == 4
+    assert rows(tmp_path / "lb") == expected
+    for run in local_runs.iterdir():  # and the runs themselves, matrix by matrix
+        assert result(tmp_path / "runs" / run.name)["policies"] == result(run)["policies"]
+        assert (tmp_path / "runs" / run.name / "log.txt").read_text().count("--run-name " + run.name) == 1
+
+
+def test_relaunch_skips_finished_resumes_restarts_and_reports_failures(local_sweep, smoke_specs, tmp_path):
+    local_runs, local_lb = local_sweep
+    runs = tmp_path / "runs"
+    shutil.copytree(local_runs, runs)
+    args = (str(SMOKE), "--workers", "2", "--output", str(runs), "--leaderboard-out", str(tmp_path / "lb"))
+
+    # 1. everything finished: nothing is launched, no file is touched
+    mtimes = {f: f.stat().st_mtime_ns for f in runs.rglob("*")}
+    p = sweep(*args)
+    assert p.returncode == 0, p.stdout + p.stderr
+    assert "4 finished (skipped), 0 new, 0 to resume, 0 to restart" in p.stdout
+    assert {f: f.stat().st_mtime_ns for f in runs.rglob("*")} == mtimes
+
+    a, b, c, d = (
+        next(s for s in smoke_specs if (s.method, s.order) == k)
+        for k in (("gem", "default"), ("gem", "reversed"), ("finetune", "default"), ("finetune", "reversed"))
+    )
+    # 2a. A: interrupted for real after its first checkpoint (SIGTERM: run.py saves and exits 130)
+    shutil.rmtree(runs / a.name)
+    job = plan(a, runs)
+    assert job.action == "fresh"
+    env = {**os.environ, "PYTHONPATH": str(REPO)}
+    proc = subprocess.Popen(job.command, cwd=REPO, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    deadline = time.monotonic() + 60
+    while not (runs / a.name / "checkpoint.pt").exists() and time.monotonic() < deadline:
+        time.sleep(0.02)
+    proc.send_signal(signal.SIGTERM)
+    assert proc.wait(timeout=60) == 130
+    progress = result(runs / a.name)["progress"]
+    assert result(runs / a.name)["status"] == "running" and 0 < progress["steps_done"] < progress["steps_total"]
+    # 2b. B: a results.json that says running and no checkpoint -> restarted
+    set_status(runs / b.name, "running")
+    (runs / b.name / "checkpoint.pt").unlink()
+    # 2c. C: a corrupt checkpoint -> its resume fails (non-zero exit), the others go on
+    set_status(runs / c.name, "running")
+    (runs / c.name / "checkpoint.pt").write_bytes(b"not a checkpoint")
+    assert [plan(s, runs).action for s in (a, b, c, d)] == ["resume", "restart", "resume", "skip"]
+
+    p = sweep(*args)
+    assert p.returncode == 1, p.stdout + p.stderr
+    assert "1 finished (skipped), 0 new, 2 to resume, 1 to restart" in p.stdout
+    assert f"FAILED  {c.name}: exit status 1" in p.stdout
+    assert "UnpicklingError" in p.stdout  # the tail of C's log, printed with the failure
+    assert f"remove {runs / c.name}" in p.stdout
+    assert "--resume " + str(runs / a.name) in (runs / a.name / "log.txt").read_text()
+    assert "--overwrite" in (runs / b.name / "log.txt").read_text()
+    expected = rows(local_lb)
+    got = rows(tmp_path / "lb")
+    assert c.name.rsplit("-", 1)[1] not in got  # C is not finished, so not on the leaderboard
+    # the resumed A and the restarted B give the uninterrupted runs' numbers
+    assert got == {h: r for h, r in expected.items() if h != c.name.rsplit("-", 1)[1]}
+
+    # 3. the fix the message names (remove the bad checkpoint): C is restarted and finishes
+    (runs / c.name / "checkpoint.pt").unlink()
+    p = sweep(*args)
+    assert p.returncode == 0, p.stdout + p.stderr
+    assert "3 finished (skipped), 0 new, 0 to resume, 1 to restart" in p.stdout
+    assert rows(tmp_path / "lb") == expected
