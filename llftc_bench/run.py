@@ -33,7 +33,7 @@ import sys
 from importlib.metadata import PackageNotFoundError, version
 from pathlib import Path
 
-from llftc_bench.config import Config, ConfigError, config_hash, parse_cli
+from llftc_bench.config import Config, ConfigError, config_hash, order_id, parse_cli
 
 REPO = Path(__file__).resolve().parents[1]
 EXIT_USAGE = 2
@@ -74,7 +74,8 @@ def recorded_config(cfg: Config) -> dict:
 
 
 def run_name(cfg: Config) -> str:
-    return cfg.run_name or f"{cfg.method}-{cfg.protocol}-s{cfg.seed}-{config_hash(cfg)}"
+    """``<method>-<protocol>-s<seed>-<config hash>-o<task order id>`` unless ``--run-name``."""
+    return cfg.run_name or f"{cfg.method}-{cfg.protocol}-s{cfg.seed}-{config_hash(cfg)}-o{order_id(cfg)}"
 
 
 def build(cfg: Config, run_dir: Path, on_episode=None):

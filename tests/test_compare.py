@@ -176,7 +176,8 @@ def test_ray_launcher_gives_the_local_leaderboard(local_sweep, tmp_path):
     assert p.returncode == 0, p.stdout + p.stderr
     assert "launcher ray, 2 worker(s)" in p.stdout
     expected = rows(local_lb)
-    assert len(expected) == 4
+    # one row per method: the two task orders are one config, averaged (task_orders = 2)
+    assert len(expected) == 2 and all(r["task_orders"] == "2" for r in expected.values())
     assert rows(tmp_path / "lb") == expected
     for run in local_runs.iterdir():  # and the runs themselves, matrix by matrix
         assert result(tmp_path / "runs" / run.name)["policies"] == result(run)["policies"]
@@ -200,7 +201,7 @@ def test_relaunch_skips_finished_resumes_restarts_and_reports_failures(local_swe
         next(s for s in smoke_specs if (s.method, s.order) == k)
         for k in (("gem", "default"), ("gem", "reversed"), ("finetune", "default"), ("finetune", "reversed"))
     )
-    # 2a. A: interrupted for real after its first checkpoint (SIGTERM: run.py saves and exits 130)
+    # 2a. A: interrupted for real after its first checkpoint (SIGTERM: run.py saves and exits 128 + 15)
     shutil.rmtree(runs / a.name)
     job = plan(a, runs)
     assert job.action == "fresh"
@@ -210,7 +211,7 @@ def test_relaunch_skips_finished_resumes_restarts_and_reports_failures(local_swe
     while not (runs / a.name / "checkpoint.pt").exists() and time.monotonic() < deadline:
         time.sleep(0.02)
     proc.send_signal(signal.SIGTERM)
-    assert proc.wait(timeout=60) == 130
+    assert proc.wait(timeout=60) == 143
     progress = result(runs / a.name)["progress"]
     assert result(runs / a.name)["status"] == "running" and 0 < progress["steps_done"] < progress["steps_total"]
     # 2b. B: a results.json that says running and no checkpoint -> restarted
@@ -231,9 +232,12 @@ def test_relaunch_skips_finished_resumes_restarts_and_reports_failures(local_swe
     assert "--overwrite" in (runs / b.name / "log.txt").read_text()
     expected = rows(local_lb)
     got = rows(tmp_path / "lb")
-    assert c.name.rsplit("-", 1)[1] not in got  # C is not finished, so not on the leaderboard
-    # the resumed A and the restarted B give the uninterrupted runs' numbers
-    assert got == {h: r for h, r in expected.items() if h != c.name.rsplit("-", 1)[1]}
+    # the resumed A and the restarted B give the uninterrupted runs' numbers (gem's row, both
+    # orders); C is not finished, so finetune's row holds D's order alone
+    gem_hash = a.name.split("-")[3]
+    assert got[gem_hash] == expected[gem_hash]
+    fine_hash = c.name.split("-")[3]
+    assert got[fine_hash]["task_orders"] == "1" and expected[fine_hash]["task_orders"] == "2"
 
     # 3. the fix the message names (remove the bad checkpoint): C is restarted and finishes
     (runs / c.name / "checkpoint.pt").unlink()

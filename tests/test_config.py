@@ -16,6 +16,7 @@ from llftc_bench.config import (
     build_parser,
     config_hash,
     load_preset,
+    order_id,
     parse_cli,
     validate,
 )
@@ -368,7 +369,10 @@ def test_hash_changes_with_what_changes_results():
     assert config_hash(dataclasses.replace(base, method="ewc")) != h
     assert config_hash(dataclasses.replace(base, policy=dataclasses.replace(base.policy, lr=0.01))) != h
     assert config_hash(dataclasses.replace(base, eval=dataclasses.replace(base.eval, test_episodes=2))) != h
-    assert config_hash(dataclasses.replace(base, scenes=base.scenes[::-1])) != h
+    assert config_hash(dataclasses.replace(base, scenes=("kitchen",) * 5)) != h
+    # another order of the same tasks: one config (averaged over orders), told apart by order_id
+    reordered = dataclasses.replace(base, scenes=base.scenes[::-1])
+    assert config_hash(reordered) == h and order_id(reordered) != order_id(base)
 
 
 def test_hash_is_stable_across_sources(tmp_path):
@@ -379,4 +383,4 @@ def test_hash_is_stable_across_sources(tmp_path):
     assert config_hash(from_yaml) == config_hash(from_py)
     assert config_hash(from_cli) == config_hash(dataclasses.replace(load_preset(DEFAULT), policy=from_py.policy))
     # pinned: a change to the hash's recipe splits the leaderboard's averages, so it must be deliberate
-    assert config_hash(Config()) == "8e65d70005cd"
+    assert config_hash(Config()) == "996a8501f7c4"
