@@ -355,6 +355,8 @@ class Trainer:
         """
         done_now = 0
         total = len(self.schedule)
+        if self.cursor >= total:  # resumed from the last step's checkpoint: its results file may lag
+            self.save()
         while self.cursor < total:
             t0 = time.perf_counter()
             step = self.schedule[self.cursor]
