@@ -141,10 +141,14 @@ def tables(results: dict) -> str:
         s = final["success"][j]
         lines.append(f"{j + 1:>2} {scene:16s} {('T' if s and s >= 0.5 else 'F') + f' ({s:.2f})':>9s} "
                      f"{final['actions'][j]:>14.1f} {pi_final['actions'][j]:>11.1f}")
-    m = results.get("metrics", {})
     done = sum(1 for s in final["success"] if s and s >= 0.5)
-    lines.append(f"completed {done} of {len(order)}; ACC {m.get('acc')}, BWT {m.get('bwt')}, FWT {m.get('fwt')}, "
-                 f"forgetting {m.get('forgetting')}, action ratio vs pi {m.get('action_ratio_vs_pi')}")
+    fmt = lambda v: "n/a" if v is None else f"{v:.2f}"  # noqa: E731
+    lines.append(f"completed {done} of {len(order)} after all training")
+    for p in results.get("metrics_by_policy", {}):
+        mp = results["metrics_by_policy"][p]
+        lines.append(f"{p} over the first pass (rows 0..T): ACC {fmt(mp.get('acc'))}, BWT {fmt(mp.get('bwt'))}, "
+                     f"FWT {fmt(mp.get('fwt'))}, forgetting {fmt(mp.get('forgetting'))}, "
+                     f"action ratio vs pi {fmt(mp.get('action_ratio_vs_pi'))}")
     train = [e for e in results["episodes"] if e["phase"] == "train"]
     if train:
         lines += ["", "Table 3 (training, mean per episode)",
@@ -327,7 +331,8 @@ def _main(argv: list[str]) -> int:
     from llftc_bench.methods import NonFiniteLossError
     from llftc_bench.trainer import RunInterrupted
 
-    bar = tqdm(total=1, unit="episode", dynamic_ncols=True, file=sys.stderr)
+    # no bar when stderr is not a terminal (sweeps write it to log files)
+    bar = tqdm(total=1, unit="episode", dynamic_ncols=True, file=sys.stderr, disable=None)
     logger = None
 
     def on_episode(rec: dict, done: int, total: int) -> None:
