@@ -72,13 +72,23 @@ def _as_float_array(x, name: str) -> np.ndarray:
     return arr
 
 
+def _first_bad(arr: np.ndarray, bad_mask: np.ndarray) -> tuple[str, float, int] | None:
+    """(index text like ``2, 1``, the value there, how many are bad) of the first True of
+    ``bad_mask``, or None."""
+    bad = np.argwhere(bad_mask)
+    if not bad.size:
+        return None
+    idx = tuple(int(v) for v in bad[0])
+    return ", ".join(map(str, idx)), float(arr[idx]), len(bad)
+
+
 def _check_finite(arr: np.ndarray, name: str, fix: str) -> None:
-    bad = np.argwhere(~np.isfinite(arr))
-    if bad.size:
-        idx = tuple(int(v) for v in bad[0])
+    first = _first_bad(arr, ~np.isfinite(arr))
+    if first:
+        where, value, count = first
         raise ValueError(
-            f"{name}[{', '.join(map(str, idx))}] = {float(arr[idx])!r} ({len(bad)} non-finite "
-            f"entr{'y' if len(bad) == 1 else 'ies'} in all); expected every entry measured and finite. "
+            f"{name}[{where}] = {value!r} ({count} non-finite "
+            f"entr{'y' if count == 1 else 'ies'} in all); expected every entry measured and finite. "
             f"Fix: {fix}"
         )
 
@@ -113,11 +123,11 @@ def _check_R(R, name: str = "R") -> np.ndarray:
 
 
 def _check_rates(arr: np.ndarray, name: str) -> None:
-    bad = np.argwhere((arr < 0.0) | (arr > 1.0))
-    if bad.size:
-        idx = tuple(int(v) for v in bad[0])
+    first = _first_bad(arr, (arr < 0.0) | (arr > 1.0))
+    if first:
+        where, value, _ = first
         raise ValueError(
-            f"{name}[{', '.join(map(str, idx))}] = {float(arr[idx])!r} is outside [0, 1]; {name} holds success "
+            f"{name}[{where}] = {value!r} is outside [0, 1]; {name} holds success "
             f"rates (successful test episodes / test episodes). Fix: divide success counts by the "
             f"number of test episodes (percentages by 100)."
         )
@@ -130,11 +140,11 @@ def _check_A(A, name: str = "A") -> np.ndarray:
 
 
 def _check_nonneg(arr: np.ndarray, name: str) -> None:
-    bad = np.argwhere(arr < 0.0)
-    if bad.size:
-        idx = tuple(int(v) for v in bad[0])
+    first = _first_bad(arr, arr < 0.0)
+    if first:
+        where, value, _ = first
         raise ValueError(
-            f"{name}[{', '.join(map(str, idx))}] = {float(arr[idx])!r} is negative; expected a mean action "
+            f"{name}[{where}] = {value!r} is negative; expected a mean action "
             f"count >= 0 (failures counted at max_actions). Fix: pass actions per episode, not a "
             f"difference or a normalised score."
         )
