@@ -20,3 +20,16 @@ def env_cache():
     yield get
     for env in envs.values():
         env.close()
+
+
+#: result-file keys that differ between two runs of one config (timings and memory)
+UNSTABLE = ("wall_time", "wall_time_s", "peak_rss_mb")
+
+
+def stable(x):
+    """``x`` without the keys of :data:`UNSTABLE`, at any depth."""
+    if isinstance(x, dict):
+        return {k: stable(v) for k, v in x.items() if k not in UNSTABLE}
+    if isinstance(x, list):
+        return [stable(v) for v in x]
+    return x

@@ -20,12 +20,11 @@ from pathlib import Path
 import numpy as np
 import pytest
 import torch
+from conftest import UNSTABLE, stable  # noqa: F401  (shared by the run and trainer tests)
 
 REPO = Path(__file__).resolve().parents[1]
 #: a small run that learns: 22 steps (row 0: 6 tests; epoch 1: 2 x (train + 4 tests); epoch 2: 2 trains; final: 4 tests)
 SMOKE2 = ["--config", "configs/smoke.yaml", "--epochs", "2", "--env.max-actions", "80", "--wandb", "disabled"]
-#: what may differ between two runs of one seed and config (results.json keys, at any depth)
-UNSTABLE = ("wall_time", "wall_time_s", "peak_rss_mb")
 
 
 def cli(*args: str, timeout: float = 300) -> subprocess.CompletedProcess:
@@ -38,15 +37,6 @@ def popen(*args: str) -> subprocess.Popen:
     env = {**os.environ, "PYTHONPATH": str(REPO)}
     return subprocess.Popen([sys.executable, "-m", "llftc_bench.run", *args], cwd=REPO, env=env,
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-
-
-def stable(x):
-    """``x`` without the keys of :data:`UNSTABLE`, at any depth."""
-    if isinstance(x, dict):
-        return {k: stable(v) for k, v in x.items() if k not in UNSTABLE}
-    if isinstance(x, list):
-        return [stable(v) for v in x]
-    return x
 
 
 def wait_for_progress(proc: subprocess.Popen, results: Path, steps: int, timeout: float = 120) -> int:

@@ -16,6 +16,7 @@ from types import SimpleNamespace
 import pytest
 import quadprog
 import torch
+from conftest import UNSTABLE, stable  # noqa: F401  (shared by the run and trainer tests)
 from mani_skill.utils.structs import Pose
 from tensordict import TensorDict
 
@@ -26,17 +27,8 @@ from llftc_bench.methods.gem import GEM
 from llftc_bench.trainer import RunInterrupted, simulator_fault
 
 SMOKE2 = ["--config", "configs/smoke.yaml", "--epochs", "2", "--env.max-actions", "80", "--wandb", "disabled"]
-UNSTABLE = ("wall_time", "wall_time_s", "peak_rss_mb")
 #: the smoke schedule: 6 tests of row 0, then the first training episode (kitchen)
 FIRST_TRAIN = 6
-
-
-def stable(x):
-    if isinstance(x, dict):
-        return {k: stable(v) for k, v in x.items() if k not in UNSTABLE}
-    if isinstance(x, list):
-        return [stable(v) for v in x]
-    return x
 
 
 def make(run_dir: Path, *flags: str):
