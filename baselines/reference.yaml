@@ -3,7 +3,7 @@
 # below is left out of the committed sweep only for time (54 runs took the time the README
 # gives on 2 cores); add it back to average over both orders (the config hash ignores order).
 # Reproduce: python -m llftc_bench.compare baselines/reference.yaml   (see baselines/README.md)
-# Format: llftc_bench/compare.py (load_sweep). Changing anything here changes the runs'
+# Format: llftc_bench/cli/compare.py (load_sweep). Changing anything here changes the runs'
 # config hash (and so their names) except seeds, which only add or drop replicates.
 preset: configs/default.yaml     # paths: relative to this file's folder, then the repository root
 methods: [gem, finetune, ewc, ewc_online, agem, er, joint, pi_only, random]

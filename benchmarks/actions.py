@@ -20,9 +20,9 @@ import time
 
 import torch
 
-from llftc_bench.envs.llftc_env import LLfTCEnv
-from llftc_bench.envs.planner import plan_task
-from llftc_bench.envs.vocabulary import Action
+from llftc_bench.env.llftc_env import LLfTCEnv
+from llftc_bench.env.planner import plan_task
+from llftc_bench.sim.vocabulary import Action
 
 
 def timed(env: LLfTCEnv, snap, verb: Action, obj: int, repeats: int) -> tuple[float, str, int]:

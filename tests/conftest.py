@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import pytest
 
-from llftc_bench.envs.llftc_env import LLfTCEnv
+from llftc_bench.env.llftc_env import LLfTCEnv
 
 
 @pytest.fixture(scope="session")

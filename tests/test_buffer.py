@@ -7,7 +7,7 @@ import pytest
 import torch
 from tensordict import TensorDict
 
-from llftc_bench.buffer import ENTRY_KEYS, SharedBuffer
+from llftc_bench.llftc.buffer import ENTRY_KEYS, SharedBuffer
 
 
 def rows(B, task, feature_dim=2, epoch=0, episode=0, start=0.0):

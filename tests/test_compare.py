@@ -22,8 +22,8 @@ from pathlib import Path
 
 import pytest
 
-from llftc_bench import compare
-from llftc_bench.compare import SweepError, expand, load_sweep, plan
+from llftc_bench.cli import compare
+from llftc_bench.cli.compare import SweepError, expand, load_sweep, plan
 
 REPO = Path(__file__).resolve().parents[1]
 SMOKE = REPO / "baselines" / "smoke.yaml"
@@ -105,7 +105,7 @@ def test_reference_grid_covers_every_method():
 
 def test_smoke_names_are_the_runners_defaults(smoke_specs):
     from llftc_bench.config import parse_cli
-    from llftc_bench.run import run_name
+    from llftc_bench.cli.run import run_name
 
     assert len(smoke_specs) == 4
     by_hand = parse_cli(["--config", "configs/smoke.yaml", "--method", "gem", "--scenes", "living,kitchen"])

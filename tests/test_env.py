@@ -9,14 +9,14 @@ import pytest
 import torch
 from torchrl.envs.utils import check_env_specs
 
-from llftc_bench.envs.llftc_env import LLfTCEnv
-from llftc_bench.envs.planner import plan_task
-from llftc_bench.envs.vocabulary import Action
-from llftc_bench.scenes.household import SCENE_IDS
+from llftc_bench.env.llftc_env import LLfTCEnv
+from llftc_bench.env.planner import plan_task
+from llftc_bench.sim.vocabulary import Action
+from llftc_bench.sim.household import SCENE_IDS
 
 SCENES = tuple(SCENE_IDS)
 
-# Found by llftc_bench.envs.planner.plan_task (teleport search) for episode seed 0; written
+# Found by llftc_bench.env.planner.plan_task (teleport search) for episode seed 0; written
 # out so that they test the scenes independently of the planner.
 PLANS = {
     "kitchen": "MoveAhead MoveAhead MoveAhead MoveAhead RotateLeft MoveAhead MoveAhead MoveAhead MoveAhead MoveAhead "

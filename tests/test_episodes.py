@@ -1,7 +1,7 @@
 """Episode bookkeeping: loop erasure of a completed episode's pairs."""
 from __future__ import annotations
 
-from llftc_bench.episodes import erase_loops
+from llftc_bench.agents.episodes import erase_loops
 
 
 def pair(name: str, key) -> tuple:
@@ -25,7 +25,7 @@ def test_erase_loops_nested_and_back_to_start():
 
 
 def test_cycle_matrices_chain_the_passes():
-    from llftc_bench.trainer import cycle_matrices
+    from llftc_bench.protocol.trainer import cycle_matrices
 
     # T = 2, 3 passes; pass 1 = rows 0..2, pass 2 starts from pass 1's last row, pass 3 from pass 2's
     m = {"success": [[0, 0], [1, 0], [1, 1]], "actions": [[9, 9], [5, 9], [5, 4]],

@@ -6,8 +6,8 @@ import math
 import pytest
 import yaml
 
-from llftc_bench.scenes.household import SCENE_IDS
-from llftc_bench.scenes.layout import SCENE_DIR, LayoutError, load_layout, parse_layout, shipped_scenes
+from llftc_bench.sim.household import SCENE_IDS
+from llftc_bench.sim.layout import SCENE_DIR, LayoutError, load_layout, parse_layout, shipped_scenes
 
 SCENES = tuple(SCENE_IDS)
 

@@ -14,8 +14,8 @@ import numpy as np
 import pytest
 import scipy.stats
 
-from llftc_bench import leaderboard
-from llftc_bench.leaderboard import aggregate, collect, main, write
+from llftc_bench.cli import leaderboard
+from llftc_bench.cli.leaderboard import aggregate, collect, main, write
 
 ORDER = ["kitchen", "kitchen_island", "dining", "living", "studio"]
 

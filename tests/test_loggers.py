@@ -12,7 +12,7 @@ from pathlib import Path
 
 import pytest
 
-from llftc_bench.loggers import RunLogger, episode_scalars
+from llftc_bench.outputs.loggers import RunLogger, episode_scalars
 
 EPISODE = {
     "task": 2,

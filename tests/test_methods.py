@@ -10,8 +10,8 @@ import torch
 from scipy.optimize import minimize, nnls
 from tensordict import TensorDict
 
-from llftc_bench.buffer import SharedBuffer
-from llftc_bench.envs.vocabulary import NUM_ACTIONS
+from llftc_bench.llftc.buffer import SharedBuffer
+from llftc_bench.sim.vocabulary import NUM_ACTIONS
 from llftc_bench.methods import METHODS, NonFiniteLossError, make_method
 from llftc_bench.methods.agem import project_agem
 from llftc_bench.methods.base import flat_grad

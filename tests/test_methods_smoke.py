@@ -5,7 +5,7 @@ import json
 
 import pytest
 
-from llftc_bench import run
+from llftc_bench.cli import run
 from llftc_bench.methods import METHODS
 
 
@@ -30,7 +30,7 @@ def test_method_runs_the_smoke_config(method, tmp_path):
 def test_leaderboard_from_two_tiny_real_runs(tmp_path):
     import csv
 
-    from llftc_bench import leaderboard
+    from llftc_bench.cli import leaderboard
 
     runs = tmp_path / "runs"
     for seed in ("0", "1"):

@@ -10,8 +10,8 @@ import matplotlib.pyplot as plt
 import numpy as np
 import pytest
 
-from llftc_bench import plot
-from llftc_bench.leaderboard import main as leaderboard_main
+from llftc_bench.cli import plot
+from llftc_bench.cli.leaderboard import main as leaderboard_main
 
 ORDER = ["kitchen", "kitchen_island", "dining", "living", "studio"]
 

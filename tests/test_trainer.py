@@ -20,11 +20,11 @@ from conftest import UNSTABLE, stable  # noqa: F401  (shared by the run and trai
 from mani_skill.utils.structs import Pose
 from tensordict import TensorDict
 
-from llftc_bench import run
+from llftc_bench.cli import run
 from llftc_bench.config import parse_cli
-from llftc_bench.envs import state as S
+from llftc_bench.sim import state as S
 from llftc_bench.methods.gem import GEM
-from llftc_bench.trainer import RunInterrupted, simulator_fault
+from llftc_bench.protocol.trainer import RunInterrupted, simulator_fault
 
 SMOKE2 = ["--config", "configs/smoke.yaml", "--epochs", "2", "--env.max-actions", "80", "--wandb", "disabled"]
 #: the smoke schedule: 6 tests of row 0, then the first training episode (kitchen)

@@ -1,7 +1,7 @@
 """The difference function diff(s1, s2) of the paper's Eq. 1 (section 3.3).
 
 It compares two states of one scene (state TensorDicts, keys in
-:mod:`llftc_bench.envs.state`) and is the building block of the optimality function B
+:mod:`llftc_bench.sim.state`) and is the building block of the optimality function B
 (:mod:`llftc_bench.llftc.optimality`).
 """
 from __future__ import annotations
@@ -9,7 +9,7 @@ from __future__ import annotations
 import torch
 from tensordict import TensorDictBase
 
-from llftc_bench.envs import state as S
+from llftc_bench.sim import state as S
 
 #: weight of each object seen in one state but not the other (Eq. 1's factor 10)
 VISIBLE_WEIGHT = 10.0

@@ -14,7 +14,7 @@ from collections.abc import Callable
 import torch
 from tensordict import TensorDictBase
 
-from llftc_bench.envs import state as S
+from llftc_bench.sim import state as S
 
 _COMPONENTS: dict[str, Callable[[TensorDictBase], torch.Tensor]] = {
     "x": lambda s: s[S.AGENT_POS][..., 0],

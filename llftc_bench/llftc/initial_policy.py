@@ -33,10 +33,10 @@ from collections.abc import Callable, Collection, Mapping, Sequence
 import numpy as np
 from tensordict import TensorDictBase
 
-from llftc_bench.envs import state as S
-from llftc_bench.envs.navgrid import NavGrid
-from llftc_bench.envs.vocabulary import NAVIGATION, Action
-from llftc_bench.tasks import SubGoal
+from llftc_bench.sim import state as S
+from llftc_bench.env.navgrid import NavGrid
+from llftc_bench.sim.vocabulary import NAVIGATION, Action
+from llftc_bench.env.tasks import SubGoal
 
 Choice = tuple[Action, int]
 RoomBounds = tuple[float, float, float, float]
@@ -161,7 +161,7 @@ class RRTPolicy(_InitialPolicy):
     Per call, in order:
 
     1. Goal heuristic: the target of ``subgoal`` is reachable -> its verb on it.
-    2. With a reachable-positions ``grid`` (:class:`~llftc_bench.envs.navgrid.NavGrid`, given
+    2. With a reachable-positions ``grid`` (:class:`~llftc_bench.env.navgrid.NavGrid`, given
        to :meth:`reset`; the paper's AI2-THOR has the same API) and ``goal_seek``: the
        paper's second heuristic, "moving towards the goal object if visible", which the
        paper dropped because the agent got stuck in collision avoidance; a lattice path

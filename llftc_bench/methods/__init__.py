@@ -1,4 +1,4 @@
-"""Continual-learning methods for pi_theta; all read the one :class:`~llftc_bench.buffer.SharedBuffer`.
+"""Continual-learning methods for pi_theta; all read the one :class:`~llftc_bench.llftc.buffer.SharedBuffer`.
 
 ``METHODS`` is the explicit registry (name -> class); :func:`make_method` builds one by name.
 Each class documents the paper it follows and where it departs.

@@ -16,7 +16,7 @@ from typing import Literal
 
 import torch
 
-from llftc_bench.buffer import TASK, SharedBuffer
+from llftc_bench.llftc.buffer import TASK, SharedBuffer
 from llftc_bench.methods.base import Method, flat_grad, set_flat_grad
 
 

@@ -40,7 +40,7 @@ import torch
 import torch.nn.functional as F
 from tensordict import TensorDict
 
-from llftc_bench.buffer import ACTION, FEATURES, TASK, SharedBuffer
+from llftc_bench.llftc.buffer import ACTION, FEATURES, TASK, SharedBuffer
 
 
 class NonFiniteLossError(FloatingPointError):

@@ -9,7 +9,7 @@ from __future__ import annotations
 
 from tensordict import TensorDict
 
-from llftc_bench.buffer import SharedBuffer
+from llftc_bench.llftc.buffer import SharedBuffer
 from llftc_bench.methods.base import Method
 
 

@@ -29,7 +29,7 @@ from typing import Literal
 import torch
 import torch.nn.functional as F
 
-from llftc_bench.buffer import ACTION, FEATURES, SharedBuffer
+from llftc_bench.llftc.buffer import ACTION, FEATURES, SharedBuffer
 from llftc_bench.methods.base import Method
 
 

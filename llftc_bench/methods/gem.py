@@ -33,7 +33,7 @@ import numpy as np
 import quadprog
 import torch
 
-from llftc_bench.buffer import SharedBuffer
+from llftc_bench.llftc.buffer import SharedBuffer
 from llftc_bench.methods.agem import project_agem
 from llftc_bench.methods.base import Method, flat_grad, set_flat_grad
 

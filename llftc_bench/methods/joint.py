@@ -18,7 +18,7 @@ from typing import Literal
 import torch
 from tensordict import TensorDict
 
-from llftc_bench.buffer import ENTRY_KEYS, SEQ, SharedBuffer
+from llftc_bench.llftc.buffer import ENTRY_KEYS, SEQ, SharedBuffer
 from llftc_bench.methods.base import Method
 
 

@@ -15,8 +15,8 @@ import sapien
 import torch
 from tensordict import TensorDict
 
-from llftc_bench.envs import state as S
-from llftc_bench.scenes.household import HouseholdScene
+from llftc_bench.sim import state as S
+from llftc_bench.sim.household import HouseholdScene
 
 HANDLE_IN_DOOR = sapien.Pose([0.05, -0.64, 0.1])  # the fridge handle, in the door link's frame
 TILT_QIDX = 6  # head_tilt_joint in Fetch's active joint order

@@ -1,7 +1,7 @@
 """Discrete actions in the spirit of AI2-THOR, executed by Fetch's drives in PhysX.
 
 :class:`ActionExecutor` runs one verb of :mod:`.vocabulary` on a
-:class:`~llftc_bench.scenes.household.HouseholdScene` and reports an
+:class:`~llftc_bench.sim.household.HouseholdScene` and reports an
 :class:`ActionResult` (success and, on failure, why). A blocked or impossible action
 leaves the world as it was (AI2-THOR's semantics): every action that moves something
 snapshots the simulator first and restores it on failure.
@@ -26,7 +26,7 @@ Grasp modes:
 The executor drives the robot's joints through PhysX directly (targets set on the
 articulation's joints, then ``px.step``) instead of ManiSkill's per-step controller
 path: the same drives as the ``discrete`` control mode of
-:class:`~llftc_bench.scenes.fetch.LLfTCFetch`, with less Python per substep.
+:class:`~llftc_bench.sim.fetch.LLfTCFetch`, with less Python per substep.
 """
 from __future__ import annotations
 
@@ -38,10 +38,10 @@ import numpy as np
 import sapien
 import torch
 
-from llftc_bench.envs.perception import TILT_QIDX, Perception
-from llftc_bench.envs.vocabulary import Action
-from llftc_bench.scenes.fetch import ARM_CARRY, ARM_LIMITS, ARM_TUCK, ARM_WAYPOINTS, BODY_REST, HEAD_TILT_LIMITS
-from llftc_bench.scenes.household import FRIDGE_OPEN_ANGLE, HouseholdScene
+from llftc_bench.sim.perception import TILT_QIDX, Perception
+from llftc_bench.sim.vocabulary import Action
+from llftc_bench.sim.fetch import ARM_CARRY, ARM_LIMITS, ARM_TUCK, ARM_WAYPOINTS, BODY_REST, HEAD_TILT_LIMITS
+from llftc_bench.sim.household import FRIDGE_OPEN_ANGLE, HouseholdScene
 
 NAV_BACKENDS = ("physical", "teleport")
 GRASP_MODES = ("magic", "physical")

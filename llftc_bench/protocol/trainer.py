@@ -17,9 +17,9 @@ one episode per visit) and ``sequential`` (all epochs of task k, then task k+1).
 Departures from the paper, by intent: only completed episodes add pairs to the buffer
 (the paper adds every pair but learns only "once the robot finishes the task"; a timed-out
 episode's pairs would teach the walk that failed), and only the pairs of the episode's
-loop-free path (:func:`~llftc_bench.episodes.erase_loops`: a detour that came back to a
+loop-free path (:func:`~llftc_bench.agents.episodes.erase_loops`: a detour that came back to a
 pose it left is dropped); the goal-completing pair ranks first (B = -inf, see
-:func:`~llftc_bench.episodes.run_episode`). Test episodes of every row use the same
+:func:`~llftc_bench.agents.episodes.run_episode`). Test episodes of every row use the same
 seeds, so rows differ only by what was learned. pi is tested once (row 0) and its row is
 repeated: it does not learn, and its episodes depend only on their seeds.
 
@@ -52,10 +52,10 @@ import numpy as np
 import torch
 from tensordict import TensorDict
 
-from llftc_bench.buffer import SharedBuffer
-from llftc_bench.envs import state as S
-from llftc_bench.envs.llftc_env import LLfTCEnv
-from llftc_bench.episodes import (
+from llftc_bench.llftc.buffer import SharedBuffer
+from llftc_bench.sim import state as S
+from llftc_bench.env.llftc_env import LLfTCEnv
+from llftc_bench.agents.episodes import (
     EpisodeResult,
     ExploreActor,
     GreedyActor,
@@ -67,7 +67,7 @@ from llftc_bench.episodes import (
 )
 from llftc_bench.evaluation.metrics import all_metrics, cycle_metrics
 from llftc_bench.methods.base import Method
-from llftc_bench.video import EpisodeVideo, HeadCamera
+from llftc_bench.outputs.video import EpisodeVideo, HeadCamera
 
 PROTOCOLS = ("cyclic", "sequential")
 TRAIN_SEED_BASE = 1_000_003  # episode seed = seed * TRAIN_SEED_BASE + episode number (no overlap with tests)

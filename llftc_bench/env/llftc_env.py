@@ -1,10 +1,10 @@
 """``LLfTCEnv``: a TorchRL environment over one scene and one goal task.
 
 Action (two keys, both categorical): ``action``, a verb of
-:mod:`~llftc_bench.envs.vocabulary` (16 classes), and ``object``, the target object's
+:mod:`~llftc_bench.sim.vocabulary` (16 classes), and ``object``, the target object's
 index into ``object_names`` (ignored by verbs that take none).
 
-Observation: the state keys of :mod:`~llftc_bench.envs.state`, plus ``subgoal`` (index of
+Observation: the state keys of :mod:`~llftc_bench.sim.state`, plus ``subgoal`` (index of
 the sub-goal being worked on). After each step the env also writes ``reward``, ``done``,
 ``terminated``, ``truncated``, ``success`` (the whole goal task holds in the simulator),
 ``action_success`` (the action did what it names) and ``reason`` (why it failed, a string).
@@ -30,15 +30,15 @@ from tensordict import TensorDict, TensorDictBase
 from torchrl.data import Bounded, Categorical, Composite, NonTensor, Unbounded
 from torchrl.envs import EnvBase
 
-import llftc_bench.scenes.household  # noqa: F401  (registers the LLfTC-* ManiSkill envs)
-from llftc_bench.envs import state as S
-from llftc_bench.envs.actions import ActionExecutor, ActionResult, Snapshot
-from llftc_bench.envs.navgrid import NavGrid
-from llftc_bench.envs.perception import Perception
-from llftc_bench.envs.vocabulary import NUM_ACTIONS, Action
-from llftc_bench.scenes.household import SCENE_IDS
-from llftc_bench.scenes.layout import SCENE_DIR, SceneLayout, load_layout
-from llftc_bench.tasks import GoalTask, SceneObjects, SubGoal, load_task, subgoal_done, task_path, validate_task
+import llftc_bench.sim.household  # noqa: F401  (registers the LLfTC-* ManiSkill envs)
+from llftc_bench.sim import state as S
+from llftc_bench.sim.executor import ActionExecutor, ActionResult, Snapshot
+from llftc_bench.env.navgrid import NavGrid
+from llftc_bench.sim.perception import Perception
+from llftc_bench.sim.vocabulary import NUM_ACTIONS, Action
+from llftc_bench.sim.household import SCENE_IDS
+from llftc_bench.sim.layout import SCENE_DIR, SceneLayout, load_layout
+from llftc_bench.env.tasks import GoalTask, SceneObjects, SubGoal, load_task, subgoal_done, task_path, validate_task
 
 STEP_PENALTY = 0.01
 

@@ -2,7 +2,7 @@
 
 :class:`HeadCamera` reads RGB frames from Fetch's head camera (ManiSkill's ``fetch_head``
 sensor, 128 x 128, mounted on ``head_camera_link``). The sensor exists only in an
-:class:`~llftc_bench.envs.llftc_env.LLfTCEnv` built with ``render=True`` (SAPIEN's CPU
+:class:`~llftc_bench.env.llftc_env.LLfTCEnv` built with ``render=True`` (SAPIEN's CPU
 renderer, ``render_backend="cpu"``; about 20 to 45 ms a frame on llvmpipe, plus about
 1.5 s for the first frame of a scene), so runs without ``--video`` build no camera and
 render nothing.
@@ -20,7 +20,7 @@ from pathlib import Path
 
 import numpy as np
 
-from llftc_bench.envs.llftc_env import LLfTCEnv
+from llftc_bench.env.llftc_env import LLfTCEnv
 
 #: ManiSkill's name of Fetch's head camera sensor
 HEAD_SENSOR = "fetch_head"

@@ -17,8 +17,8 @@ from collections import deque
 
 import numpy as np
 
-from llftc_bench.scenes.household import FRIDGE_D, FRIDGE_W
-from llftc_bench.scenes.layout import SceneLayout
+from llftc_bench.sim.household import FRIDGE_D, FRIDGE_W
+from llftc_bench.sim.layout import SceneLayout
 
 ROBOT_RADIUS = 0.33  # m: Fetch's base (about 0.28 m) plus a margin for the tucked arm and sway
 

@@ -12,8 +12,8 @@ from __future__ import annotations
 import math
 from collections import deque
 
-from llftc_bench.envs.llftc_env import LLfTCEnv
-from llftc_bench.envs.vocabulary import Action
+from llftc_bench.env.llftc_env import LLfTCEnv
+from llftc_bench.sim.vocabulary import Action
 
 SEARCH_ACTIONS = (Action.MoveAhead, Action.RotateLeft, Action.RotateRight, Action.MoveBack,
                   Action.MoveLeft, Action.MoveRight)

@@ -1,7 +1,7 @@
 """Household scenes for Fetch, built from primitives (no downloaded assets).
 
 ``HouseholdScene`` is a ManiSkill ``BaseEnv`` that builds a room from a
-:class:`~llftc_bench.scenes.layout.SceneLayout`: a floor, four walls, furniture as
+:class:`~llftc_bench.sim.layout.SceneLayout`: a floor, four walls, furniture as
 static boxes (tables have a top on four legs), an apple (dynamic sphere), a mug (dynamic
 cylinder), a fridge (an articulation with a revolute door and a shelf) and a light
 switch (a static plate with a logical on/off state). It runs with
@@ -32,8 +32,8 @@ from mani_skill.utils.registration import register_env
 from mani_skill.utils.structs import Pose
 from mani_skill.utils.structs.types import SimConfig
 
-from llftc_bench.scenes.fetch import ARM_TUCK, LLfTCFetch
-from llftc_bench.scenes.layout import SceneLayout, load_layout
+from llftc_bench.sim.fetch import ARM_TUCK, LLfTCFetch
+from llftc_bench.sim.layout import SceneLayout, load_layout
 
 FRIDGE_W, FRIDGE_D, FRIDGE_H, FRIDGE_SHELF = 0.7, 0.6, 1.2, 0.75
 FRIDGE_OPEN_ANGLE = 1.57  # rad; the door counts as open above 1.0 rad

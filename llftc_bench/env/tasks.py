@@ -28,8 +28,8 @@ from pathlib import Path
 
 from tensordict import TensorDictBase
 
-from llftc_bench.envs import state as S
-from llftc_bench.envs.vocabulary import Action
+from llftc_bench.sim import state as S
+from llftc_bench.sim.vocabulary import Action
 
 
 class Status(StrEnum):
@@ -141,7 +141,7 @@ def parse_task(raw: object, name: str = "task") -> GoalTask:
     return GoalTask(name, (_parse_subgoal(raw, name),))
 
 
-TASK_DIR = Path(__file__).resolve().parents[1] / "configs" / "tasks"
+TASK_DIR = Path(__file__).resolve().parents[2] / "configs" / "tasks"
 
 
 def task_path(name_or_path: str) -> Path:

@@ -1,0 +1,400 @@
+"""Leaderboard: finished ``results.json`` files -> ``leaderboards/results.csv`` and ``README.md``.
+
+Run ``python -m llftc_bench.leaderboard [--runs DIR ...] [--out leaderboards]
+[--wandb disabled|offline|online]``. The default ``--runs`` is ``leaderboards/runs`` (the
+committed result files) and nothing else, so the committed tables regenerate from the
+committed files alone.
+
+Grouping (decision): one row per ``(method, protocol, config_hash, git_commit)``. The
+commit is part of the key, so runs of different configs OR different code are never
+averaged together; the price is that re-running one seed on a newer commit makes a new
+row, which is the honest outcome (re-run all seeds of a row on one commit). Package
+versions are not in the key; when they differ inside a row the README lists a warning.
+Two results of one group with the same seed and task order are an error (a duplicate
+would count one seed twice).
+
+Numbers: each metric is the mean over the group's results (one per seed) and the 90%
+percentile-bootstrap interval of that mean (:func:`bootstrap_interval`, 4000 resamples,
+seed 0: deterministic). ``mean actions`` is, per result, the mean over tasks of
+``metrics.mean_actions``. A metric that is ``null`` in some results (undefined, e.g.
+BWT with one task, or no pi-alone run for the action ratio) is averaged over the results
+where it is defined and the cell says ``(k/n seeds)``; ``null`` everywhere shows ``n/a``.
+
+Outputs: ``results.csv`` has machine-readable columns (``<metric>_mean``, ``_low``,
+``_high``, full precision; empty = undefined) for plots and scripts; ``README.md`` has
+the formatted table (``0.60 [0.40, 0.80]``), the command that generated it and no date,
+so regenerating from the same files gives the same bytes. Rows are sorted by protocol,
+then ACC descending (undefined last), then method, config hash, commit.
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import json
+import math
+import shlex
+import sys
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from llftc_bench.evaluation.metrics import bootstrap_interval
+
+__all__ = ["Row", "Stat", "METRICS", "collect", "aggregate", "write", "main", "DEFAULT_RUNS", "DEFAULT_OUT"]
+
+DEFAULT_RUNS = Path("leaderboards/runs")
+DEFAULT_OUT = Path("leaderboards")
+
+METRICS: tuple[tuple[str, str, int], ...] = (
+    ("acc", "ACC", 2),
+    ("bwt", "BWT", 2),
+    ("fwt", "FWT", 2),
+    ("forgetting", "forgetting", 2),
+    ("mean_actions", "mean actions", 1),
+    ("action_ratio_vs_pi", "action ratio vs pi", 2),
+    ("theta_acc", "pi_theta ACC", 2),
+    ("theta_bwt", "pi_theta BWT", 2),
+    ("theta_forgetting", "pi_theta forgetting", 2),
+    ("wall_time_s", "wall time (s)", 1),
+    ("peak_rss_mb", "peak memory (MB)", 0),
+)
+"""The leaderboard's metric columns: (key, README header, README decimals)."""
+
+
+@dataclass(frozen=True)
+class Stat:
+    """Mean and 90% bootstrap interval of one metric over a group's results.
+    ``n_defined`` of ``n`` results had the metric; all three numbers are nan when 0."""
+
+    mean: float
+    low: float
+    high: float
+    n_defined: int
+    n: int
+
+    def format(self, decimals: int) -> str:
+        if self.n_defined == 0:
+            return "n/a"
+        f = f"{{:.{decimals}f}}"
+        s = f"{f.format(self.mean)} [{f.format(self.low)}, {f.format(self.high)}]"
+        if self.n_defined < self.n:
+            s += f" ({self.n_defined}/{self.n} seeds)"
+        return s
+
+
+@dataclass
+class Row:
+    """One leaderboard row: a (method, protocol, config_hash, git_commit) group."""
+
+    method: str
+    protocol: str
+    config_hash: str
+    git_commit: str
+    seeds: list[int]
+    task_orders: int
+    stats: dict[str, Stat]
+    runs: list[str] = field(default_factory=list)
+    warnings: list[str] = field(default_factory=list)
+
+    @property
+    def acc(self) -> float:
+        return self.stats["acc"].mean
+
+
+# --------------------------------------------------------------------------- collect
+
+
+def collect(paths: Sequence[Path | str]) -> list[dict]:
+    """Every finished result under each folder of ``paths`` (``**/results.json``).
+
+    Each returned dict is the file's JSON plus ``"_path"`` (the file, as found under the
+    given folder). Results whose ``status`` is not ``"finished"`` are skipped. A folder
+    that does not exist, or holds no finished result, raises ``FileNotFoundError`` naming
+    it; a file that is not valid JSON or lacks a needed key raises ``ValueError`` naming it.
+    """
+    out: list[dict] = []
+    for folder in map(Path, paths):
+        if not folder.is_dir():
+            raise FileNotFoundError(
+                f"runs folder {str(folder)!r} does not exist or is not a folder; expected a folder holding "
+                f"<run>/results.json files. Fix: pass --runs with an existing folder (default {DEFAULT_RUNS})."
+            )
+        files = sorted(folder.rglob("results.json"))
+        found, skipped = [], 0
+        for f in files:
+            try:
+                res = json.loads(f.read_text())
+            except (OSError, json.JSONDecodeError) as err:
+                raise ValueError(
+                    f"{f}: could not be read as JSON ({err}). Fix: re-run or remove this result file."
+                ) from err
+            if not isinstance(res, dict):
+                raise ValueError(f"{f}: expected a JSON object (a results.json), got {type(res).__name__}.")
+            if res.get("status") != "finished":
+                skipped += 1
+                continue
+            missing = [k for k in ("method", "protocol", "config_hash", "seed", "metrics") if k not in res]
+            if missing:
+                raise ValueError(
+                    f"{f}: finished result lacks {missing}; expected the results.json schema written by the "
+                    f"trainer. Fix: re-run, or remove the file from {folder}."
+                )
+            res = dict(res)
+            res["_path"] = str(f)
+            found.append(res)
+        if not found:
+            raise FileNotFoundError(
+                f"runs folder {str(folder)!r} holds no finished result: {len(files)} results.json file(s), "
+                f"{skipped} not finished (status != 'finished'). Expected at least one "
+                f"<run>/results.json with status 'finished'. Fix: let the runs finish, or pass another --runs folder."
+            )
+        out.extend(found)
+    return out
+
+
+# --------------------------------------------------------------------------- aggregate
+
+
+def _num(v) -> float:
+    """JSON number or null -> float (null -> nan)."""
+    if v is None:
+        return math.nan
+    return float(v)
+
+
+def _values(res: dict) -> dict[str, float]:
+    m = res.get("metrics") or {}
+    theta = (res.get("metrics_by_policy") or {}).get("pi_theta") or {}
+    ma = m.get("mean_actions")
+    if isinstance(ma, list):
+        xs = [_num(v) for v in ma]
+        mean_actions = float(np.mean(xs)) if xs and all(math.isfinite(x) for x in xs) else math.nan
+    else:
+        mean_actions = _num(ma)
+    return {
+        "acc": _num(m.get("acc")),
+        "bwt": _num(m.get("bwt")),
+        "fwt": _num(m.get("fwt")),
+        "forgetting": _num(m.get("forgetting")),
+        "mean_actions": mean_actions,
+        "action_ratio_vs_pi": _num(m.get("action_ratio_vs_pi")),
+        # pi_theta alone (greedy), where forgetting shows: the main test also uses pi, which never forgets
+        "theta_acc": _num(theta.get("acc")),
+        "theta_bwt": _num(theta.get("bwt")),
+        "theta_forgetting": _num(theta.get("forgetting")),
+        "wall_time_s": _num(res.get("wall_time_s")),
+        "peak_rss_mb": _num(res.get("peak_rss_mb")),
+    }
+
+
+def _stat(values: list[float]) -> Stat:
+    defined = [v for v in values if math.isfinite(v)]
+    if not defined:
+        return Stat(math.nan, math.nan, math.nan, 0, len(values))
+    low, high = bootstrap_interval(defined)
+    return Stat(float(np.mean(defined)), low, high, len(defined), len(values))
+
+
+def _sort_key(row: Row):
+    acc = row.acc
+    return (
+        row.protocol,
+        0 if math.isfinite(acc) else 1,
+        -acc if math.isfinite(acc) else 0.0,
+        row.method,
+        row.config_hash,
+        row.git_commit,
+    )
+
+
+def aggregate(results: Sequence[dict]) -> list[Row]:
+    """Group results by (method, protocol, config_hash, git_commit); one :class:`Row` each,
+    sorted by protocol, then ACC descending. Raises ``ValueError`` on a duplicate
+    (same seed and task order twice in one group), naming both files."""
+    groups: dict[tuple[str, str, str, str], list[dict]] = {}
+    for res in results:
+        key = (
+            str(res["method"]),
+            str(res["protocol"]),
+            str(res["config_hash"]),
+            str(res.get("git_commit") or "unknown"),
+        )
+        groups.setdefault(key, []).append(res)
+    rows = []
+    for (method, protocol, chash, commit), members in groups.items():
+        members = sorted(members, key=lambda r: (int(r["seed"]), json.dumps(r.get("task_order")), r.get("_path", "")))
+        seen: dict[tuple, str] = {}
+        for r in members:
+            k = (int(r["seed"]), json.dumps(r.get("task_order")))
+            if k in seen:
+                raise ValueError(
+                    f"{r.get('_path', '?')} and {seen[k]} are both method={method}, protocol={protocol}, "
+                    f"config_hash={chash}, commit={commit}, seed={k[0]}, task_order={k[1]}; a duplicate would count "
+                    f"one seed twice. Fix: remove one of the two result files."
+                )
+            seen[k] = r.get("_path", "?")
+        vals = [_values(r) for r in members]
+        stats = {key: _stat([v[key] for v in vals]) for key, _, _ in METRICS}
+        warnings = []
+        versions = {json.dumps(r.get("versions"), sort_keys=True) for r in members}
+        if len(versions) > 1:
+            warnings.append(
+                f"{method}/{protocol}/{chash}: package versions differ between its {len(members)} results "
+                f"({'; '.join(sorted(versions))})"
+            )
+        rows.append(
+            Row(
+                method=method,
+                protocol=protocol,
+                config_hash=chash,
+                git_commit=commit,
+                seeds=[int(r["seed"]) for r in members],
+                task_orders=len({json.dumps(r.get("task_order")) for r in members}),
+                stats=stats,
+                runs=[r.get("_path", "?") for r in members],
+                warnings=warnings,
+            )
+        )
+    return sorted(rows, key=_sort_key)
+
+
+# --------------------------------------------------------------------------- write
+
+CSV_COLUMNS = ["method", "protocol", "config_hash", "git_commit", "seeds", "task_orders"] + [
+    f"{key}_{part}" for key, _, _ in METRICS for part in ("mean", "low", "high")
+]
+
+
+def _short(commit: str) -> str:
+    return commit[:10] if len(commit) == 40 else commit
+
+
+def _csv_num(v: float) -> str:
+    return repr(float(v)) if math.isfinite(v) else ""
+
+
+def table_rows(rows: Sequence[Row]) -> tuple[list[str], list[list[str]]]:
+    """The README table: header and formatted cells (also what goes to wandb)."""
+    header = ["method", "protocol", "config hash", "commit", "seeds (n)", "task orders (n distinct)"] + [
+        h for _, h, _ in METRICS
+    ]
+    cells = []
+    for r in rows:
+        cells.append(
+            [r.method, r.protocol, r.config_hash, _short(r.git_commit), str(len(r.seeds)), str(r.task_orders)]
+            + [r.stats[k].format(d) for k, _, d in METRICS]
+        )
+    return header, cells
+
+
+def write(rows: Sequence[Row], out_dir: Path | str, command: str | None = None) -> tuple[Path, Path]:
+    """Write ``out_dir/results.csv`` and ``out_dir/README.md``; returns both paths.
+    ``command`` is the command line printed in the README (default: the default command)."""
+    out_dir = Path(out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    csv_path = out_dir / "results.csv"
+    with csv_path.open("w", newline="") as fh:
+        w = csv.writer(fh, lineterminator="\n")
+        w.writerow(CSV_COLUMNS)
+        for r in rows:
+            w.writerow(
+                [r.method, r.protocol, r.config_hash, r.git_commit, len(r.seeds), r.task_orders]
+                + [_csv_num(getattr(r.stats[k], part)) for k, _, _ in METRICS for part in ("mean", "low", "high")]
+            )
+    command = command or "python -m llftc_bench.leaderboard"
+    header, cells = table_rows(rows)
+    lines = [
+        "# llftc_bench leaderboard",
+        "",
+        "Generated by the command below from the finished result files listed at the end; do not edit by hand.",
+        "",
+        "```",
+        command,
+        "```",
+        "",
+        "One row per (method, protocol, config hash, git commit): runs of different configs or code are never "
+        "averaged together. Each metric: mean over seeds [90% percentile-bootstrap interval of the mean, "
+        "4000 resamples, seed 0]. ACC, BWT, FWT and forgetting are on the success matrix of the method's main "
+        "test policy (GEM paper definitions, `llftc_bench/evaluation/metrics.py`); mean actions is the mean over "
+        "tasks of the final row of the action matrix (failures count at max_actions); action ratio vs pi is "
+        "mean actions over pi alone's (below 1: fewer actions). `n/a`: undefined in every seed; `(k/n seeds)`: "
+        "defined in k of n seeds only. Sorted by protocol, then ACC descending. Machine-readable numbers: "
+        "`results.csv`.",
+        "",
+        "| " + " | ".join(header) + " |",
+        "|" + "|".join("---" for _ in header) + "|",
+    ]
+    lines += ["| " + " | ".join(c) + " |" for c in cells]
+    warnings = [w for r in rows for w in r.warnings]
+    if warnings:
+        lines += ["", "## Warnings", ""] + [f"- {w}" for w in warnings]
+    lines += ["", "## Result files", ""]
+    for r in rows:
+        lines.append(
+            f"- {r.method} / {r.protocol} / {r.config_hash} / {_short(r.git_commit)}: "
+            + ", ".join(f"`{p}`" for p in r.runs)
+        )
+    readme = out_dir / "README.md"
+    readme.write_text("\n".join(lines) + "\n")
+    return csv_path, readme
+
+
+# --------------------------------------------------------------------------- CLI
+
+
+def _parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(
+        prog="python -m llftc_bench.leaderboard",
+        description="Aggregate finished results.json files into leaderboards/results.csv and README.md.",
+    )
+    p.add_argument(
+        "--runs",
+        nargs="+",
+        type=Path,
+        default=None,
+        help=f"folders searched for <run>/results.json (default: {DEFAULT_RUNS}, the committed result files)",
+    )
+    p.add_argument("--out", type=Path, default=DEFAULT_OUT, help=f"output folder (default: {DEFAULT_OUT})")
+    p.add_argument(
+        "--wandb",
+        choices=("disabled", "offline", "online"),
+        default="disabled",
+        help="also log the table as a wandb Table (default: disabled)",
+    )
+    p.add_argument(
+        "--log-dir",
+        type=Path,
+        default=Path("runs"),
+        help="where the wandb logger's run folder 'leaderboard' goes when --wandb is not disabled (default: runs)",
+    )
+    return p
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """CLI entry point; returns the exit status (errors go to stderr with status 2)."""
+    argv = list(sys.argv[1:] if argv is None else argv)
+    args = _parser().parse_args(argv)
+    runs = args.runs or [DEFAULT_RUNS]
+    try:
+        rows = aggregate(collect(runs))
+    except (FileNotFoundError, ValueError) as err:
+        print(f"llftc_bench.leaderboard: error: {err}", file=sys.stderr)
+        return 2
+    command = " ".join(["python -m llftc_bench.leaderboard", *map(shlex.quote, argv)]).strip()
+    csv_path, readme = write(rows, args.out, command=command)
+    if args.wandb != "disabled":
+        from llftc_bench.outputs.loggers import RunLogger
+
+        header, cells = table_rows(rows)
+        log = RunLogger(args.log_dir, "leaderboard", {"runs": [str(r) for r in runs]}, wandb_mode=args.wandb)
+        log.log_table("leaderboard", header, cells)
+        log.close()
+    print(f"wrote {csv_path} and {readme}: {len(rows)} row(s)")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

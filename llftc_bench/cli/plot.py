@@ -1,0 +1,297 @@
+"""Figures of one run and of the leaderboard (matplotlib, Agg backend: no display needed).
+
+``python -m llftc_bench.plot runs/<run> [--leaderboard leaderboards/results.csv] [--out DIR]``
+writes into ``DIR`` (default: ``runs/<run>/plots``):
+
+- ``success_matrix.png``: the success matrix R of ``results.json`` (``matrices.success``,
+  the method's main test policy) as a heatmap with the rate in each cell; rows "before
+  training", "after <task 1>", ...; columns the tasks in training order.
+- ``actions_over_training.png``: actions of every training episode (``phase == "train"``)
+  against the training-episode index (in the order of ``episodes``), one line per task,
+  with dotted lines where an epoch starts (when there are at most 20 epoch spans, i.e. the
+  cyclic protocol; in the sequential protocol the task colours show the structure).
+- ``leaderboard.png``: ACC per leaderboard row, mean with its 90% bootstrap interval as
+  error bars, bars grouped by protocol; written when the leaderboard CSV exists (a
+  missing default CSV is skipped with a message, a missing ``--leaderboard`` given
+  explicitly is an error).
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import json
+import math
+import sys
+from collections.abc import Sequence
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402 - after choosing the backend
+import numpy as np  # noqa: E402
+
+__all__ = [
+    "plot_success_matrix",
+    "plot_actions_over_training",
+    "plot_leaderboard",
+    "load_results",
+    "main",
+    "DEFAULT_LEADERBOARD",
+]
+
+DEFAULT_LEADERBOARD = Path("leaderboards/results.csv")
+FONT_SIZE = 10
+DPI = 150
+
+
+def load_results(run: Path | str) -> dict:
+    """``results.json`` of a run folder (or the file itself); errors name the path."""
+    run = Path(run)
+    path = run / "results.json" if run.is_dir() else run
+    if not path.is_file():
+        raise FileNotFoundError(
+            f"{path} does not exist; expected a run folder holding results.json (e.g. runs/gem-cyclic-s0-...). "
+            f"Fix: pass the folder of a run the trainer wrote."
+        )
+    try:
+        return json.loads(path.read_text())
+    except json.JSONDecodeError as err:
+        raise ValueError(
+            f"{path} is not valid JSON ({err}). Fix: re-run, or wait until the trainer has written it."
+        ) from err
+
+
+def _title(res: dict) -> str:
+    return f"{res.get('method', '?')} / {res.get('protocol', '?')} / seed {res.get('seed', '?')}"
+
+
+def _task_names(res: dict, T: int) -> list[str]:
+    order = res.get("task_order") or []
+    if len(order) == T:
+        return [str(t) for t in order]
+    return [f"task {j}" for j in range(T)]
+
+
+def plot_success_matrix(res: dict, path: Path | str) -> Path:
+    """Heatmap of ``res["matrices"]["success"]`` (T+1 rows, T columns) with numbers in cells."""
+    R = res.get("matrices", {}).get("success")
+    if not R:
+        raise ValueError(
+            f"run {res.get('run', '?')!r}: results.json has no matrices.success; expected the (T+1) x T success "
+            f"matrix. Fix: plot a finished run (status {res.get('status')!r})."
+        )
+    M = np.array([[np.nan if v is None else float(v) for v in row] for row in R], dtype=float)
+    n_rows, T = M.shape
+    names = _task_names(res, T)
+    row_labels = ["before training"] + [f"after {names[i] if i < T else f'task {i}'}" for i in range(n_rows - 1)]
+    with plt.rc_context({"font.size": FONT_SIZE}):
+        fig, ax = plt.subplots(figsize=(1.3 * T + 3.2, 0.6 * n_rows + 1.8))
+        im = ax.imshow(np.ma.masked_invalid(M), vmin=0.0, vmax=1.0, cmap="viridis", aspect="auto")
+        for i in range(n_rows):
+            for j in range(T):
+                v = M[i, j]
+                text = "n/a" if not math.isfinite(v) else f"{v:.2f}"
+                color = "black" if math.isfinite(v) and v > 0.6 else "white"
+                if not math.isfinite(v):
+                    color = "black"
+                ax.text(j, i, text, ha="center", va="center", color=color, fontsize=FONT_SIZE)
+        ax.set_xticks(range(T), names, rotation=30, ha="right")
+        ax.set_yticks(range(n_rows), row_labels)
+        ax.set_xlabel("evaluated task")
+        ax.set_ylabel("training stage")
+        ax.set_title(f"Success rate R (main test policy): {_title(res)}")
+        cbar = fig.colorbar(im, ax=ax)
+        cbar.set_label("success rate")
+        fig.tight_layout()
+        fig.savefig(path, dpi=DPI)
+        plt.close(fig)
+    return Path(path)
+
+
+def plot_actions_over_training(res: dict, path: Path | str) -> Path:
+    """Actions per training episode, one line per task, against the training-episode index."""
+    train = [e for e in res.get("episodes", []) if e.get("phase") == "train" and e.get("actions") is not None]
+    if not train:
+        raise ValueError(
+            f"run {res.get('run', '?')!r}: results.json has no training episodes (phase 'train') with actions. "
+            f"Fix: plot a run that trained (not a test-only or pi-only run without training episodes)."
+        )
+    order = res.get("task_order") or []
+    with plt.rc_context({"font.size": FONT_SIZE}):
+        fig, ax = plt.subplots(figsize=(10.5, 4.8))
+        by_task: dict[int, list[tuple[int, float]]] = {}
+        names: dict[int, str] = {}
+        for idx, e in enumerate(train):
+            t = int(e.get("task", -1))
+            by_task.setdefault(t, []).append((idx, float(e["actions"])))
+            names.setdefault(t, str(e.get("scene") or (order[t] if 0 <= t < len(order) else f"task {t}")))
+        marker = "o" if len(train) <= 200 else None
+        for t in sorted(by_task):
+            # A line only joins consecutive episodes of the task: in the cyclic protocol other
+            # tasks come in between, and a segment across them would suggest data that is not there.
+            xs: list[float] = []
+            ys: list[float] = []
+            for k, (x, y) in enumerate(by_task[t]):
+                if k and x != by_task[t][k - 1][0] + 1:
+                    xs.append(math.nan)
+                    ys.append(math.nan)
+                xs.append(x)
+                ys.append(y)
+            ax.plot(xs, ys, marker=marker, markersize=3, linewidth=1.2, label=f"task {t}: {names[t]}")
+        # epochs: dotted lines where the epoch number changes, names centred on each span (top axis)
+        epochs = [e.get("epoch") for e in train]
+        starts = [0] + [i for i in range(1, len(train)) if epochs[i] != epochs[i - 1]]
+        # Only when there are few spans (the cyclic protocol): in the sequential protocol the epoch
+        # changes every few episodes and the task colours already show the structure.
+        if 1 < len(starts) <= 20 and all(epochs[s] is not None for s in starts):
+            for i in starts[1:]:
+                ax.axvline(i - 0.5, color="grey", linestyle=":", linewidth=0.8)
+            ends = starts[1:] + [len(train)]
+            top = ax.secondary_xaxis("top")
+            top.set_xticks(
+                [(s + e - 1) / 2 for s, e in zip(starts, ends, strict=True)], [f"epoch {epochs[s]}" for s in starts]
+            )
+            top.tick_params(length=0, labelsize=FONT_SIZE - 1)
+        ax.set_xlabel("training episode (index over the whole run)")
+        ax.set_ylabel("actions in the episode")
+        ax.set_ylim(bottom=0)
+        ax.set_title(f"Actions per training episode: {_title(res)}")
+        ax.legend(title="task", loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=FONT_SIZE - 1)
+        ax.grid(alpha=0.3)
+        fig.tight_layout()
+        fig.savefig(path, dpi=DPI)
+        plt.close(fig)
+    return Path(path)
+
+
+def _read_leaderboard(csv_path: Path) -> list[dict]:
+    with Path(csv_path).open(newline="") as fh:
+        rows = list(csv.DictReader(fh))
+    missing = [
+        c for c in ("method", "protocol", "config_hash", "acc_mean", "acc_low", "acc_high") if rows and c not in rows[0]
+    ]
+    if not rows or missing:
+        raise ValueError(
+            f"{csv_path}: expected the leaderboard CSV of `python -m llftc_bench.leaderboard` with at least one row "
+            f"and the columns method, protocol, config_hash, acc_mean, acc_low, acc_high"
+            + (f" (missing {missing})" if missing else " (it has no rows)")
+            + ". Fix: regenerate it with python -m llftc_bench.leaderboard."
+        )
+    return rows
+
+
+def _f(s: str) -> float:
+    return float(s) if s not in ("", None) else math.nan
+
+
+def plot_leaderboard(csv_path: Path | str, path: Path | str) -> Path:
+    """Bars of ACC per leaderboard row with the 90% interval as error bars, one group per
+    protocol, one colour per method. A method with several rows in a protocol (configs or
+    commits) gets one bar per row, labelled with its config hash."""
+    rows = _read_leaderboard(Path(csv_path))
+    protocols = sorted({r["protocol"] for r in rows})
+    methods = sorted({r["method"] for r in rows})
+    colors = {m: plt.get_cmap("tab10")(i % 10) for i, m in enumerate(methods)}
+    with plt.rc_context({"font.size": FONT_SIZE}):
+        n_bars = len(rows)
+        fig, ax = plt.subplots(figsize=(max(6.0, 0.75 * n_bars + 1.5 * len(protocols) + 2.0), 4.8))
+        x = 0.0
+        group_centres, tick_pos, tick_lab = [], [], []
+        seen_methods: set[str] = set()
+        for p in protocols:
+            members = sorted(
+                (r for r in rows if r["protocol"] == p),
+                key=lambda r: (-_f(r["acc_mean"]) if math.isfinite(_f(r["acc_mean"])) else math.inf, r["method"]),
+            )
+            multi = {m for m in methods if sum(r["method"] == m for r in members) > 1}
+            start = x
+            for r in members:
+                mean, low, high = _f(r["acc_mean"]), _f(r["acc_low"]), _f(r["acc_high"])
+                m = r["method"]
+                label = None if m in seen_methods else m
+                seen_methods.add(m)
+                if math.isfinite(mean):
+                    ax.bar(x, mean, width=0.8, color=colors[m], label=label, edgecolor="black", linewidth=0.5)
+                    if math.isfinite(low) and math.isfinite(high):
+                        ax.errorbar(
+                            x, mean, yerr=[[mean - low], [high - mean]], color="black", capsize=4, linewidth=1.2
+                        )
+                    n = r.get("seeds", "?")
+                    ax.text(
+                        x,
+                        (high if math.isfinite(high) else mean) + 0.02,
+                        f"{mean:.2f}\nn={n}",
+                        ha="center",
+                        va="bottom",
+                        fontsize=FONT_SIZE - 1,
+                    )
+                else:
+                    ax.text(x, 0.02, "n/a", ha="center", va="bottom", fontsize=FONT_SIZE - 1)
+                tick_pos.append(x)
+                tick_lab.append(f"{m}\n{r['config_hash'][:6]}" if m in multi else m)
+                x += 1.0
+            group_centres.append(((start + x - 1.0) / 2.0, p))
+            x += 0.8  # gap between protocols
+        ax.set_xticks(tick_pos, tick_lab, rotation=30 if n_bars > 8 else 0, ha="right" if n_bars > 8 else "center")
+        ax.set_ylim(0.0, 1.18)
+        ax.set_ylabel("ACC (final mean success rate)")
+        ax.set_xlabel("method, grouped by protocol")
+        for centre, p in group_centres:
+            ax.text(centre, 1.13, p, ha="center", va="center", fontsize=FONT_SIZE + 1, fontweight="bold")
+        ax.set_title("Leaderboard: ACC, mean over seeds with 90% bootstrap interval", pad=8)
+        ax.grid(axis="y", alpha=0.3)
+        ax.legend(title="method", loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=FONT_SIZE - 1)
+        fig.tight_layout()
+        fig.savefig(path, dpi=DPI)
+        plt.close(fig)
+    return Path(path)
+
+
+def _parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(
+        prog="python -m llftc_bench.plot", description="PNG figures of a run and the leaderboard."
+    )
+    p.add_argument("run", type=Path, help="run folder holding results.json, e.g. runs/gem-cyclic-s0-ab12cd34ef56")
+    p.add_argument(
+        "--leaderboard",
+        type=Path,
+        default=None,
+        help=f"leaderboard CSV for leaderboard.png (default: {DEFAULT_LEADERBOARD}, skipped when absent)",
+    )
+    p.add_argument("--out", type=Path, default=None, help="output folder (default: <run>/plots)")
+    return p
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """CLI entry point; prints each written file; errors go to stderr with status 2."""
+    args = _parser().parse_args(list(sys.argv[1:] if argv is None else argv))
+    try:
+        res = load_results(args.run)
+        out = args.out or (args.run if args.run.is_dir() else args.run.parent) / "plots"
+        out.mkdir(parents=True, exist_ok=True)
+        written = [
+            plot_success_matrix(res, out / "success_matrix.png"),
+            plot_actions_over_training(res, out / "actions_over_training.png"),
+        ]
+        lb = args.leaderboard or DEFAULT_LEADERBOARD
+        if lb.is_file():
+            written.append(plot_leaderboard(lb, out / "leaderboard.png"))
+        elif args.leaderboard is not None:
+            raise FileNotFoundError(
+                f"--leaderboard {lb} does not exist; expected the CSV written by python -m llftc_bench.leaderboard. "
+                f"Fix: generate it first, or leave --leaderboard out."
+            )
+        else:
+            print(f"no leaderboard CSV at {lb}: leaderboard.png skipped")
+    except (FileNotFoundError, ValueError) as err:
+        print(f"llftc_bench.plot: error: {err}", file=sys.stderr)
+        return 2
+    for w in written:
+        print(f"wrote {w}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
