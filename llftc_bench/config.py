@@ -474,10 +474,10 @@ def parse_cli(argv: Sequence[str] | None = None, base: Config | None = None) -> 
 def _choices() -> dict[str, list[str]]:
     """The allowed names per field, from the registries that own them (imported lazily:
     ``llftc_bench.sim.executor`` imports SAPIEN, the others torch)."""
-    from llftc_bench.sim.executor import GRASP_MODES, NAV_BACKENDS
     from llftc_bench.llftc.features import FEATURE_SETS
     from llftc_bench.llftc.initial_policy import INITIAL_POLICIES
     from llftc_bench.methods import METHODS
+    from llftc_bench.sim.executor import GRASP_MODES, NAV_BACKENDS
 
     return {"method": list(METHODS), "protocol": list(PROTOCOLS), "wandb": list(WANDB_MODES),
             "env.navigation": list(NAV_BACKENDS), "env.grasp": list(GRASP_MODES),
@@ -493,8 +493,8 @@ def validate(config: Config) -> None:
     files and each goal task is checked against its scene's objects (``validate_task``).
     """
     from llftc_bench.env.llftc_env import scene_objects  # imports ManiSkill
-    from llftc_bench.sim.layout import LayoutError, load_layout, shipped_scenes
     from llftc_bench.env.tasks import TaskError, load_task, task_path, validate_task
+    from llftc_bench.sim.layout import LayoutError, load_layout, shipped_scenes
 
     problems: list[str] = []
     leaves = {leaf.name: leaf for leaf in _leaves()}

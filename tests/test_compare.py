@@ -104,8 +104,8 @@ def test_reference_grid_covers_every_method():
 
 
 def test_smoke_names_are_the_runners_defaults(smoke_specs):
-    from llftc_bench.config import parse_cli
     from llftc_bench.cli.run import run_name
+    from llftc_bench.config import parse_cli
 
     assert len(smoke_specs) == 4
     by_hand = parse_cli(["--config", "configs/smoke.yaml", "--method", "gem", "--scenes", "living,kitchen"])

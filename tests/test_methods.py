@@ -11,12 +11,12 @@ from scipy.optimize import minimize, nnls
 from tensordict import TensorDict
 
 from llftc_bench.llftc.buffer import SharedBuffer
-from llftc_bench.sim.vocabulary import NUM_ACTIONS
 from llftc_bench.methods import METHODS, NonFiniteLossError, make_method
 from llftc_bench.methods.agem import project_agem
 from llftc_bench.methods.base import flat_grad
 from llftc_bench.methods.ewc import EWC, diagonal_fisher, ewc_penalty
 from llftc_bench.methods.gem import project_gem
+from llftc_bench.sim.vocabulary import NUM_ACTIONS
 
 FEAT = 3
 

@@ -8,9 +8,9 @@ import torch
 from tensordict import TensorDict
 
 from llftc_bench.env.llftc_env import scene_objects
-from llftc_bench.sim.vocabulary import Action
-from llftc_bench.sim.layout import load_layout
 from llftc_bench.env.tasks import Status, TaskError, load_task, parse_task, subgoal_done, validate_task
+from llftc_bench.sim.layout import load_layout
+from llftc_bench.sim.vocabulary import Action
 
 
 def test_shipped_tasks_load():

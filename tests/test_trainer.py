@@ -22,9 +22,9 @@ from tensordict import TensorDict
 
 from llftc_bench.cli import run
 from llftc_bench.config import parse_cli
-from llftc_bench.sim import state as S
 from llftc_bench.methods.gem import GEM
 from llftc_bench.protocol.trainer import RunInterrupted, simulator_fault
+from llftc_bench.sim import state as S
 
 SMOKE2 = ["--config", "configs/smoke.yaml", "--epochs", "2", "--env.max-actions", "80", "--wandb", "disabled"]
 #: the smoke schedule: 6 tests of row 0, then the first training episode (kitchen)

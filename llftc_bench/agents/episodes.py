@@ -28,14 +28,14 @@ import numpy as np
 import torch
 from tensordict import TensorDict
 
-from llftc_bench.sim.executor import ActionResult
 from llftc_bench.env.llftc_env import EnvSnapshot, LLfTCEnv
-from llftc_bench.sim.vocabulary import NUM_ACTIONS, TAKES_OBJECT, Action
+from llftc_bench.env.tasks import SubGoal
 from llftc_bench.llftc.features import features
 from llftc_bench.llftc.initial_policy import applicable_verbs
 from llftc_bench.llftc.optimality import optimality
 from llftc_bench.llftc.policy_net import PolicyNet
-from llftc_bench.env.tasks import SubGoal
+from llftc_bench.sim.executor import ActionResult
+from llftc_bench.sim.vocabulary import NUM_ACTIONS, TAKES_OBJECT, Action
 
 
 @dataclass

@@ -283,8 +283,8 @@ def expand(sweep: Sweep) -> list[RunSpec]:
     any two runs that would share a folder. Imports the config registries (torch, SAPIEN):
     a few seconds once.
     """
-    from llftc_bench.config import ConfigError, parse_cli
     from llftc_bench.cli.run import run_name
+    from llftc_bench.config import ConfigError, parse_cli
 
     runs: list[RunSpec] = []
     problems: list[str] = []

@@ -83,8 +83,8 @@ def build(cfg: Config, run_dir: Path, on_episode=None):
     import numpy as np
     import torch
 
-    from llftc_bench.llftc.buffer import SharedBuffer
     from llftc_bench.env.llftc_env import LLfTCEnv
+    from llftc_bench.llftc.buffer import SharedBuffer
     from llftc_bench.llftc.features import feature_dim
     from llftc_bench.llftc.initial_policy import INITIAL_POLICIES
     from llftc_bench.llftc.policy_net import PolicyNet
@@ -327,8 +327,8 @@ def _main(argv: list[str]) -> int:
 
     from tqdm import tqdm
 
-    from llftc_bench.outputs.loggers import RunLogger
     from llftc_bench.methods import NonFiniteLossError
+    from llftc_bench.outputs.loggers import RunLogger
     from llftc_bench.protocol.trainer import RunInterrupted
 
     # no bar when stderr is not a terminal (sweeps write it to log files)

@@ -31,14 +31,14 @@ from torchrl.data import Bounded, Categorical, Composite, NonTensor, Unbounded
 from torchrl.envs import EnvBase
 
 import llftc_bench.sim.household  # noqa: F401  (registers the LLfTC-* ManiSkill envs)
+from llftc_bench.env.navgrid import NavGrid
+from llftc_bench.env.tasks import GoalTask, SceneObjects, SubGoal, load_task, subgoal_done, task_path, validate_task
 from llftc_bench.sim import state as S
 from llftc_bench.sim.executor import ActionExecutor, ActionResult, Snapshot
-from llftc_bench.env.navgrid import NavGrid
-from llftc_bench.sim.perception import Perception
-from llftc_bench.sim.vocabulary import NUM_ACTIONS, Action
 from llftc_bench.sim.household import SCENE_IDS
 from llftc_bench.sim.layout import SCENE_DIR, SceneLayout, load_layout
-from llftc_bench.env.tasks import GoalTask, SceneObjects, SubGoal, load_task, subgoal_done, task_path, validate_task
+from llftc_bench.sim.perception import Perception
+from llftc_bench.sim.vocabulary import NUM_ACTIONS, Action
 
 STEP_PENALTY = 0.01
 

@@ -33,10 +33,10 @@ from collections.abc import Callable, Collection, Mapping, Sequence
 import numpy as np
 from tensordict import TensorDictBase
 
-from llftc_bench.sim import state as S
 from llftc_bench.env.navgrid import NavGrid
-from llftc_bench.sim.vocabulary import NAVIGATION, Action
 from llftc_bench.env.tasks import SubGoal
+from llftc_bench.sim import state as S
+from llftc_bench.sim.vocabulary import NAVIGATION, Action
 
 Choice = tuple[Action, int]
 RoomBounds = tuple[float, float, float, float]

@@ -11,10 +11,10 @@ import math
 import torch
 from tensordict import TensorDictBase
 
+from llftc_bench.env.tasks import SubGoal
+from llftc_bench.llftc.diff import diff
 from llftc_bench.sim import state as S
 from llftc_bench.sim.vocabulary import IRREVERSIBLE, MOVEMENT, TAKES_OBJECT, Action
-from llftc_bench.llftc.diff import diff
-from llftc_bench.env.tasks import SubGoal
 
 #: floor (m) on the agent-to-goal-object distance that normalises a move's B; guards the
 #: division when the agent stands at (or within a few cm of) the object's reference point,

@@ -52,9 +52,6 @@ import numpy as np
 import torch
 from tensordict import TensorDict
 
-from llftc_bench.llftc.buffer import SharedBuffer
-from llftc_bench.sim import state as S
-from llftc_bench.env.llftc_env import LLfTCEnv
 from llftc_bench.agents.episodes import (
     EpisodeResult,
     ExploreActor,
@@ -65,9 +62,12 @@ from llftc_bench.agents.episodes import (
     erase_loops,
     run_episode,
 )
+from llftc_bench.env.llftc_env import LLfTCEnv
 from llftc_bench.evaluation.metrics import all_metrics, cycle_metrics
+from llftc_bench.llftc.buffer import SharedBuffer
 from llftc_bench.methods.base import Method
 from llftc_bench.outputs.video import EpisodeVideo, HeadCamera
+from llftc_bench.sim import state as S
 
 PROTOCOLS = ("cyclic", "sequential")
 TRAIN_SEED_BASE = 1_000_003  # episode seed = seed * TRAIN_SEED_BASE + episode number (no overlap with tests)

@@ -38,10 +38,10 @@ import numpy as np
 import sapien
 import torch
 
-from llftc_bench.sim.perception import TILT_QIDX, Perception
-from llftc_bench.sim.vocabulary import Action
 from llftc_bench.sim.fetch import ARM_CARRY, ARM_LIMITS, ARM_TUCK, ARM_WAYPOINTS, BODY_REST, HEAD_TILT_LIMITS
 from llftc_bench.sim.household import FRIDGE_OPEN_ANGLE, HouseholdScene
+from llftc_bench.sim.perception import TILT_QIDX, Perception
+from llftc_bench.sim.vocabulary import Action
 
 NAV_BACKENDS = ("physical", "teleport")
 GRASP_MODES = ("magic", "physical")
