@@ -1,0 +1,143 @@
+"""Intervals over seeds and episodes, paired differences and rliable's aggregates.
+
+A benchmark number here stands on two levels of randomness: the run's seed (what was
+learned) and the test episodes within a run (where each episode starts). The functions
+take per-episode outcomes as an array ``x`` of shape ``(S, *cells, E)``: ``S`` seeds,
+any cell shape (``(T + 1, T)`` for a success matrix R), ``E`` test episodes per cell, and
+a ``metric`` that maps one seed's cell means (shape ``cells``) to a number (e.g.
+:func:`llftc_bench.evaluation.metrics.acc` of R).
+
+- :func:`two_level_bootstrap`: resample seeds with replacement, then, within each drawn
+  seed, the episodes of every cell with replacement; the statistic is the mean over the
+  drawn seeds of ``metric``. Percentile interval (Continual World: 90%, 4000 resamples).
+- :func:`paired_difference`: the same for ``metric(a) - metric(b)`` of two methods run on
+  the same seeds and the same test episode seeds, resampling both with the same indices
+  (that is what makes it paired: an episode that is hard for both cancels out).
+  ``distinguishable`` is False when the interval holds 0.
+- :func:`iqm` and :func:`probability_of_improvement`: the interquartile mean and
+  P(X > Y) of Agarwal et al., "Deep Reinforcement Learning at the Edge of the Statistical
+  Precipice" (NeurIPS 2021, the rliable library), section 4, written with NumPy (a few lines
+  each; rliable itself would add its dependencies for them).
+
+Every function is deterministic given ``seed`` (NumPy's ``default_rng``).
+"""
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+
+Metric = Callable[[np.ndarray], float]
+
+
+@dataclass(frozen=True)
+class Interval:
+    """A point estimate with its percentile-bootstrap interval, and what stands behind it."""
+
+    value: float
+    low: float
+    high: float
+    seeds: int
+    episodes: int  # test episodes per cell and seed
+
+    @property
+    def distinguishable(self) -> bool:
+        """For a difference: the interval excludes 0 (the two methods can be told apart)."""
+        return not (self.low <= 0.0 <= self.high)
+
+
+def _episodes(x, name: str) -> np.ndarray:
+    a = np.asarray(x, dtype=float)
+    if a.ndim < 2 or a.shape[0] < 1 or a.shape[-1] < 1:
+        raise ValueError(f"{name} has shape {a.shape}; expected (seeds, *cells, episodes) with at least one seed "
+                         "and one episode, e.g. (5, T + 1, T, 10) for 5 seeds of a success matrix with 10 episodes "
+                         "per cell")
+    if not np.isfinite(a).all():
+        raise ValueError(f"{name} holds NaN or inf; expected per-episode outcomes (0/1 successes or counts). "
+                         "Fix: drop cells that were not tested before calling")
+    return a
+
+
+def _check_level(n_resamples: int, confidence: float) -> None:
+    if int(n_resamples) != n_resamples or n_resamples < 1:
+        raise ValueError(f"n_resamples = {n_resamples!r}; expected a whole number >= 1, e.g. 4000")
+    if not 0.0 < confidence < 1.0:
+        raise ValueError(f"confidence = {confidence!r}; expected a level in (0, 1), e.g. 0.9 for 90%")
+
+
+def _resampled_means(arrays: list[np.ndarray], n_resamples: int, rng: np.random.Generator):
+    """Yield, per resample, each array's cell means of the drawn seeds (shape (S, *cells)),
+    with the same seed and episode indices for every array."""
+    S, E = arrays[0].shape[0], arrays[0].shape[-1]
+    cells = arrays[0].shape[1:-1]
+    for _ in range(int(n_resamples)):
+        seeds = rng.integers(0, S, size=S)
+        eps = rng.integers(0, E, size=(S, *cells, E))
+        yield [np.take_along_axis(a[seeds], eps, axis=-1).mean(axis=-1) for a in arrays]
+
+
+def _interval(point: float, stats: np.ndarray, confidence: float, S: int, E: int) -> Interval:
+    alpha = (1.0 - confidence) / 2.0
+    low, high = np.quantile(stats, [alpha, 1.0 - alpha])
+    return Interval(float(point), float(low), float(high), S, E)
+
+
+def two_level_bootstrap(x, metric: Metric, n_resamples: int = 4000, confidence: float = 0.9,
+                        seed: int = 0) -> Interval:
+    """The mean over seeds of ``metric(cell means)`` with its two-level percentile interval.
+
+    ``x``: per-episode outcomes, shape ``(S, *cells, E)`` (see the module docstring).
+    """
+    a = _episodes(x, "x")
+    _check_level(n_resamples, confidence)
+    point = float(np.mean([metric(m) for m in a.mean(axis=-1)]))
+    rng = np.random.default_rng(seed)
+    stats = np.array([np.mean([metric(m) for m in means]) for (means,) in _resampled_means([a], n_resamples, rng)])
+    return _interval(point, stats, confidence, a.shape[0], a.shape[-1])
+
+
+def paired_difference(a, b, metric: Metric, n_resamples: int = 4000, confidence: float = 0.9,
+                      seed: int = 0) -> Interval:
+    """``mean_s metric(a_s) - mean_s metric(b_s)`` with its paired two-level interval.
+
+    ``a`` and ``b``: per-episode outcomes of two methods, the same shape ``(S, *cells, E)``,
+    seed ``s`` and episode ``e`` of one the same seed and test episode seed as of the other.
+    """
+    A, B = _episodes(a, "a"), _episodes(b, "b")
+    if A.shape != B.shape:
+        raise ValueError(f"a has shape {A.shape}, b {B.shape}: a paired difference needs the same seeds, cells and "
+                         "test episodes for both. Fix: compare runs of one config that differ only in the method")
+    _check_level(n_resamples, confidence)
+
+    def stat(ma: np.ndarray, mb: np.ndarray) -> float:
+        return float(np.mean([metric(m) for m in ma]) - np.mean([metric(m) for m in mb]))
+
+    point = stat(A.mean(axis=-1), B.mean(axis=-1))
+    rng = np.random.default_rng(seed)
+    stats = np.array([stat(ma, mb) for ma, mb in _resampled_means([A, B], n_resamples, rng)])
+    return _interval(point, stats, confidence, A.shape[0], A.shape[-1])
+
+
+def iqm(values) -> float:
+    """Interquartile mean: the mean of the middle 50% of ``values`` (rliable's IQM, with
+    scipy's ``trim_mean(values, 0.25)`` convention: ``floor(n / 4)`` values cut at each end)."""
+    v = np.sort(np.asarray(values, dtype=float).ravel())
+    if v.size == 0 or not np.isfinite(v).all():
+        raise ValueError(f"values = {values!r}; expected one or more finite scores (one per run)")
+    k = v.size // 4
+    return float(v[k: v.size - k].mean())
+
+
+def probability_of_improvement(x, y) -> float:
+    """P(X > Y) + P(X = Y) / 2 averaged over tasks (rliable, section 4.3: the Mann-Whitney
+    U statistic over all pairs of runs, task by task).
+
+    ``x``: scores of method X, shape ``(runs_x, tasks)``; ``y``: of method Y, ``(runs_y, tasks)``.
+    """
+    X, Y = np.asarray(x, dtype=float), np.asarray(y, dtype=float)
+    if X.ndim != 2 or Y.ndim != 2 or X.shape[1] != Y.shape[1] or 0 in X.shape or 0 in Y.shape:
+        raise ValueError(f"x has shape {X.shape}, y {Y.shape}; expected (runs, tasks) each, with the same tasks")
+    gt = (X[:, None, :] > Y[None, :, :]).mean(axis=(0, 1))
+    eq = (X[:, None, :] == Y[None, :, :]).mean(axis=(0, 1))
+    return float((gt + 0.5 * eq).mean())

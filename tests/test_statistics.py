@@ -1,0 +1,105 @@
+"""Two-level bootstrap, paired differences, IQM and probability of improvement, on
+hand-made episode sets whose answers follow from the binomial distribution or by hand."""
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from scipy import stats
+
+from llftc_bench.evaluation.metrics import acc
+from llftc_bench.evaluation.statistics import (
+    iqm,
+    paired_difference,
+    probability_of_improvement,
+    two_level_bootstrap,
+)
+
+
+def first_cell(m: np.ndarray) -> float:
+    return float(m[0])
+
+
+def test_one_seed_is_the_binomial_bootstrap_of_its_episodes():
+    # 7 of 10 successes: a resample's rate is Binomial(10, 0.7) / 10, whose 5% and 95%
+    # quantiles are 5/10 and 9/10 (P(X <= 4) = 0.047, P(X <= 5) = 0.150, P(X <= 8) = 0.851,
+    # P(X <= 9) = 0.972: far from the 0.05 and 0.95 cuts for 20000 resamples)
+    x = np.array([[[1, 1, 1, 1, 1, 1, 1, 0, 0, 0]]])  # (1 seed, 1 cell, 10 episodes)
+    assert stats.binom.ppf(0.05, 10, 0.7) == 5 and stats.binom.ppf(0.95, 10, 0.7) == 9
+    iv = two_level_bootstrap(x, first_cell, n_resamples=20000)
+    assert (iv.value, iv.low, iv.high, iv.seeds, iv.episodes) == (0.7, 0.5, 0.9, 1, 10)
+
+
+def test_seeds_are_resampled_before_episodes():
+    # seed 0 fails every episode, seed 1 succeeds in every one: only the seed draw varies;
+    # the mean of two drawn seeds is 0, 0.5 or 1 with probabilities 1/4, 1/2, 1/4
+    x = np.array([[[0, 0, 0]], [[1, 1, 1]]])
+    iv = two_level_bootstrap(x, first_cell, n_resamples=4000)
+    assert (iv.value, iv.low, iv.high) == (0.5, 0.0, 1.0)
+
+
+def test_constant_outcomes_give_a_zero_width_interval():
+    x = np.ones((3, 2, 5))
+    iv = two_level_bootstrap(x, lambda m: float(m.mean()))
+    assert (iv.value, iv.low, iv.high) == (1.0, 1.0, 1.0)
+
+
+def test_the_point_is_the_mean_over_seeds_of_the_metric_of_cell_means():
+    # 2 seeds of a (T + 1) x T = 3 x 2 success matrix with 2 episodes per cell
+    rng = np.random.default_rng(3)
+    x = rng.integers(0, 2, size=(2, 3, 2, 2)).astype(float)
+    by_hand = (acc(x[0].mean(axis=-1)) + acc(x[1].mean(axis=-1))) / 2  # ACC = mean of the last row
+    iv = two_level_bootstrap(x, acc, n_resamples=200)
+    assert iv.value == pytest.approx(by_hand)
+    assert iv.low <= iv.value <= iv.high
+
+
+def test_a_method_against_itself_differs_by_exactly_zero():
+    rng = np.random.default_rng(0)
+    a = rng.integers(0, 2, size=(5, 3, 2, 10)).astype(float)
+    d = paired_difference(a, a.copy(), acc, n_resamples=500)
+    assert (d.value, d.low, d.high) == (0.0, 0.0, 0.0)
+    assert not d.distinguishable
+
+
+def test_pairing_cancels_what_both_methods_share():
+    # b equals a but for one episode that a completes and b does not: the difference of a
+    # resample is k / 10 with k ~ Binomial(10, 0.1) draws of that episode, so the paired 90%
+    # interval is [0, 0.3] (P(k = 0) = 0.349; P(k <= 2) = 0.930, P(k <= 3) = 0.987)
+    a = np.array([[[1, 0, 1, 1, 0, 1, 0, 1, 1, 1]]], dtype=float)
+    b = a.copy()
+    b[0, 0, 0] = 0
+    d = paired_difference(a, b, first_cell, n_resamples=20000)
+    assert (d.value, d.low, d.high) == (pytest.approx(0.1), 0.0, pytest.approx(0.3))
+    assert not d.distinguishable  # the interval holds 0
+
+
+def test_all_against_nothing_is_distinguishable():
+    d = paired_difference(np.ones((3, 1, 4)), np.zeros((3, 1, 4)), first_cell)
+    assert (d.value, d.low, d.high) == (1.0, 1.0, 1.0) and d.distinguishable
+
+
+def test_iqm_by_hand_and_against_scipy():
+    assert iqm([8, 1, 7, 2, 6, 3, 5, 4]) == 4.5  # cut 2 at each end: mean(3, 4, 5, 6)
+    v = np.random.default_rng(1).normal(size=23)
+    assert iqm(v) == pytest.approx(stats.trim_mean(v, 0.25))
+
+
+def test_probability_of_improvement_by_hand():
+    # task 0: pairs (1 vs 2), (3 vs 2) -> 1 of 2 wins; task 1: (5 vs 5) tie, (6 vs 5) win -> 0.75
+    x = [[1, 5], [3, 6]]
+    y = [[2, 5]]
+    assert probability_of_improvement(x, y) == pytest.approx((0.5 + 0.75) / 2)
+    assert probability_of_improvement(y, y) == 0.5
+
+
+@pytest.mark.parametrize("call, match", [
+    (lambda: two_level_bootstrap(np.ones(3), first_cell), "expected \\(seeds, \\*cells, episodes\\)"),
+    (lambda: two_level_bootstrap(np.full((1, 1, 2), np.nan), first_cell), "NaN or inf"),
+    (lambda: paired_difference(np.ones((2, 1, 3)), np.ones((2, 1, 4)), first_cell), "the same seeds"),
+    (lambda: two_level_bootstrap(np.ones((1, 1, 2)), first_cell, confidence=1.5), "confidence = 1.5"),
+    (lambda: probability_of_improvement([[1, 2]], [[1]]), "the same tasks"),
+    (lambda: iqm([]), "one or more finite scores"),
+])
+def test_bad_input_names_the_value(call, match):
+    with pytest.raises(ValueError, match=match):
+        call()
