@@ -44,7 +44,8 @@ from typing import Any
 
 import yaml
 
-CONFIG_DIR = Path(__file__).resolve().parents[1] / "configs"
+from llftc_bench.resources import CONFIG_DIR, shipped_path
+
 #: the preset :func:`parse_cli` loads when no ``--config`` is given
 DEFAULT_PRESET = CONFIG_DIR / "default.yaml"
 #: the task protocols (DESIGN.md "Vocabulary"): cyclic = the paper, sequential = classic CL
@@ -384,7 +385,7 @@ def load_preset(path: str | Path) -> Config:
     Raises :class:`ConfigError` naming the file for a missing file, invalid YAML, an
     unknown key or a wrong type. Values are not range-checked here: call :func:`validate`.
     """
-    p = Path(path)
+    p = shipped_path(path)
     try:
         raw = yaml.safe_load(p.read_text())
     except FileNotFoundError:

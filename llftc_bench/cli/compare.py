@@ -63,6 +63,8 @@ from typing import Any
 
 import yaml
 
+from llftc_bench.resources import shipped_path
+
 __all__ = [
     "Order",
     "Sweep",
@@ -154,11 +156,12 @@ class Job:
 
 def _resolve(path: str, base: Path) -> Path:
     """A path from a sweep file: absolute, else relative to the sweep file's folder, the
-    current directory or the repository root (the first that exists; else the first)."""
+    current directory, the repository root or (``configs/...``) the shipped configs (the first
+    that exists; else the first)."""
     p = Path(path)
     if p.is_absolute():
         return p
-    candidates = [base / p, Path.cwd() / p, REPO / p]
+    candidates = [base / p, Path.cwd() / p, REPO / p, shipped_path(p)]  # the last: configs/ of a wheel
     return next((c.resolve() for c in candidates if c.exists()), candidates[0].resolve())
 
 

@@ -28,6 +28,7 @@ from pathlib import Path
 
 from tensordict import TensorDictBase
 
+from llftc_bench.resources import CONFIG_DIR
 from llftc_bench.sim import state as S
 from llftc_bench.sim.vocabulary import Action
 
@@ -141,7 +142,7 @@ def parse_task(raw: object, name: str = "task") -> GoalTask:
     return GoalTask(name, (_parse_subgoal(raw, name),))
 
 
-TASK_DIR = Path(__file__).resolve().parents[2] / "configs" / "tasks"
+TASK_DIR = CONFIG_DIR / "tasks"
 
 
 def task_path(name_or_path: str) -> Path:

@@ -32,7 +32,8 @@ from pathlib import Path
 
 import yaml
 
-CONFIG_DIR = Path(__file__).resolve().parents[2] / "configs"
+from llftc_bench.resources import CONFIG_DIR
+
 SCENE_DIR = CONFIG_DIR / "scenes"
 FURNITURE_KINDS = ("table", "counter", "sofa")
 PICKABLE_KINDS = {"apple": "sphere", "mug": "cylinder"}
