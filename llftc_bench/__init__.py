@@ -1,0 +1,19 @@
+"""llftc_bench: a TorchRL benchmark for lifelong learning of mobile-robot task completion
+(LLfTC, "Lifelong Learning for Mobile Robot Task Completion") on ManiSkill3 household scenes.
+
+``import llftc_bench`` is light (gymnasium, no ManiSkill, SAPIEN or torch) and registers every
+shipped scene with gymnasium (:mod:`llftc_bench.sim.registration`), so that
+``gymnasium.make("LLfTC-Kitchen-v0", obs_mode="state", control_mode="discrete",
+sim_backend="cpu", render_backend="none")`` works after it alone. The layers are the
+subpackages, each importing only those below it: sim < env < llftc < agents < methods <
+protocol / evaluation < outputs < cli (config is read by cli; resources, where the shipped
+configs are, is used by all). ``__version__`` is the package's one version string
+(``pyproject.toml`` reads it from here).
+"""
+from llftc_bench.sim import registration as _registration
+
+__version__ = "0.1.0"
+
+_registration.register()
+
+__all__ = ["__version__"]

@@ -34,6 +34,7 @@ from mani_skill.utils.structs.types import SimConfig
 
 from llftc_bench.sim.fetch import ARM_TUCK, LLfTCFetch
 from llftc_bench.sim.layout import SceneLayout, load_layout
+from llftc_bench.sim.registration import release
 
 FRIDGE_W, FRIDGE_D, FRIDGE_H, FRIDGE_SHELF = 0.7, 0.6, 1.2, 0.75
 FRIDGE_OPEN_ANGLE = 1.57  # rad; the door counts as open above 1.0 rad
@@ -325,6 +326,7 @@ def _scene_class(env_id: str, layout_name: str, doc: str) -> type[HouseholdScene
     return register_env(env_id, max_episode_steps=100_000)(cls)
 
 
+release()  # the placeholders of `import llftc_bench` give way to ManiSkill's registrations
 register_env("LLfTC-Household-v0", max_episode_steps=100_000)(HouseholdScene)
 
 _SHEET = """Task sheet: {what}
