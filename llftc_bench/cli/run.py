@@ -34,8 +34,9 @@ from importlib.metadata import PackageNotFoundError, version
 from pathlib import Path
 
 from llftc_bench.config import Config, ConfigError, config_hash, order_id, parse_cli
+from llftc_bench.resources import SOURCE_ROOT
 
-REPO = Path(__file__).resolve().parents[2]
+REPO = SOURCE_ROOT  # the clone llftc_bench runs from; None when installed from a wheel (commit "unknown")
 EXIT_USAGE = 2
 EXIT_NONFINITE = 3
 #: what a run folder holds (deleted by --overwrite; nothing else in the folder is touched)
@@ -48,6 +49,8 @@ class UsageError(Exception):
 
 
 def git_commit() -> str:
+    if REPO is None:  # not a clone: the git repository around site-packages (if any) is not this code's
+        return "unknown"
     try:
         out = subprocess.run(["git", "-C", str(REPO), "rev-parse", "HEAD"], capture_output=True, text=True, timeout=5)
         dirty = subprocess.run(["git", "-C", str(REPO), "status", "--porcelain", "--untracked-files=no"],
