@@ -26,7 +26,11 @@ import sys
 from collections.abc import Sequence
 from pathlib import Path
 
-import matplotlib
+try:
+    import matplotlib
+except ImportError as e:  # an optional extra: say which
+    raise ImportError(f"llftc-plot (llftc_bench.plot) needs matplotlib ({e}); install it with "
+                      "pip install 'llftc_bench[plot]'") from e
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402 - after choosing the backend

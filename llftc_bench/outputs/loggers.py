@@ -166,7 +166,7 @@ class RunLogger:
             import wandb  # noqa: F401 - imported here only: "disabled" never imports it
             from torchrl.record.loggers import WandbLogger
         except ImportError as err:
-            self._wandb_off("the wandb package could not be imported (pip install wandb)", err)
+            self._wandb_off("the wandb package could not be imported (pip install 'llftc_bench[wandb]')", err)
             return
         self._wandb_module = wandb
         save_dir = os.environ.get("WANDB_DIR") or str(self.run_dir)

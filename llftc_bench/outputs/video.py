@@ -53,6 +53,7 @@ class EpisodeVideo:
     """
 
     def __init__(self, camera: HeadCamera, path: Path, fps: int = 4):
+        _imageio()  # before the episode: a missing package stops the run here, not after rendering
         self.camera, self.path, self.fps = camera, Path(path), fps
         self.frames: list[np.ndarray] = []
 
@@ -62,8 +63,7 @@ class EpisodeVideo:
 
     def write(self) -> Path:
         """Write the video atomically (temporary file, then rename); returns its path."""
-        import imageio.v2 as imageio
-
+        imageio = _imageio()
         self.path.parent.mkdir(parents=True, exist_ok=True)
         frames = self.frames or [self.camera.frame()]
         path = self.path
@@ -79,3 +79,13 @@ class EpisodeVideo:
             imageio.mimwrite(tmp, frames, duration=1000 / self.fps, loop=0)
         os.replace(tmp, path)
         return path
+
+
+def _imageio():
+    """``imageio.v2``, or an ImportError that names the extra to install."""
+    try:
+        import imageio.v2 as imageio
+    except ImportError as e:
+        raise ImportError(f"--video needs the imageio package ({e}); install it with "
+                          "pip install 'llftc_bench[video]', or run without --video") from e
+    return imageio
