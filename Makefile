@@ -5,7 +5,7 @@ STAMP  := $(VENV)/.installed
 VULKAN := $(VENV)/.vulkan-ok
 METHOD ?= gem
 
-.PHONY: setup test run lint bench clean
+.PHONY: setup test run lint bench constraints clean
 
 setup: $(STAMP) $(VULKAN)
 
@@ -13,10 +13,11 @@ $(VENV)/bin/python:
 	python3 -m venv $(VENV)
 	$(PY) -m pip install -q --upgrade pip
 
-# torch first, pinned to the CPU wheel on disk, so the package's torch range is already met
-$(STAMP): pyproject.toml | $(VENV)/bin/python
-	$(PY) -m pip install -q torch==2.13.0
-	$(PY) -m pip install -q -e '.[dev,ray]'
+# torch first, pinned to the CPU wheel on disk, so the package's torch range is already met;
+# then the package (editable) with every extra the tests need, at the tested versions
+$(STAMP): pyproject.toml setup.py constraints.txt | $(VENV)/bin/python
+	$(PY) -m pip install -q -c constraints.txt torch==2.13.0
+	$(PY) -m pip install -q -c constraints.txt -e '.[dev,all]'
 	touch $@
 
 $(VULKAN): $(STAMP) .ci/setup_vulkan.sh
@@ -34,6 +35,10 @@ lint: setup
 
 bench: setup
 	$(PY) benchmarks/actions.py
+
+# after a change of the tested set: rewrite constraints.txt from this venv (then run the tests)
+constraints: setup
+	$(PY) .ci/freeze_constraints.py
 
 clean:
 	rm -rf $(VENV) runs
