@@ -38,7 +38,8 @@ def _source_root() -> Path | None:
 SOURCE_ROOT: Path | None = _source_root()
 
 #: the shipped presets (``*.yaml``), ``scenes/*.yaml`` and ``tasks/*.json``
-CONFIG_DIR: Path = SOURCE_ROOT / "configs" if SOURCE_ROOT is not None else Path(str(files(__package__) / "configs"))
+CONFIG_DIR: Path = (SOURCE_ROOT / "configs" if SOURCE_ROOT is not None
+                    else Path(str(files(__package__) / "configs")).resolve())
 
 
 def shipped_path(path: str | Path) -> Path:
