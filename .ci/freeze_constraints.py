@@ -22,6 +22,7 @@ ROOT = Path(__file__).resolve().parents[1]
 
 def closure(reqs: list[Requirement], project: str) -> dict[str, str]:
     seen: dict[str, str] = {}
+    done: set[tuple[str, frozenset]] = set()  # (package, extras) already walked
     todo = [(r, frozenset()) for r in reqs]
     while todo:
         req, extras = todo.pop()
@@ -38,9 +39,9 @@ def closure(reqs: list[Requirement], project: str) -> dict[str, str]:
             sys.exit(f"freeze_constraints: {req} is required but not installed in {sys.prefix}; "
                      f"install the project with all extras first (make setup)")
         key = (name, frozenset(req.extras))
-        if key in _done:
+        if key in done:
             continue
-        _done.add(key)
+        done.add(key)
         seen[name] = dist.version.split("+", 1)[0]
         todo += [(Requirement(r), frozenset(req.extras)) for r in dist.requires or []]
     return seen
@@ -52,9 +53,6 @@ def _project_reqs(extras) -> list[Requirement]:
     for e in extras:
         out += [Requirement(r) for r in project["optional-dependencies"][e]]
     return out
-
-
-_done: set = set()
 
 
 def main() -> int:
