@@ -56,7 +56,7 @@ def raw_physx_ms(env: LLfTCEnv, n_substeps: int, repeats: int) -> float:
     times = []
     for _ in range(repeats):
         env.restore(snap)
-        ex._set_base_velocity(0.3, 0.0, 0.0)  # moving, as during a MoveAhead
+        ex.set_base_velocity(0.3, 0.0, 0.0)  # moving, as during a MoveAhead
         t = time.perf_counter()
         for _ in range(n_substeps):
             ex.px.step()
@@ -85,14 +85,14 @@ def main() -> None:
     for verb in nav:
         cells = []
         for backend in ("physical", "teleport"):
-            env.executor.navigation = backend
-            ms, ok, px = timed(env, snap, verb, -1, n)
+            with env.using(navigation=backend):
+                ms, ok, px = timed(env, snap, verb, -1, n)
             if verb is Action.MoveAhead and backend == "physical":
                 move_ms, move_physx = ms, px
             cells.append(f"{ms:7.2f} ms{ok}")
         rows.append((verb.name, *cells, "-"))
-    env.executor.navigation = "physical"
-    raw_ms = raw_physx_ms(env, move_physx, n)
+    with env.using(navigation="physical"):
+        raw_ms = raw_physx_ms(env, move_physx, n)
     env.close()
 
     # interactions, each from a state where it succeeds
@@ -102,8 +102,8 @@ def main() -> None:
         env, snap, obj = state_before(scene, task)
         cells = []
         for backend in ("physical", "teleport"):
-            env.executor.navigation = backend
-            ms, ok, _ = timed(env, snap, verb, obj, n)
+            with env.using(navigation=backend):
+                ms, ok, _ = timed(env, snap, verb, obj, n)
             cells.append(f"{ms:7.2f} ms{ok}")
         name = f"{verb.name}({env.object_names[obj]}) [{scene}]"
         env.close()

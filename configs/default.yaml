@@ -10,7 +10,7 @@ scenes: [kitchen, kitchen_island, dining, living, studio]   # all five shipped s
 tasks: [pickup_apple, pickup_apple, pickup_apple, pickup_apple, pickup_apple]  # the paper's task
 wandb: offline           # log locally; `wandb sync` later, nothing leaves the machine by default
 env:
-  navigation: teleport   # about 1 ms per move vs 20 ms physical (spike/README.md); both PhysX
+  navigation: teleport   # about 0.7 ms per move vs 7.7 ms physical (benchmarks/actions.py); both PhysX
   grasp: magic           # 1.5 ms per PickUp; the friction grasp takes ~100 ms and fails in the fridge
   max_actions: 200       # the paper's episode budget, kept so action counts compare with Table 2
 policy:

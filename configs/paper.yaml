@@ -1,4 +1,4 @@
-# The paper's setting: LLfTC paper section 4.1, Table 1 (paper/llftc-paper.md).
+# The paper's setting: "Lifelong Learning for Mobile Robot Task Completion" (LLfTC), section 4.1, Table 1.
 # Values the paper does not give are marked "not in the paper" with the reference used.
 method: gem              # Table 1: "LLfTC GEM Model"
 protocol: cyclic         # section 4.1: 10 epochs over all environments

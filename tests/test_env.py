@@ -53,8 +53,8 @@ def test_scene_builds_and_resets_with_jitter(env_cache, scene):
     # objects rest on their support, placed within the jitter of their offset
     apple = td["object_pos"][0].numpy()
     support = lay.objects["apple"].support
-    assert env.scene.on_receptacle("apple", support)
-    expect = env.scene.support_point(support, lay.objects["apple"].offset)
+    assert env.sim_env.on_receptacle("apple", support)
+    expect = env.sim_env.support_point(support, lay.objects["apple"].offset)
     assert np.all(np.abs(apple[:2] - expect[:2]) <= lay.jitter_position + 1e-3)
     # another seed moves the robot and the apple
     td2 = env.reset(seed=1)
@@ -76,7 +76,7 @@ def test_scripted_plan_picks_up_the_apple(env_cache, scene, navigation):
     apple = env.object_names.index("apple")
     assert env.state["held"][apple].item()
     # the held apple rides with the gripper
-    tcp = env.scene.agent.tcp.pose.p[0].numpy()
+    tcp = env.sim_env.agent.tcp.pose.p[0].numpy()
     assert np.linalg.norm(env.state["object_pos"][apple].numpy() - tcp) < 0.05
 
 
@@ -210,7 +210,7 @@ def test_multi_step_task_open_pick_put(env_cache):
                                               Action.RotateLeft, Action.RotateRight)]
     assert verbs == [Action.OpenObject, Action.PickupObject, Action.PutObject]
     assert env.complete
-    assert env.scene.on_receptacle("apple", "dining_table") and env.scene.held is None
+    assert env.sim_env.on_receptacle("apple", "dining_table") and env.sim_env.held is None
     assert env.state["is_open"][env.object_names.index("fridge")].item()
 
 
@@ -218,7 +218,7 @@ def test_toggle_light_switch(env_cache):
     env = env_cache("living", "teleport", task="light_on")
     env.reset(seed=0)
     plan_task(env)
-    assert env.complete and env.scene.light_on
+    assert env.complete and env.sim_env.light_on
     assert env.state["is_on"][env.object_names.index("light_switch")].item()
 
 
@@ -228,10 +228,10 @@ def test_physical_grasp_picks_the_mug_from_the_table():
         env.reset(seed=0)
         plan = plan_task(env)
         assert env.complete, plan
-        mug = env.scene.pickables["mug"]
-        assert env.scene.agent.is_grasping(mug).item()
+        mug = env.sim_env.pickables["mug"]
+        assert env.sim_env.agent.is_grasping(mug).item()
         assert float(mug.pose.p[0, 2]) > 0.75 + 0.05 + 0.05  # lifted off the table top
-        assert env.scene.held == "mug" and not env.scene.held_magic
+        assert env.sim_env.held == "mug" and not env.sim_env.held_magic
     finally:
         env.close()
 

@@ -12,7 +12,7 @@ import pytest
 import torch
 from tensordict import TensorDict
 
-from llftc_bench.env.tasks import Status, SubGoal
+from llftc_bench.env.goals import Status, SubGoal
 from llftc_bench.llftc.diff import diff
 from llftc_bench.llftc.features import FEATURE_SETS, feature_dim, features
 from llftc_bench.llftc.initial_policy import INITIAL_POLICIES, RandomPolicy, RRTPolicy, applicable_verbs

@@ -68,12 +68,12 @@ def _state(x: float, y: float, heading: float, visible=(), reachable=(), names=(
 
 
 def test_rrt_on_the_grid_turns_towards_its_path_and_seeks_a_seen_goal():
-    from llftc_bench.env.tasks import parse_task
+    from llftc_bench.env.goals import parse_goal
     from llftc_bench.llftc.initial_policy import RRTPolicy
     from llftc_bench.sim.vocabulary import Action
 
     layout = parse_layout(ROOM, "box")
-    goal = parse_task({"object": "apple", "status": "PickUp"}).subgoals[0]
+    goal = parse_goal({"object": "apple", "status": "PickUp"}).subgoals[0]
     names = ("apple", "fridge", "light_switch", "block")
     grid = NavGrid(layout, (-1.0, 0.0, 0.0), 0.25)
     pi = RRTPolicy(p_interact=0.0, p_look=0.0)

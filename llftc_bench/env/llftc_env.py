@@ -21,6 +21,8 @@ deterministic for the same inputs on the same machine).
 from __future__ import annotations
 
 import math
+from collections.abc import Iterator
+from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -31,12 +33,13 @@ from torchrl.data import Bounded, Categorical, Composite, NonTensor, Unbounded
 from torchrl.envs import EnvBase
 
 import llftc_bench.sim.household  # noqa: F401  (registers the LLfTC-* ManiSkill envs)
+from llftc_bench.env.goals import GoalTask, SubGoal, goal_file, load_goal, subgoal_done, validate_goal
 from llftc_bench.env.navgrid import NavGrid
-from llftc_bench.env.tasks import GoalTask, SceneObjects, SubGoal, load_task, subgoal_done, task_path, validate_task
 from llftc_bench.sim import state as S
+from llftc_bench.sim.catalog import scene_objects
 from llftc_bench.sim.executor import ActionExecutor, ActionResult, Snapshot
 from llftc_bench.sim.household import SCENE_IDS
-from llftc_bench.sim.layout import SCENE_DIR, SceneLayout, load_layout
+from llftc_bench.sim.layout import SCENE_DIR, load_layout
 from llftc_bench.sim.perception import Perception
 from llftc_bench.sim.vocabulary import NUM_ACTIONS, Action
 
@@ -53,22 +56,15 @@ class EnvSnapshot:
     state: TensorDict
 
 
-def scene_objects(layout: SceneLayout) -> SceneObjects:
-    """What a scene file offers a goal task (for validation before anything is built)."""
-    furniture = tuple(f.name for f in layout.furniture)
-    return SceneObjects(
-        names=(*layout.objects, "fridge", "light_switch", *furniture),
-        pickable=frozenset(layout.objects), openable=frozenset({"fridge"}),
-        toggleable=frozenset({"light_switch"}),
-        receptacles=frozenset({*(f.name for f in layout.furniture if f.receptacle), "fridge"}))
+__all__ = ["EnvSnapshot", "LLfTCEnv", "scene_objects"]  # scene_objects: from sim.catalog, kept importable here
 
 
 class LLfTCEnv(EnvBase):
-    """One scene + one goal task as a TorchRL ``EnvBase`` (unbatched, CPU).
+    """One task, a scene with a goal task, as a TorchRL ``EnvBase`` (unbatched, CPU).
 
     Args:
         scene: a shipped scene name (``kitchen``, ...) or the path of a scene file.
-        task: a :class:`GoalTask`, or a task name / path of a JSON file under ``configs/tasks``;
+        goal: a :class:`GoalTask`, or a goal-task name / path of a JSON file under ``configs/tasks``;
             default: the scene file's ``task``.
         navigation: ``physical`` or ``teleport``; grasp: ``magic`` or ``physical``.
         max_actions: actions per episode before truncation (paper: 200).
@@ -76,9 +72,13 @@ class LLfTCEnv(EnvBase):
         render: build a head camera for images (``render_backend="cpu"``); off by default.
         move_step, rotate_degrees, look_degrees, visibility_distance, interaction_distance:
             the action and perception parameters (see :class:`ActionExecutor`, :class:`Perception`).
+
+    Attributes: ``layout`` (the scene file), ``goal`` (the :class:`GoalTask`), ``sim_env``
+    (the unwrapped ManiSkill env, a :class:`~llftc_bench.sim.household.HouseholdScene`),
+    ``gym_env`` (its gymnasium wrapper), ``executor``, ``perception``.
     """
 
-    def __init__(self, scene: str, task: GoalTask | str | None = None, *, navigation: str = "physical",
+    def __init__(self, scene: str, goal: GoalTask | str | None = None, *, navigation: str = "physical",
                  grasp: str = "magic", max_actions: int = 200, seed: int = 0, render: bool = False,
                  move_step: float = 0.25, rotate_degrees: float = 90.0, look_degrees: float = 30.0,
                  visibility_distance: float = 1.5, interaction_distance: float = 1.0):
@@ -86,10 +86,10 @@ class LLfTCEnv(EnvBase):
         if max_actions < 1:
             raise ValueError(f"max_actions={max_actions}: expected a positive number of actions (paper: 200)")
         self.layout = load_layout(scene)
-        if task is None:
-            task = self.layout.task
-        self.task = task if isinstance(task, GoalTask) else load_task(task_path(task))
-        validate_task(self.task, self.layout.name, scene_objects(self.layout))
+        if goal is None:
+            goal = self.layout.default_goal
+        self.goal = goal if isinstance(goal, GoalTask) else load_goal(goal_file(goal))
+        validate_goal(self.goal, self.layout.name, scene_objects(self.layout))
         shipped = Path(self.layout.source).resolve() == SCENE_DIR / f"{self.layout.name}.yaml"
         env_id = SCENE_IDS.get(self.layout.name) if shipped else None
         kwargs = dict(obs_mode="state", control_mode="discrete", sim_backend="cpu",
@@ -98,19 +98,25 @@ class LLfTCEnv(EnvBase):
             self.gym_env = gym.make("LLfTC-Household-v0", layout=self.layout, **kwargs)
         else:
             self.gym_env = gym.make(env_id, **kwargs)
-        self.scene = self.gym_env.unwrapped
+        self.sim_env = self.gym_env.unwrapped
         self.max_actions = max_actions
         self._next_seed = seed
         self.gym_env.reset(seed=seed)
-        self.perception = Perception(self.scene, visibility_distance, interaction_distance)
-        self.executor = ActionExecutor(self.scene, self.perception, navigation, grasp, move_step,
+        self.perception = Perception(self.sim_env, visibility_distance, interaction_distance)
+        self.executor = ActionExecutor(self.sim_env, self.perception, navigation, grasp, move_step,
                                        rotate_degrees, look_degrees)
-        self.object_names: tuple[str, ...] = self.scene.object_names
+        self.object_names: tuple[str, ...] = self.sim_env.object_names
         self.subgoal_index = 0
         self.steps = 0
         self._navgrid: NavGrid | None = None
         self.state = self.perception.read()
         self._make_specs()
+
+    @property
+    def scene(self):
+        """The unwrapped ManiSkill env: the old name of :attr:`sim_env`, kept because
+        ``outputs/video.py`` and ``tests/test_trainer.py`` read it; use ``sim_env``."""
+        return self.sim_env
 
     # ------------------------------------------------------------------ specs
     def _make_specs(self) -> None:
@@ -122,7 +128,7 @@ class LLfTCEnv(EnvBase):
             S.HEAD_TILT: Unbounded(shape=(1,), dtype=torch.float32),
             S.VISIBLE: b(n), S.REACHABLE: b(n), S.HELD: b(n), S.IS_OPEN: b(n), S.IS_ON: b(n),
             S.OBJECT_POS: Unbounded(shape=(n, 3), dtype=torch.float32),
-            "subgoal": Bounded(0, len(self.task.subgoals), shape=(1,), dtype=torch.int64),
+            "subgoal": Bounded(0, len(self.goal.subgoals), shape=(1,), dtype=torch.int64),
             "success": b(1), "action_success": b(1),
             "reason": NonTensor(shape=(), example_data=""),
         })
@@ -135,15 +141,15 @@ class LLfTCEnv(EnvBase):
     @property
     def subgoal(self) -> SubGoal:
         """The sub-goal being worked on (the last one once the task is complete)."""
-        return self.task.subgoals[min(self.subgoal_index, len(self.task.subgoals) - 1)]
+        return self.goal.subgoals[min(self.subgoal_index, len(self.goal.subgoals) - 1)]
 
     @property
     def complete(self) -> bool:
-        return self.subgoal_index >= len(self.task.subgoals)
+        return self.subgoal_index >= len(self.goal.subgoals)
 
     def _on_receptacle(self) -> dict[tuple[str, str], bool]:
-        return {(g.object, g.receptacle): self.scene.on_receptacle(g.object, g.receptacle)
-                for g in self.task.subgoals if g.receptacle is not None}
+        return {(g.object, g.receptacle): self.sim_env.on_receptacle(g.object, g.receptacle)
+                for g in self.goal.subgoals if g.receptacle is not None}
 
     def _advance(self) -> int:
         """Advance past every sub-goal that now holds; returns how many completed."""
@@ -212,6 +218,20 @@ class LLfTCEnv(EnvBase):
         self.executor.restore(snap.executor)
         self.subgoal_index, self.steps, self.state = snap.subgoal, snap.steps, snap.state.clone()
 
+    # ------------------------------------------------------------------ robot and backends
+    @property
+    def robot_pose(self) -> tuple[float, float, float]:
+        """The robot's nominal base pose (x, y, yaw): the grid pose the last move reached."""
+        return self.executor.nominal
+
+    @contextmanager
+    def using(self, *, navigation: str | None = None, grasp: str | None = None) -> Iterator[LLfTCEnv]:
+        """Act with the named navigation / grasp backends inside a ``with`` block; the
+        previous ones are back afterwards, also when the block raises (see
+        :meth:`ActionExecutor.using`)."""
+        with self.executor.using(navigation=navigation, grasp=grasp):
+            yield self
+
     @property
     def room_bounds(self) -> tuple[float, float, float, float]:
         return self.layout.bounds
@@ -221,26 +241,13 @@ class LLfTCEnv(EnvBase):
         """The reachable positions of this episode's lattice (None unless rotations are 90
         degrees, the only angle whose moves stay on a lattice)."""
         if self._navgrid is None and abs(self.executor.rotate - math.pi / 2) < 1e-9:
-            self._navgrid = NavGrid(self.layout, self.executor.nominal, self.executor.move_step)
+            self._navgrid = NavGrid(self.layout, self.robot_pose, self.executor.move_step)
         return self._navgrid
 
     @property
     def object_verbs(self) -> dict[str, tuple[Action, ...]]:
-        """What each object of the scene supports (its capabilities), for the policies."""
-        objs = scene_objects(self.layout)
-        out: dict[str, tuple[Action, ...]] = {}
-        for n in self.object_names:
-            verbs = []
-            if n in objs.pickable:
-                verbs.append(Action.PickupObject)
-            if n in objs.receptacles:
-                verbs.append(Action.PutObject)
-            if n in objs.openable:
-                verbs += [Action.OpenObject, Action.CloseObject]
-            if n in objs.toggleable:
-                verbs += [Action.ToggleObjectOn, Action.ToggleObjectOff]
-            out[n] = tuple(verbs)
-        return out
+        """What each object of the scene supports (its capabilities in the object catalog), for the policies."""
+        return self.sim_env.objects.object_verbs
 
     def close(self, *, raise_if_closed: bool = True) -> None:
         self.gym_env.close()

@@ -4,7 +4,7 @@
 The lattice is the one the discrete moves walk on: the start position plus integer
 multiples of ``step`` along the start heading and across it. A lattice point is free
 when a disk of ``robot_radius`` around it lies inside the walls and outside every
-piece of furniture's footprint and the fridge's box (the footprints are rectangles,
+piece of furniture's and fixture's footprint (:func:`~llftc_bench.sim.assets.footprints`; rectangles,
 inflated by the radius: conservative at their corners). It is computed from the layout
 alone (no simulation), so it costs microseconds; moves between free points can still be
 blocked in the simulator (a held object, the open fridge door), which the policy learns
@@ -17,7 +17,7 @@ from collections import deque
 
 import numpy as np
 
-from llftc_bench.sim.household import FRIDGE_D, FRIDGE_W
+from llftc_bench.sim.assets import footprints
 from llftc_bench.sim.layout import SceneLayout
 
 ROBOT_RADIUS = 0.33  # m: Fetch's base (about 0.28 m) plus a margin for the tucked arm and sway
@@ -37,10 +37,7 @@ class NavGrid:
         self.r = float(robot_radius)
         c, s = math.cos(self.yaw0), math.sin(self.yaw0)
         self.axes = np.array([[c, s], [-s, c]])  # rows: lattice i and j directions
-        boxes = [(np.asarray(f.center, float), np.asarray(f.half_size, float), f.yaw) for f in layout.furniture]
-        boxes.append((np.asarray(layout.fridge_center, float), np.array([FRIDGE_D / 2, FRIDGE_W / 2]),
-                      layout.fridge_yaw))
-        self.boxes = boxes
+        self.boxes = footprints(layout)
         self.bounds = layout.bounds
         L = max(layout.room) / self.step + 2
         n = int(math.ceil(L))

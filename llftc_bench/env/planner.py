@@ -1,7 +1,7 @@
 """A breadth-first oracle planner over the discrete actions.
 
-For each sub-goal in turn it searches the robot's poses (teleport backend, from a saved
-simulator state) for the shortest sequence of navigation actions after which the
+For each sub-goal in turn it searches the robot's poses (the teleport backend, asked for
+with :meth:`LLfTCEnv.using`, from a saved simulator state) for the shortest sequence of navigation actions after which the
 sub-goal's verb succeeds on its target and completes the sub-goal, then executes that
 verb. The result is a scripted plan: a list of ``(verb, object_index)`` that, replayed
 from the same reset, completes the task. It is used by the tests (scripted plans in
@@ -22,7 +22,7 @@ Plan = list[tuple[Action, int]]
 
 
 def _key(env: LLfTCEnv) -> tuple[int, int, int]:
-    x, y, yaw = env.executor.nominal
+    x, y, yaw = env.robot_pose
     return round(x / 0.05), round(y / 0.05), round(math.degrees(yaw) / 5) % 72
 
 
@@ -40,9 +40,10 @@ def plan_task(env: LLfTCEnv, max_nodes: int = 5000) -> Plan:
     while not env.complete:
         goal = env.subgoal
         target = env.object_names.index(goal.target)
-        if _inside_closed_fridge(env, goal.object):  # a prerequisite the task does not name
-            stage = _search(env, Action.OpenObject, env.object_names.index("fridge"), max_nodes,
-                            done=lambda: env.scene.fridge_angle > 1.0)
+        container = _closed_container_of(env, goal.object)
+        if container is not None:  # a prerequisite the goal task does not name: open it
+            stage = _search(env, Action.OpenObject, env.object_names.index(container), max_nodes,
+                            done=lambda c=container: env.sim_env.is_open(c))
         else:
             stage = _search(env, goal.verb, target, max_nodes)
         if stage is None:
@@ -55,16 +56,18 @@ def plan_task(env: LLfTCEnv, max_nodes: int = 5000) -> Plan:
     return plan
 
 
-def _inside_closed_fridge(env: LLfTCEnv, obj: str) -> bool:
-    sc = env.scene
-    return obj in sc.pickables and sc.held != obj and sc.fridge_angle < 1.0 and sc.on_receptacle(obj, "fridge")
+def _closed_container_of(env: LLfTCEnv, obj: str) -> str | None:
+    """The closed openable receptacle that ``obj`` (pickable, not held) lies in, or None."""
+    sim = env.sim_env
+    if obj not in sim.pickables or sim.held == obj:
+        return None
+    return next((c for c in sorted(sim.objects.openable & sim.objects.receptacles)
+                 if not sim.is_open(c) and sim.on_receptacle(obj, c)), None)
 
 
 def _search(env: LLfTCEnv, verb: Action, target: int, max_nodes: int, done=None) -> Plan | None:
     """Shortest navigation prefix after which ``verb`` on ``target`` succeeds and completes
     the current sub-goal (or makes ``done()`` true)."""
-    ex = env.executor
-    backend = ex.navigation
     root = env.snapshot()
     index = env.subgoal_index
 
@@ -77,29 +80,28 @@ def _search(env: LLfTCEnv, verb: Action, target: int, max_nodes: int, done=None)
         env.restore(snap)
         return ok
 
-    ex.navigation = "teleport"
-    try:
-        if achieves():
-            return [(verb, target)]
-        frontier = deque([(root, [])])
-        seen = {_key(env)}
-        nodes = 0
-        while frontier and nodes < max_nodes:
-            snap, path = frontier.popleft()
-            nodes += 1
-            for a in SEARCH_ACTIONS:
-                env.restore(snap)
-                result, _ = env.step_action(a)
-                if not result.success:
-                    continue
-                k = _key(env)
-                if k in seen:
-                    continue
-                seen.add(k)
-                if achieves():
-                    return path + [(a, -1), (verb, target)]
-                frontier.append((env.snapshot(), path + [(a, -1)]))
-        return None
-    finally:
-        env.restore(root)
-        ex.navigation = backend
+    with env.using(navigation="teleport"):
+        try:
+            if achieves():
+                return [(verb, target)]
+            frontier = deque([(root, [])])
+            seen = {_key(env)}
+            nodes = 0
+            while frontier and nodes < max_nodes:
+                snap, path = frontier.popleft()
+                nodes += 1
+                for a in SEARCH_ACTIONS:
+                    env.restore(snap)
+                    result, _ = env.step_action(a)
+                    if not result.success:
+                        continue
+                    k = _key(env)
+                    if k in seen:
+                        continue
+                    seen.add(k)
+                    if achieves():
+                        return path + [(a, -1), (verb, target)]
+                    frontier.append((env.snapshot(), path + [(a, -1)]))
+            return None
+        finally:
+            env.restore(root)

@@ -25,7 +25,7 @@ def diff(s1: TensorDictBase, s2: TensorDictBase, *, visible_weight: float = VISI
     Euclidean in 3-D, computed in float64. Heading, tilt, reachability, held and
     articulation state do not enter (as in the paper).
 
-    Choices where the paper's text and its intent disagree (DESIGN.md):
+    Choices where the paper's text and its intent disagree:
 
     - Visible-set term: Eq. 1 as printed writes ``|V1| + |V2| - |V1 u V2|``, which is
       the size of the *intersection* ``|V1 n V2|``: it would make two identical states
@@ -35,7 +35,7 @@ def diff(s1: TensorDictBase, s2: TensorDictBase, *, visible_weight: float = VISI
     - Object term: Eq. 1's sum is printed over ``|V1 u V2|`` (with its limits swapped).
       An object seen in only one state has no observed position in the other and is
       already counted by the visible-set term, so the sum runs over the objects visible
-      in both (the intersection), as DESIGN.md says.
+      in both (the intersection).
 
     Properties (tested): diff(s, s) = 0, diff(s1, s2) = diff(s2, s1), diff >= 0.
 

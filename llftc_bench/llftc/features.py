@@ -1,4 +1,4 @@
-"""pi_theta's input vector from a state TensorDict (paper section 4.1, DESIGN.md "State").
+"""pi_theta's input vector from a state TensorDict (paper section 4.1 and Table 1).
 
 A feature set is a named tuple of components; its vector is their concatenation in that
 order. ``paper`` is Table 1's 3 inputs, the agent's (x, y, z); ``default`` adds the

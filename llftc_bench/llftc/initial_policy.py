@@ -4,9 +4,10 @@ Two variants share one interface, ``reset(state, room_bounds)`` at the start of 
 episode and ``act(state, subgoal, object_names, last_success, rng) -> (verb, object_index)``
 per step (``object_index`` -1 for verbs without an object):
 
-- :class:`RRTPolicy`, the paper's text ("a simple RRT with one heuristic"), DESIGN.md's
-  default: RRT-style sample-and-steer exploration.
-- :class:`RandomPolicy`, the paper's public code (REFERENCES.md): a uniform random walk.
+- :class:`RRTPolicy`, the paper's text (section 3.3: "a simple RRT with one heuristic"),
+  the benchmark's default: RRT-style sample-and-steer exploration.
+- :class:`RandomPolicy`, the paper's public code (the authors' released implementation of
+  pi): a uniform random walk.
 
 Both follow the paper's heuristic: if the current sub-goal's target is reachable, do the
 sub-goal's verb on it. Neither emits Done or DropHandObject (irreversible, B = +inf
@@ -33,9 +34,10 @@ from collections.abc import Callable, Collection, Mapping, Sequence
 import numpy as np
 from tensordict import TensorDictBase
 
+from llftc_bench.env.goals import SubGoal
 from llftc_bench.env.navgrid import NavGrid
-from llftc_bench.env.tasks import SubGoal
 from llftc_bench.sim import state as S
+from llftc_bench.sim.catalog import SWITCHED
 from llftc_bench.sim.vocabulary import NAVIGATION, Action
 
 Choice = tuple[Action, int]
@@ -52,17 +54,19 @@ def _check_bounds(room_bounds: Sequence[float]) -> RoomBounds:
 def applicable_verbs(state: TensorDictBase, i: int) -> list[Action]:
     """Interactive verbs consistent with ``state`` for object ``i``, in vocabulary order.
 
-    Pickup if the gripper is empty, Put if it holds another object; Open or Close by
-    ``is_open``; ToggleOn or ToggleOff by ``is_on``. The state has no capability flags, so
-    an apple is offered OpenObject too; the simulator refuses it and the trainer re-asks.
-    Pass ``object_verbs`` to the policies to restrict by capability.
+    Pickup if the gripper is empty, Put if it holds another object; for each two-valued
+    capability of the object catalog (``catalog.SWITCHED``: Open/Close by ``is_open``,
+    ToggleOn/ToggleOff by ``is_on``) the verb that changes the flag. The state has no
+    capability flags, so every object is offered OpenObject too; the simulator refuses it
+    where the object cannot open and the trainer re-asks. Pass ``object_verbs`` to the
+    policies to restrict by capability.
     """
     held = state[S.HELD]
     verbs = [Action.PutObject] if bool(held.any()) and not bool(held[i]) else []
     if not bool(held.any()):
         verbs.insert(0, Action.PickupObject)
-    verbs.append(Action.CloseObject if bool(state[S.IS_OPEN][i]) else Action.OpenObject)
-    verbs.append(Action.ToggleObjectOff if bool(state[S.IS_ON][i]) else Action.ToggleObjectOn)
+    for flag, set_verb, clear_verb in SWITCHED.values():
+        verbs.append(clear_verb if bool(state[flag][i]) else set_verb)
     return sorted(verbs)
 
 
@@ -127,7 +131,7 @@ class _InitialPolicy:
 
 
 class RandomPolicy(_InitialPolicy):
-    """pi as the paper's public code has it (REFERENCES.md): a random walk, no tree.
+    """pi as the paper's public code has it: a random walk, no tree.
 
     Goal target reachable -> the goal action. Otherwise draw ``k`` uniformly from
     {0, 1}, or {0, 1, 2} if some reachable object has an applicable verb:
@@ -156,7 +160,7 @@ class RandomPolicy(_InitialPolicy):
 
 
 class RRTPolicy(_InitialPolicy):
-    """pi as the paper's text has it: "a simple RRT with one heuristic" (DESIGN.md).
+    """pi as the paper's text has it (section 3.3): "a simple RRT with one heuristic".
 
     Per call, in order:
 

@@ -1,10 +1,10 @@
 """Household scenes for Fetch, built from primitives (no downloaded assets).
 
 ``HouseholdScene`` is a ManiSkill ``BaseEnv`` that builds a room from a
-:class:`~llftc_bench.sim.layout.SceneLayout`: a floor, four walls, furniture as
-static boxes (tables have a top on four legs), an apple (dynamic sphere), a mug (dynamic
-cylinder), a fridge (an articulation with a revolute door and a shelf) and a light
-switch (a static plate with a logical on/off state). It runs with
+:class:`~llftc_bench.sim.layout.SceneLayout`: a floor, four walls, the furniture, the
+layout's pickable objects, the fridge and the light switch (a static plate with a
+logical on/off state), from the primitives of :mod:`.assets`; what each object can do is
+in :mod:`.catalog` (``HouseholdScene.objects``). It runs with
 ``sim_backend="cpu"``, ``render_backend="none"`` (or ``"cpu"`` for camera images).
 
 The five shipped scenes are subclasses registered as ``LLfTC-<Scene>-v0``; any scene
@@ -14,9 +14,9 @@ What is randomised by the episode seed: the robot's start position (uniform with
 +- ``jitter.position`` metres on x and y) and heading (+- ``jitter.yaw``), and each
 pickable object's place on its support (+- ``jitter.position`` on both axes).
 
-Pitfalls handled here (found by the feasibility spike): the ground ignores Fetch's
+Pitfalls handled here (found while building the first scene): the ground ignores Fetch's
 wheel and base collision bits (or the base rubs the floor); the arm starts tucked (the
-"rest" pose hits walls); the apple is damped (PhysX has no rolling friction).
+"rest" pose hits walls); a sphere is damped (PhysX has no rolling friction).
 """
 from __future__ import annotations
 
@@ -32,26 +32,14 @@ from mani_skill.utils.registration import register_env
 from mani_skill.utils.structs import Pose
 from mani_skill.utils.structs.types import SimConfig
 
+from llftc_bench.sim import assets
+from llftc_bench.sim.assets import DOOR_OPEN_ABOVE, FRIDGE_SHELF, HANDLE_IN_DOOR, WALL_H, WALL_T, rot2
+from llftc_bench.sim.catalog import FRIDGE, LIGHT_SWITCH, PICKABLE_KINDS, SceneObjects, scene_objects
 from llftc_bench.sim.fetch import ARM_TUCK, LLfTCFetch
 from llftc_bench.sim.layout import SceneLayout, load_layout
 
-FRIDGE_W, FRIDGE_D, FRIDGE_H, FRIDGE_SHELF = 0.7, 0.6, 1.2, 0.75
-FRIDGE_OPEN_ANGLE = 1.57  # rad; the door counts as open above 1.0 rad
-APPLE_R = 0.035
-MUG_R, MUG_HALF_H = 0.035, 0.05
-WALL_T, WALL_H = 0.1, 2.5
-SWITCH_HEIGHT = 1.1
 #: collision group-2 bit shared by the robot and a held object, so they ignore each other
 HOLD_BIT = 28
-
-
-def yaw_quat(yaw: float) -> list[float]:
-    return [float(np.cos(yaw / 2)), 0.0, 0.0, float(np.sin(yaw / 2))]
-
-
-def rot2(yaw: float) -> np.ndarray:
-    c, s = np.cos(yaw), np.sin(yaw)
-    return np.array([[c, -s], [s, c]])
 
 
 class HouseholdScene(BaseEnv):
@@ -74,10 +62,12 @@ class HouseholdScene(BaseEnv):
         self.layout = layout if isinstance(layout, SceneLayout) else load_layout(layout)
         self.camera_size = camera_size
         lay = self.layout
+        #: the scene's objects by capability (:mod:`.catalog`)
+        self.objects: SceneObjects = scene_objects(lay)
         self.pickable_names = tuple(lay.objects)
         self.furniture_names = tuple(f.name for f in lay.furniture)
-        self.object_names = (*self.pickable_names, "fridge", "light_switch", *self.furniture_names)
-        self.receptacle_names = (*(f.name for f in lay.furniture if f.receptacle), "fridge")
+        self.object_names = self.objects.names
+        self.receptacle_names = self.objects.receptacle_names
         self.light_on = False
         self.held: str | None = None
         self.held_magic = True
@@ -103,59 +93,6 @@ class HouseholdScene(BaseEnv):
     def _load_agent(self, options: dict):
         super()._load_agent(options, sapien.Pose())
 
-    def _build_furniture(self, f):
-        b = self.scene.create_actor_builder()
-        mat = sapien.render.RenderMaterial(base_color=[0.55, 0.4, 0.25, 1])
-        hx, hy = f.half_size
-        if f.kind == "table":
-            top_t = 0.02
-            b.add_box_collision(sapien.Pose([0, 0, f.height - top_t]), [hx, hy, top_t])
-            b.add_box_visual(sapien.Pose([0, 0, f.height - top_t]), [hx, hy, top_t], material=mat)
-            lh = (f.height - 2 * top_t) / 2
-            for sx in (-1, 1):
-                for sy in (-1, 1):
-                    p = [sx * (hx - 0.04), sy * (hy - 0.04), lh]
-                    b.add_box_collision(sapien.Pose(p), [0.025, 0.025, lh])
-                    b.add_box_visual(sapien.Pose(p), [0.025, 0.025, lh], material=mat)
-        else:  # counter / sofa / partition: one solid block
-            b.add_box_collision(sapien.Pose([0, 0, f.height / 2]), [hx, hy, f.height / 2])
-            b.add_box_visual(sapien.Pose([0, 0, f.height / 2]), [hx, hy, f.height / 2], material=mat)
-        b.initial_pose = sapien.Pose(p=[f.center[0], f.center[1], 0], q=yaw_quat(f.yaw))
-        return b.build_static(name=f.name)
-
-    def _build_fridge(self):
-        """Fixed-base articulation: body (5 panels + shelf) and a revolute door.
-        Local frame: front faces +x, hinge on the +y side, the door opens outward (q > 0)."""
-        lay = self.layout
-        ab = self.scene.create_articulation_builder()
-        ab.initial_pose = sapien.Pose(p=[*lay.fridge_center, 0], q=yaw_quat(lay.fridge_yaw))
-        W, D, H, t = FRIDGE_W, FRIDGE_D, FRIDGE_H, 0.03
-        white = sapien.render.RenderMaterial(base_color=[0.9, 0.9, 0.95, 1])
-        body = ab.create_link_builder()
-        body.set_name("fridge_body")
-        panels = [([-D / 2 + t / 2, 0, H / 2], [t / 2, W / 2, H / 2]),  # back
-                  ([0, W / 2 - t / 2, H / 2], [D / 2, t / 2, H / 2]),  # +y side
-                  ([0, -W / 2 + t / 2, H / 2], [D / 2, t / 2, H / 2]),  # -y side
-                  ([0, 0, H - t / 2], [D / 2, W / 2, t / 2]),  # top
-                  ([0, 0, 0.05], [D / 2, W / 2, 0.05]),  # plinth
-                  ([0, 0, FRIDGE_SHELF - t / 2], [D / 2 - t, W / 2 - t, t / 2])]  # shelf
-        for p, hs in panels:
-            body.add_box_collision(sapien.Pose(p), hs)
-            body.add_box_visual(sapien.Pose(p), hs, material=white)
-        door = ab.create_link_builder(body)
-        door.set_name("fridge_door")
-        qx2z = [0.7071068, 0, -0.7071068, 0]  # joint x-axis -> world z
-        door.set_joint_name("fridge_door_joint")
-        door.set_joint_properties(
-            "revolute", limits=[[0.0, 1.9]],
-            pose_in_parent=sapien.Pose([D / 2 + 0.02, W / 2, H / 2], qx2z),
-            pose_in_child=sapien.Pose([0, 0, 0], qx2z), friction=0.0, damping=1.0)
-        door.add_box_collision(sapien.Pose([0, -W / 2, 0]), [0.02, W / 2, H / 2])
-        door.add_box_visual(sapien.Pose([0, -W / 2, 0]), [0.02, W / 2, H / 2], material=white)
-        door.add_box_collision(sapien.Pose([0.05, -W + 0.06, 0.1]), [0.02, 0.015, 0.12])
-        door.add_box_visual(sapien.Pose([0.05, -W + 0.06, 0.1]), [0.02, 0.015, 0.12])
-        return ab.build(name="fridge", fix_root_link=True)
-
     def _load_scene(self, options: dict):
         lay = self.layout
         self.ground = build_ground(self.scene, floor_width=20)
@@ -172,47 +109,31 @@ class HouseholdScene(BaseEnv):
         self.walls = [actors.build_box(self.scene, half_sizes=[hx, hy, WALL_H / 2], color=grey, name=n,
                                        body_type="static", initial_pose=sapien.Pose(p=[cx, cy, WALL_H / 2]))
                       for n, (cx, cy), (hx, hy) in walls]
-        self.furniture = {f.name: self._build_furniture(f) for f in lay.furniture}
-        self.fridge = self._build_fridge()
+        self.furniture = {f.name: assets.build_furniture(self.scene, f) for f in lay.furniture}
+        self.fridge = assets.build_fridge(self.scene, lay)
         # never let PhysX put the door (or the robot) to sleep: a slowly moving door fell
         # asleep half open, and a new drive target does not wake a sleeping articulation
         self.fridge._objs[0].sleep_threshold = 0.0
         self.agent.robot._objs[0].sleep_threshold = 0.0
         self.fridge_door = self.fridge.active_joints_map["fridge_door_joint"]
         self.fridge_door_link = self.fridge.links_map["fridge_door"]
-        c, s = np.cos(lay.switch_yaw), np.sin(lay.switch_yaw)
-        sx, sy = lay.switch_position
-        self.light_switch = actors.build_box(
-            self.scene, half_sizes=[0.01, 0.04, 0.06], color=[1, 1, 0.3, 1], name="light_switch",
-            body_type="static",
-            initial_pose=sapien.Pose(p=[sx + 0.01 * c, sy + 0.01 * s, SWITCH_HEIGHT], q=yaw_quat(lay.switch_yaw)))
-        self.pickables = {}
-        for name in self.pickable_names:
-            if name == "apple":
-                obj = actors.build_sphere(self.scene, radius=APPLE_R, color=[0.8, 0.1, 0.1, 1], name="apple",
-                                          initial_pose=sapien.Pose(p=[0, 0, 5]))
-                for b in obj._bodies:  # no rolling friction in PhysX: damp the sphere or it rolls away
-                    b.angular_damping = 2.0
-                    b.linear_damping = 0.5
-            else:
-                obj = actors.build_cylinder(self.scene, radius=MUG_R, half_length=MUG_HALF_H,
-                                            color=[0.2, 0.3, 0.9, 1], name=name,
-                                            initial_pose=sapien.Pose(p=[1, 0, 5]))
-            self.pickables[name] = obj
+        self.light_switch = assets.build_light_switch(self.scene, lay)
+        self.pickables = {name: assets.build_pickable(self.scene, PICKABLE_KINDS[name], name)
+                          for name in self.pickable_names}
         # names of the PhysX entities of each object, for ray casts and contact tests
         self.entity_names = {n: {o._objs[0].name} for n, o in self.pickables.items()}
-        self.entity_names["fridge"] = {lk._objs[0].entity.name for lk in self.fridge.links}
-        self.entity_names["light_switch"] = {self.light_switch._objs[0].name}
+        self.entity_names[FRIDGE] = {lk._objs[0].entity.name for lk in self.fridge.links}
+        self.entity_names[LIGHT_SWITCH] = {self.light_switch._objs[0].name}
         for n, f in self.furniture.items():
             self.entity_names[n] = {f._objs[0].name}
 
     # ------------------------------------------------------------------ geometry
     def support_height(self, support: str) -> float:
-        return FRIDGE_SHELF if support == "fridge" else self.layout.furniture_by_name[support].height
+        return FRIDGE_SHELF if support == FRIDGE else self.layout.furniture_by_name[support].height
 
     def support_frame(self, support: str) -> tuple[np.ndarray, np.ndarray, float]:
         """(centre xy, half size xy, yaw) of a support's top surface."""
-        if support == "fridge":
+        if support == FRIDGE:
             yaw = self.layout.fridge_yaw
             c = np.asarray(self.layout.fridge_center) + rot2(yaw) @ np.array([-0.03, 0.0])
             return c, np.array([0.22, 0.25]), yaw
@@ -226,10 +147,21 @@ class HouseholdScene(BaseEnv):
         return np.array([xy[0], xy[1], self.support_height(support)])
 
     def object_half_height(self, name: str) -> float:
-        return APPLE_R if name == "apple" else MUG_HALF_H
+        return assets.half_height(PICKABLE_KINDS[name])
 
     def upright(self, name: str) -> list[float]:
-        return [1.0, 0, 0, 0] if name == "apple" else [0.7071068, 0, 0.7071068, 0]
+        return assets.upright(PICKABLE_KINDS[name])
+
+    def reference_point(self, name: str) -> np.ndarray:
+        """An object's reference point (the ``object_pos`` state key): a pickable object's
+        centre, the fridge's handle, the switch's plate, a piece of furniture's top centre."""
+        if name in self.pickables:
+            return self.pickables[name].pose.p[0].numpy().astype(np.float64)
+        if name == FRIDGE:
+            return np.asarray((self.fridge_door_link.pose.sp * HANDLE_IN_DOOR).p, dtype=np.float64)
+        if name == LIGHT_SWITCH:
+            return self.light_switch.pose.p[0].numpy().astype(np.float64)
+        return self.support_point(name)
 
     def on_receptacle(self, obj: str, receptacle: str) -> bool:
         """Whether ``obj`` rests on ``receptacle``'s top (within its footprint, at its height)."""
@@ -239,9 +171,29 @@ class HouseholdScene(BaseEnv):
         z_ok = abs(p[2] - self.support_height(receptacle) - self.object_half_height(obj)) < 0.03
         return bool(np.all(np.abs(local) <= h) and z_ok)
 
+    # ------------------------------------------------------------------ the openable and the toggleable
     @property
     def fridge_angle(self) -> float:
+        """The fridge door's angle (rad, 0 = closed)."""
         return float(self.fridge.qpos[0, 0])
+
+    def is_open(self, name: str) -> bool:
+        """Whether openable object ``name`` is open (False for anything not openable)."""
+        return name in self.objects.openable and self.fridge_angle > DOOR_OPEN_ABOVE
+
+    def is_on(self, name: str) -> bool:
+        """Whether toggleable object ``name`` is on (False for anything not toggleable)."""
+        return name in self.objects.toggleable and self.light_on
+
+    def set_door_angle(self, angle: float) -> None:
+        """Put the door of the openable object at ``angle`` (rad), at rest."""
+        self.fridge.set_qpos(torch.tensor([[angle]]))
+        self.fridge.set_qvel(torch.zeros(1, 1))
+
+    def hold_door(self, angle: float) -> None:
+        """A stiff position drive holds the door at ``angle`` (where the last Open/Close left it)."""
+        self.fridge_door.set_drive_properties(stiffness=200.0, damping=40.0, force_limit=200.0)
+        self.fridge_door.set_drive_target(torch.tensor([[angle]]))
 
     # ------------------------------------------------------------------ episodes
     def _initialize_episode(self, env_idx: torch.Tensor, options: dict):
@@ -256,11 +208,8 @@ class HouseholdScene(BaseEnv):
                                              q=self.upright(name)))
             obj.set_linear_velocity(torch.zeros(1, 3))
             obj.set_angular_velocity(torch.zeros(1, 3))
-        self.fridge.set_qpos(torch.zeros(1, 1))
-        self.fridge.set_qvel(torch.zeros(1, 1))
-        # the same holding drive that Open/Close leave (see ActionExecutor.open_close)
-        self.fridge_door.set_drive_properties(stiffness=200.0, damping=40.0, force_limit=200.0)
-        self.fridge_door.set_drive_target(torch.zeros(1, 1))
+        self.set_door_angle(0.0)
+        self.hold_door(0.0)  # the same holding drive that Open/Close leave
         qpos = self.agent.keyframes["rest"].qpos.copy()
         arm_idx = [i for i, jt in enumerate(self.agent.robot.active_joints) if jt.name in self.agent.arm_joint_names]
         qpos[arm_idx] = ARM_TUCK
@@ -291,6 +240,14 @@ class HouseholdScene(BaseEnv):
         tcp = self.agent.tcp.pose.sp
         obj = self.pickables[self.held]
         obj.set_pose(sapien.Pose(np.asarray((tcp * sapien.Pose([0.02, 0, 0])).p), self.upright(self.held)))
+
+    def place_held(self, pose: sapien.Pose) -> None:
+        """Put the held object at ``pose``, at rest (the executor carries a friction-held
+        object along when it teleports the base)."""
+        obj = self.pickables[self.held]
+        obj.set_pose(pose)
+        obj.set_linear_velocity(torch.zeros(1, 3))
+        obj.set_angular_velocity(torch.zeros(1, 3))
 
     def release_held(self) -> None:
         """Let go of the held object (it becomes dynamic again where it is)."""

@@ -18,7 +18,7 @@ Example (``configs/scenes/kitchen.yaml``)::
       mug: {support: table, offset: [-0.1, 0.1]}
     robot: {position: [-1.6, -1.2], yaw: 0}
     jitter: {position: 0.05, yaw: 8.6}   # uniform +- jitter of start pose and object places
-    task: pickup_apple                   # default goal task, a file in configs/tasks/
+    task: pickup_apple                   # the default goal task, a file in configs/tasks/
 
 Kinds: ``table`` (a top on four legs), ``counter`` (a solid block), ``sofa`` (a solid
 block, not a receptacle unless ``receptacle: true``). ``support: fridge`` puts an object on the
@@ -32,10 +32,19 @@ from pathlib import Path
 
 import yaml
 
+from llftc_bench.sim.catalog import (
+    FIXTURES,
+    FRIDGE,
+    FURNITURE_KINDS,
+    LIGHT_SWITCH,
+    PICKABLE_KINDS,
+    RESERVED_NAMES,
+    Capability,
+    fixtures_with,
+)
+
 CONFIG_DIR = Path(__file__).resolve().parents[2] / "configs"
 SCENE_DIR = CONFIG_DIR / "scenes"
-FURNITURE_KINDS = ("table", "counter", "sofa")
-PICKABLE_KINDS = {"apple": "sphere", "mug": "cylinder"}
 
 
 class LayoutError(ValueError):
@@ -75,7 +84,7 @@ class SceneLayout:
     robot_yaw: float
     jitter_position: float
     jitter_yaw: float
-    task: str
+    default_goal: str  # the file's ``task``: the name of its default goal task
     source: str
 
     @property
@@ -138,7 +147,7 @@ class _Reader:
         return v
 
 
-_TOP_KEYS = {"name", "room", "furniture", "fridge", "light_switch", "objects", "robot", "jitter", "task"}
+_TOP_KEYS = {"name", "room", "furniture", *FIXTURES, "objects", "robot", "jitter", "task"}
 
 
 def parse_layout(raw: object, source: str = "<layout>") -> SceneLayout:
@@ -159,7 +168,7 @@ def parse_layout(raw: object, source: str = "<layout>") -> SceneLayout:
         kind = f.get("kind")
         if kind not in FURNITURE_KINDS:
             r.bad(f"{fld}.kind", kind, f"one of {list(FURNITURE_KINDS)}")
-        rec = f.get("receptacle", kind != "sofa")
+        rec = f.get("receptacle", FURNITURE_KINDS[kind].receptacle if kind in FURNITURE_KINDS else True)
         if not isinstance(rec, bool):
             r.bad(f"{fld}.receptacle", rec, "true or false")
         furniture.append(Furniture(
@@ -170,37 +179,37 @@ def parse_layout(raw: object, source: str = "<layout>") -> SceneLayout:
     names = [f.name for f in furniture]
     for n in sorted({n for n in names if names.count(n) > 1}):
         r.bad("furniture", n, "unique furniture names (this one repeats)")
-    reserved = {"fridge", "light_switch", *PICKABLE_KINDS}
-    for n in sorted(set(names) & reserved):
-        r.bad("furniture", n, f"a name other than the reserved {sorted(reserved)}")
-    fridge = r.mapping(top.get("fridge"), "fridge", {"center", "yaw"}, {"center"})
-    switch = r.mapping(top.get("light_switch"), "light_switch", {"position", "yaw"}, {"position"})
+    for n in sorted(set(names) & RESERVED_NAMES):
+        r.bad("furniture", n, f"a name other than the reserved {sorted(RESERVED_NAMES)}")
+    fridge = r.mapping(top.get(FRIDGE), FRIDGE, {"center", "yaw"}, {"center"})
+    switch = r.mapping(top.get(LIGHT_SWITCH), LIGHT_SWITCH, {"position", "yaw"}, {"position"})
     objects: dict[str, Placement] = {}
     objs = r.mapping(top.get("objects"), "objects", set(PICKABLE_KINDS), set())
-    supports = set(names) | {"fridge"}
+    containers = fixtures_with(Capability.RECEPTACLE)
+    supports = set(names) | set(containers)
     for obj, place in objs.items():
         if obj not in PICKABLE_KINDS:
             continue
         p = r.mapping(place, f"objects.{obj}", {"support", "offset"}, {"support"})
         on = p.get("support")
         if on not in supports:
-            r.bad(f"objects.{obj}.support", on, f"a piece of furniture or 'fridge': one of {sorted(supports)}")
+            r.bad(f"objects.{obj}.support", on, f"a piece of furniture or {' or '.join(map(repr, containers))}: one of {sorted(supports)}")
         off = r.pair(p, "offset", f"objects.{obj}.offset") if "offset" in p else (0.0, 0.0)
         objects[obj] = Placement(str(on), off)
     robot = r.mapping(top.get("robot"), "robot", {"position", "yaw"}, {"position"})
     jitter = r.mapping(top.get("jitter", {}), "jitter", {"position", "yaw"}, set())
     layout = SceneLayout(
         name=name, room=room, furniture=tuple(furniture),
-        fridge_center=r.pair(fridge, "center", "fridge.center"),
-        fridge_yaw=math.radians(r.number(fridge, "yaw", "fridge.yaw", 0.0)),
-        switch_position=r.pair(switch, "position", "light_switch.position"),
-        switch_yaw=math.radians(r.number(switch, "yaw", "light_switch.yaw", 0.0)),
+        fridge_center=r.pair(fridge, "center", f"{FRIDGE}.center"),
+        fridge_yaw=math.radians(r.number(fridge, "yaw", f"{FRIDGE}.yaw", 0.0)),
+        switch_position=r.pair(switch, "position", f"{LIGHT_SWITCH}.position"),
+        switch_yaw=math.radians(r.number(switch, "yaw", f"{LIGHT_SWITCH}.yaw", 0.0)),
         objects=objects,
         robot_position=r.pair(robot, "position", "robot.position"),
         robot_yaw=math.radians(r.number(robot, "yaw", "robot.yaw", 0.0)),
         jitter_position=r.number(jitter, "position", "jitter.position", 0.05, lo=0.0, hi=0.5),
         jitter_yaw=math.radians(r.number(jitter, "yaw", "jitter.yaw", 8.6, lo=0.0, hi=45.0)),
-        task=r.string(top, "task", "task", "pickup_apple"),
+        default_goal=r.string(top, "task", "task", "pickup_apple"),
         source=source,
     )
     if not r.problems:
@@ -221,8 +230,8 @@ def _check_geometry(layout: SceneLayout, r: _Reader) -> None:
 
     for i, f in enumerate(layout.furniture):
         inside(f"furniture[{i}].center", f.center)
-    inside("fridge.center", layout.fridge_center)
-    inside("light_switch.position", layout.switch_position)
+    inside(f"{FRIDGE}.center", layout.fridge_center)
+    inside(f"{LIGHT_SWITCH}.position", layout.switch_position)
     inside("robot.position", layout.robot_position, margin=0.35)
 
 

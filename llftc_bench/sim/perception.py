@@ -18,7 +18,6 @@ from tensordict import TensorDict
 from llftc_bench.sim import state as S
 from llftc_bench.sim.household import HouseholdScene
 
-HANDLE_IN_DOOR = sapien.Pose([0.05, -0.64, 0.1])  # the fridge handle, in the door link's frame
 TILT_QIDX = 6  # head_tilt_joint in Fetch's active joint order
 
 
@@ -47,14 +46,7 @@ class Perception:
 
     def object_point(self, name: str) -> np.ndarray:
         """An object's reference point (see the ``object_pos`` key)."""
-        sc = self.scene
-        if name in sc.pickables:
-            return sc.pickables[name].pose.p[0].numpy().astype(np.float64)
-        if name == "fridge":
-            return np.asarray((sc.fridge_door_link.pose.sp * HANDLE_IN_DOOR).p, dtype=np.float64)
-        if name == "light_switch":
-            return sc.light_switch.pose.p[0].numpy().astype(np.float64)
-        return sc.support_point(name)
+        return self.scene.reference_point(name)
 
     def nearest_point(self, name: str) -> np.ndarray:
         """For furniture, the point of its top closest to the robot (8 cm inside the edge);
@@ -126,6 +118,6 @@ class Perception:
             S.REACHABLE: torch.tensor(reach, dtype=torch.bool),
             S.OBJECT_POS: torch.as_tensor(pos, dtype=torch.float32),
             S.HELD: torch.tensor([n == sc.held for n in names], dtype=torch.bool),
-            S.IS_OPEN: torch.tensor([n == "fridge" and sc.fridge_angle > 1.0 for n in names], dtype=torch.bool),
-            S.IS_ON: torch.tensor([n == "light_switch" and sc.light_on for n in names], dtype=torch.bool),
+            S.IS_OPEN: torch.tensor([sc.is_open(n) for n in names], dtype=torch.bool),
+            S.IS_ON: torch.tensor([sc.is_on(n) for n in names], dtype=torch.bool),
         }, batch_size=[])

@@ -1,0 +1,129 @@
+"""Navigation backends: how the executor moves Fetch's base and head.
+
+A backend gets a target base pose (or head tilt) that :class:`~.executor.ActionExecutor`
+has already worked out from the verb, and either reaches it or puts the world back as it
+was and says why (AI2-THOR's semantics of a blocked move).
+
+- :class:`PhysicalNavigation` (``physical``): closed-loop driving. Each control step
+  (20 Hz, 5 PhysX substeps of 10 ms) a proportional loop on the base pose sets the
+  holonomic base's velocity targets; a contact between the robot and anything but the
+  floor aborts the move. The loop tracks a nominal grid pose, so drift does not
+  accumulate over moves.
+- :class:`TeleportNavigation` (``teleport``): the base joints are set along the path
+  (every <= 10 cm or 15 degrees) and one PhysX substep per pose reports contacts
+  (collision-checked poses, no dynamics).
+
+:data:`NAVIGATION_BACKENDS` maps each name to its class (the config's ``env.navigation``).
+"""
+from __future__ import annotations
+
+import math
+from typing import TYPE_CHECKING, ClassVar
+
+from llftc_bench.sim.perception import TILT_QIDX
+
+if TYPE_CHECKING:
+    from llftc_bench.sim.executor import ActionExecutor, ActionResult
+
+#: the teleport backend also checks a pose this far past the target, covering the
+#: physical backend's overshoot, so that a plan found with one backend replays on the other
+TELEPORT_MARGIN = 0.02
+
+
+def wrap(a: float) -> float:
+    """An angle (rad) wrapped into [-pi, pi)."""
+    return (a + math.pi) % (2 * math.pi) - math.pi
+
+
+class NavigationBackend:
+    """Moves the base to a pose and the head to a tilt for one executor."""
+
+    name: ClassVar[str]
+
+    def __init__(self, executor: ActionExecutor):
+        self.ex = executor
+
+    def go(self, tx: float, ty: float, tyaw: float, n_checks: int) -> ActionResult:
+        """Drive the base to ``(tx, ty, tyaw)``; ``n_checks`` poses along the way are
+        collision-checked by a backend that does not simulate the motion."""
+        raise NotImplementedError
+
+    def tilt_head(self, tilt: float) -> ActionResult:
+        """Bring the head to ``tilt`` (rad; its drive target is already set)."""
+        raise NotImplementedError
+
+
+class TeleportNavigation(NavigationBackend):
+    """Collision-checked poses along the path, no dynamics (about 10x faster than physical)."""
+
+    name = "teleport"
+
+    def go(self, tx: float, ty: float, tyaw: float, n_checks: int) -> ActionResult:
+        ex = self.ex
+        snap = ex.snapshot()
+        x0, y0, yaw0 = ex.nominal
+        d = math.hypot(tx - x0, ty - y0)
+        over = 1.0 + (TELEPORT_MARGIN / d if d > 0 else 0.0)
+        for i in range(1, n_checks + 2):
+            f = i / n_checks if i <= n_checks else over
+            ex.teleport_base(x0 + (tx - x0) * f, y0 + (ty - y0) * f, yaw0 + wrap(tyaw - yaw0) * f)
+            ex.substep()  # one substep to generate contacts
+            hits = ex.contacts()
+            if hits:
+                ex.restore(snap)
+                return ex.finish(False, ex.blocked(hits))
+        ex.teleport_base(tx, ty, tyaw)  # undo the substeps' drift
+        ex.sync_queries()
+        ex.nominal = (tx, ty, tyaw)
+        return ex.finish(True)
+
+    def tilt_head(self, tilt: float) -> ActionResult:
+        ex = self.ex
+        q = ex.art.get_qpos()
+        q[TILT_QIDX] = tilt
+        ex.art.set_qpos(q)
+        ex.sync_queries()
+        return ex.finish(True)
+
+
+class PhysicalNavigation(NavigationBackend):
+    """Closed-loop driving of the holonomic base through PhysX (at most ``max_steps`` control steps)."""
+
+    name = "physical"
+    max_steps = 60
+
+    def go(self, tx: float, ty: float, tyaw: float, n_checks: int) -> ActionResult:
+        ex = self.ex
+        snap = ex.snapshot()
+        for _ in range(self.max_steps):
+            x, y, yaw = ex.base_pose()
+            qv = ex.art.get_qvel()
+            if (math.hypot(tx - x, ty - y) < 0.005 and abs(wrap(tyaw - yaw)) < 0.01
+                    and math.hypot(qv[0], qv[1]) < 0.02 and abs(qv[2]) < 0.05):
+                ex.nominal = (tx, ty, tyaw)
+                return ex.finish(True)
+            ex.control_step(ex.track(tx, ty, tyaw))
+            hits = ex.contacts()
+            if hits:
+                ex.restore(snap)
+                return ex.finish(False, ex.blocked(hits))
+        x, y, yaw = ex.base_pose()
+        if math.hypot(tx - x, ty - y) < 0.02 and abs(wrap(tyaw - yaw)) < 0.03:
+            ex.nominal = (tx, ty, tyaw)
+            return ex.finish(True)
+        ex.restore(snap)
+        return ex.finish(False, f"did not reach the target pose (off by {math.hypot(tx - x, ty - y):.3f} m)")
+
+    def tilt_head(self, tilt: float) -> ActionResult:
+        ex = self.ex
+        for _ in range(30):
+            ex.control_step()
+            if abs(float(ex.art.get_qpos()[TILT_QIDX]) - tilt) < 0.02:
+                break
+        return ex.finish(True)
+
+
+#: name -> backend class, in the order the config lists them
+NAVIGATION_BACKENDS: dict[str, type[NavigationBackend]] = {
+    PhysicalNavigation.name: PhysicalNavigation, TeleportNavigation.name: TeleportNavigation}
+NAV_BACKENDS: tuple[str, ...] = tuple(NAVIGATION_BACKENDS)
