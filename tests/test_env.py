@@ -249,3 +249,54 @@ def test_snapshot_restore_is_exact(env_cache):
     assert first == second
     assert torch.allclose(env.state["agent_pos"], s1["agent_pos"], atol=1e-5)
     assert math.isclose(env.executor.nominal[0], snap.executor.nominal[0] + 0.0, abs_tol=1.0)
+
+
+def test_using_switches_backends_and_restores_them_also_on_error(env_cache):
+    env = env_cache("kitchen", "physical")
+    ex = env.executor
+    nav, grasp = ex.navigation, ex.grasp
+    assert (nav.name, grasp.name) == ("physical", "magic")
+    with env.using(navigation="teleport", grasp="physical"):
+        assert (ex.navigation.name, ex.grasp.name) == ("teleport", "physical")
+        with env.using(grasp="magic"):  # None keeps the other backend
+            assert (ex.navigation.name, ex.grasp.name) == ("teleport", "magic")
+        assert ex.grasp.name == "physical"
+    assert ex.navigation is nav and ex.grasp is grasp
+    with pytest.raises(RuntimeError, match="boom"):
+        with env.using(navigation="teleport"):
+            raise RuntimeError("boom")
+    assert ex.navigation is nav
+    with pytest.raises(ValueError, match=r"navigation='fly': expected one of \['physical', 'teleport'\]"):
+        with env.using(navigation="fly"):
+            pass
+    assert ex.navigation is nav
+
+
+def test_planner_searches_with_teleport_and_gives_the_backend_back(env_cache, monkeypatch):
+    env = env_cache("living", "physical")
+    env.reset(seed=0)
+    seen = []
+    step = env.step_action
+
+    def spy(verb, obj=-1):
+        seen.append(env.executor.navigation.name)
+        return step(verb, obj)
+
+    monkeypatch.setattr(env, "step_action", spy)
+    plan = plan_task(env)
+    assert env.complete and plan[-1][0] is Action.PickupObject
+    assert "teleport" in seen and seen[-1] == "physical"  # searched with teleport, replayed with physical
+    assert env.executor.navigation.name == "physical"
+    env.reset(seed=0)
+    calls = []
+
+    def fail_in_search(verb, obj=-1):
+        calls.append(verb)
+        if len(calls) == 3:
+            raise RuntimeError("simulator died")
+        return step(verb, obj)
+
+    monkeypatch.setattr(env, "step_action", fail_in_search)
+    with pytest.raises(RuntimeError, match="simulator died"):
+        plan_task(env)
+    assert env.executor.navigation.name == "physical"

@@ -1,4 +1,5 @@
-"""Scene files: the shipped ones parse; an invalid one names its field, value and fix."""
+"""Scene files: the shipped ones parse; an invalid one names its field, value and fix; the
+object catalog answers each scene's capabilities as its file says."""
 from __future__ import annotations
 
 import math
@@ -6,8 +7,10 @@ import math
 import pytest
 import yaml
 
+from llftc_bench.sim.catalog import Capability, scene_objects
 from llftc_bench.sim.household import SCENE_IDS
 from llftc_bench.sim.layout import SCENE_DIR, LayoutError, load_layout, parse_layout, shipped_scenes
+from llftc_bench.sim.vocabulary import Action
 
 SCENES = tuple(SCENE_IDS)
 
@@ -64,3 +67,53 @@ def test_malformed_yaml(tmp_path):
     p.write_text("name: [unclosed\n")
     with pytest.raises(LayoutError, match="not valid YAML"):
         load_layout(p)
+
+
+# ---------------------------------------------------------------- the object catalog
+
+FIXED = ("apple", "mug", "fridge", "light_switch")
+#: per shipped scene, read off its configs/scenes/*.yaml by hand: furniture in file order,
+#: the receptacles in layout order (sofa, bookshelf and partition are not receptacles)
+CATALOG = {
+    "kitchen": (("counter", "table"), ("counter", "table", "fridge")),
+    "kitchen_island": (("island", "counter", "side_table"), ("island", "counter", "side_table", "fridge")),
+    "dining": (("dining_table", "sideboard"), ("dining_table", "sideboard", "fridge")),
+    "living": (("sofa", "coffee_table", "side_table", "bookshelf"), ("coffee_table", "side_table", "fridge")),
+    "studio": (("partition", "desk", "counter"), ("desk", "counter", "fridge")),
+}
+
+
+@pytest.mark.parametrize("scene", SCENES)
+def test_catalog_answers_each_shipped_scene_as_its_layout_says(scene):
+    furniture, receptacles = CATALOG[scene]
+    objs = scene_objects(load_layout(scene))
+    assert objs.names == FIXED + furniture
+    assert objs.pickable == {"apple", "mug"}
+    assert objs.openable == {"fridge"} and objs.toggleable == {"light_switch"}
+    assert objs.receptacle_names == receptacles and objs.receptacles == set(receptacles)
+    assert objs.verbs("apple") == objs.verbs("mug") == (Action.PickupObject,)
+    assert objs.verbs("fridge") == (Action.PutObject, Action.OpenObject, Action.CloseObject)
+    assert objs.capabilities("fridge") == {Capability.OPENABLE, Capability.RECEPTACLE}
+    assert objs.verbs("light_switch") == (Action.ToggleObjectOn, Action.ToggleObjectOff)
+    for f in furniture:
+        assert objs.verbs(f) == ((Action.PutObject,) if f in receptacles else ())
+    assert objs.object_verbs["light_switch"] == (Action.ToggleObjectOn, Action.ToggleObjectOff)
+    assert objs.verbs("egg") == ()
+
+
+def test_furniture_receptacle_flag_overrides_its_kind():
+    raw = kitchen_raw()
+    raw["furniture"][1]["receptacle"] = False  # the table
+    raw["furniture"].append({"name": "couch", "kind": "sofa", "center": [-1.5, 1.5], "half_size": [0.5, 0.3],
+                             "height": 0.45, "receptacle": True})
+    objs = scene_objects(parse_layout(raw, "k.yaml"))
+    assert objs.receptacle_names == ("counter", "couch", "fridge")
+    assert objs.with_capability("receptacle") == {"counter", "couch", "fridge"}
+
+
+def test_furniture_may_not_take_a_catalog_name():
+    raw = kitchen_raw()
+    raw["furniture"][1]["name"] = "fridge"
+    with pytest.raises(LayoutError, match=r"furniture: got 'fridge', expected a name other than the reserved "
+                                          r"\['apple', 'fridge', 'light_switch', 'mug'\]"):
+        parse_layout(raw, "k.yaml")
