@@ -25,7 +25,8 @@ from llftc_bench.sim.fetch import ARM_CARRY, ARM_LIMITS, ARM_TUCK, ARM_WAYPOINTS
 from llftc_bench.sim.navigation import wrap
 
 if TYPE_CHECKING:
-    from llftc_bench.sim.executor import ActionExecutor, ActionResult
+    from llftc_bench.sim.drive import ActionResult
+    from llftc_bench.sim.executor import ActionExecutor
 
 QY90 = sapien.Pose(q=[0.7071068, 0, 0.7071068, 0])  # gripper x-axis -> world -z (top-down)
 CONTINUOUS_ARM_JOINTS = (2, 4, 6)

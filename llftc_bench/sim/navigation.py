@@ -23,7 +23,8 @@ from typing import TYPE_CHECKING, ClassVar
 from llftc_bench.sim.perception import TILT_QIDX
 
 if TYPE_CHECKING:
-    from llftc_bench.sim.executor import ActionExecutor, ActionResult
+    from llftc_bench.sim.drive import ActionResult
+    from llftc_bench.sim.executor import ActionExecutor
 
 #: the teleport backend also checks a pose this far past the target, covering the
 #: physical backend's overshoot, so that a plan found with one backend replays on the other
