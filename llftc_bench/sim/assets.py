@@ -16,7 +16,7 @@ from llftc_bench.sim.catalog import FRIDGE, FURNITURE_KINDS, LIGHT_SWITCH, Picka
 from llftc_bench.sim.layout import Furniture, SceneLayout
 
 FRIDGE_W, FRIDGE_D, FRIDGE_H, FRIDGE_SHELF = 0.7, 0.6, 1.2, 0.75
-FRIDGE_OPEN_ANGLE = 1.57  # rad; the door counts as open above DOOR_OPEN_ABOVE
+DOOR_OPEN_ANGLE = 1.57  # rad, where OpenObject leaves the door; it counts as open above DOOR_OPEN_ABOVE
 DOOR_OPEN_ABOVE = 1.0  # rad
 #: the fridge handle, in the door link's frame (the reference point of the fridge)
 HANDLE_IN_DOOR = sapien.Pose([0.05, -0.64, 0.1])

@@ -24,7 +24,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from llftc_bench.sim.assets import FRIDGE_OPEN_ANGLE
+from llftc_bench.sim.assets import DOOR_OPEN_ANGLE
 from llftc_bench.sim.drive import ActionResult, FetchDrive
 from llftc_bench.sim.fetch import ARM_TUCK, BODY_REST, HEAD_TILT_LIMITS
 from llftc_bench.sim.grasp import GRASP_BACKENDS, GRASP_MODES, GraspBackend
@@ -256,7 +256,7 @@ class ActionExecutor(FetchDrive):
         if why:
             return self.finish(False, why)
         snap = self.snapshot()
-        start, target = sim.fridge_angle, (FRIDGE_OPEN_ANGLE if open_ else 0.0)
+        start, target = sim.door_angle, (DOOR_OPEN_ANGLE if open_ else 0.0)
         entities = sim.entity_names[name]
         for i in range(1, n_poses + 1):
             q = start + (target - start) * i / n_poses

@@ -173,13 +173,13 @@ class HouseholdScene(BaseEnv):
 
     # ------------------------------------------------------------------ the openable and the toggleable
     @property
-    def fridge_angle(self) -> float:
+    def door_angle(self) -> float:
         """The fridge door's angle (rad, 0 = closed)."""
         return float(self.fridge.qpos[0, 0])
 
     def is_open(self, name: str) -> bool:
         """Whether openable object ``name`` is open (False for anything not openable)."""
-        return name in self.objects.openable and self.fridge_angle > DOOR_OPEN_ABOVE
+        return name in self.objects.openable and self.door_angle > DOOR_OPEN_ABOVE
 
     def is_on(self, name: str) -> bool:
         """Whether toggleable object ``name`` is on (False for anything not toggleable)."""
