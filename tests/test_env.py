@@ -53,8 +53,8 @@ def test_scene_builds_and_resets_with_jitter(env_cache, scene):
     # objects rest on their support, placed within the jitter of their offset
     apple = td["object_pos"][0].numpy()
     support = lay.objects["apple"].support
-    assert env.scene.on_receptacle("apple", support)
-    expect = env.scene.support_point(support, lay.objects["apple"].offset)
+    assert env.sim_env.on_receptacle("apple", support)
+    expect = env.sim_env.support_point(support, lay.objects["apple"].offset)
     assert np.all(np.abs(apple[:2] - expect[:2]) <= lay.jitter_position + 1e-3)
     # another seed moves the robot and the apple
     td2 = env.reset(seed=1)
@@ -76,7 +76,7 @@ def test_scripted_plan_picks_up_the_apple(env_cache, scene, navigation):
     apple = env.object_names.index("apple")
     assert env.state["held"][apple].item()
     # the held apple rides with the gripper
-    tcp = env.scene.agent.tcp.pose.p[0].numpy()
+    tcp = env.sim_env.agent.tcp.pose.p[0].numpy()
     assert np.linalg.norm(env.state["object_pos"][apple].numpy() - tcp) < 0.05
 
 
@@ -210,7 +210,7 @@ def test_multi_step_task_open_pick_put(env_cache):
                                               Action.RotateLeft, Action.RotateRight)]
     assert verbs == [Action.OpenObject, Action.PickupObject, Action.PutObject]
     assert env.complete
-    assert env.scene.on_receptacle("apple", "dining_table") and env.scene.held is None
+    assert env.sim_env.on_receptacle("apple", "dining_table") and env.sim_env.held is None
     assert env.state["is_open"][env.object_names.index("fridge")].item()
 
 
@@ -218,7 +218,7 @@ def test_toggle_light_switch(env_cache):
     env = env_cache("living", "teleport", task="light_on")
     env.reset(seed=0)
     plan_task(env)
-    assert env.complete and env.scene.light_on
+    assert env.complete and env.sim_env.light_on
     assert env.state["is_on"][env.object_names.index("light_switch")].item()
 
 
@@ -228,10 +228,10 @@ def test_physical_grasp_picks_the_mug_from_the_table():
         env.reset(seed=0)
         plan = plan_task(env)
         assert env.complete, plan
-        mug = env.scene.pickables["mug"]
-        assert env.scene.agent.is_grasping(mug).item()
+        mug = env.sim_env.pickables["mug"]
+        assert env.sim_env.agent.is_grasping(mug).item()
         assert float(mug.pose.p[0, 2]) > 0.75 + 0.05 + 0.05  # lifted off the table top
-        assert env.scene.held == "mug" and not env.scene.held_magic
+        assert env.sim_env.held == "mug" and not env.sim_env.held_magic
     finally:
         env.close()
 
@@ -249,3 +249,54 @@ def test_snapshot_restore_is_exact(env_cache):
     assert first == second
     assert torch.allclose(env.state["agent_pos"], s1["agent_pos"], atol=1e-5)
     assert math.isclose(env.executor.nominal[0], snap.executor.nominal[0] + 0.0, abs_tol=1.0)
+
+
+def test_using_switches_backends_and_restores_them_also_on_error(env_cache):
+    env = env_cache("kitchen", "physical")
+    ex = env.executor
+    nav, grasp = ex.navigation, ex.grasp
+    assert (nav.name, grasp.name) == ("physical", "magic")
+    with env.using(navigation="teleport", grasp="physical"):
+        assert (ex.navigation.name, ex.grasp.name) == ("teleport", "physical")
+        with env.using(grasp="magic"):  # None keeps the other backend
+            assert (ex.navigation.name, ex.grasp.name) == ("teleport", "magic")
+        assert ex.grasp.name == "physical"
+    assert ex.navigation is nav and ex.grasp is grasp
+    with pytest.raises(RuntimeError, match="boom"):
+        with env.using(navigation="teleport"):
+            raise RuntimeError("boom")
+    assert ex.navigation is nav
+    with pytest.raises(ValueError, match=r"navigation='fly': expected one of \['physical', 'teleport'\]"):
+        with env.using(navigation="fly"):
+            pass
+    assert ex.navigation is nav
+
+
+def test_planner_searches_with_teleport_and_gives_the_backend_back(env_cache, monkeypatch):
+    env = env_cache("living", "physical")
+    env.reset(seed=0)
+    seen = []
+    step = env.step_action
+
+    def spy(verb, obj=-1):
+        seen.append(env.executor.navigation.name)
+        return step(verb, obj)
+
+    monkeypatch.setattr(env, "step_action", spy)
+    plan = plan_task(env)
+    assert env.complete and plan[-1][0] is Action.PickupObject
+    assert "teleport" in seen and seen[-1] == "physical"  # searched with teleport, replayed with physical
+    assert env.executor.navigation.name == "physical"
+    env.reset(seed=0)
+    calls = []
+
+    def fail_in_search(verb, obj=-1):
+        calls.append(verb)
+        if len(calls) == 3:
+            raise RuntimeError("simulator died")
+        return step(verb, obj)
+
+    monkeypatch.setattr(env, "step_action", fail_in_search)
+    with pytest.raises(RuntimeError, match="simulator died"):
+        plan_task(env)
+    assert env.executor.navigation.name == "physical"
