@@ -10,22 +10,19 @@ import numpy as np
 import pytest
 import scipy.stats
 
+from llftc_bench.evaluation.intervals import bootstrap_interval, wilson_interval
+from llftc_bench.evaluation.libero import auc, libero_fwt, nbt
 from llftc_bench.evaluation.metrics import (
     METRIC_KEYS,
     acc,
     action_forgetting,
     action_ratio,
     all_metrics,
-    auc,
-    bootstrap_interval,
     bwt,
     cycle_metrics,
     forgetting,
     fwt,
-    libero_fwt,
     mean_actions,
-    nbt,
-    wilson_interval,
 )
 
 approx = pytest.approx

@@ -15,7 +15,7 @@ A sweep file (``baselines/reference.yaml`` is the reference comparison,
 It expands to one run per (method, seed, order, protocol), each the command line
 ``python -m llftc_bench.run --config PRESET --method M --protocol P --seed S --scenes ...
 [--tasks ...] [flags] --output OUT --run-name NAME``. NAME is the runner's own default
-(``llftc_bench.cli.run.run_name``: ``<method>-<protocol>-s<seed>-<config_hash>``), so a run made
+(``llftc_bench.cli.build.run_name``: ``<method>-<protocol>-s<seed>-<config_hash>-o<order id>``), so a run made
 by hand with the same flags lands in the same folder, and a changed preset or flag makes new
 names instead of silently reusing old results. Every run is validated before any is
 launched (a typo fails the sweep at once, listing every problem, exit status 2).
@@ -47,21 +47,18 @@ At the end the leaderboard is regenerated from OUT into ``--leaderboard-out``
 from __future__ import annotations
 
 import argparse
-import itertools
-import json
 import os
 import shlex
-import subprocess
 import sys
 import time
-from collections.abc import Callable, Mapping, Sequence
-from concurrent.futures import FIRST_COMPLETED, Future, ThreadPoolExecutor
-from concurrent.futures import wait as wait_futures
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-import yaml
+from llftc_bench.cli.launchers import RUN_MEMORY, LocalLauncher, RayLauncher, execute, import_ray, log_tail
+from llftc_bench.cli.sweep import Order, RunSpec, Sweep, SweepError, expand, load_sweep
+from llftc_bench.protocol.results import read_status
 
 __all__ = [
     "Order",
@@ -81,60 +78,10 @@ __all__ = [
     "LAUNCHERS",
 ]
 
-REPO = Path(__file__).resolve().parents[2]
 DEFAULT_OUTPUT = Path("leaderboards/runs")
 DEFAULT_LEADERBOARD_OUT = Path("leaderboards")
 LAUNCHERS = ("local", "ray")
-#: memory each Ray task declares; the smoke run peaks at ~0.65 GB, the default preset is
-#: five scenes of the same size, so 1.5 GiB leaves headroom without starving a 2-CPU node
-RUN_MEMORY = int(1.5 * 2**30)
-#: flags a sweep sets itself; a sweep file's ``flags`` may not set them
-MANAGED = ("method", "protocol", "seed", "scenes", "tasks", "output", "run_name", "resume", "overwrite")
-SWEEP_KEYS = ("preset", "methods", "seeds", "protocols", "orders", "flags")
 RAY_HINT = "pip install -e '.[ray]'"
-
-
-class SweepError(ValueError):
-    """An invalid sweep file or run; ``problems`` holds one line per problem."""
-
-    def __init__(self, problems: Sequence[str]):
-        self.problems = list(problems)
-        super().__init__("\n  - ".join([f"{len(self.problems)} sweep problem(s):", *self.problems]))
-
-
-@dataclass(frozen=True)
-class Order:
-    """A named task order: the scenes in order and their goal tasks (None: the preset's)."""
-
-    name: str
-    scenes: tuple[str, ...]
-    tasks: tuple[str, ...] | None = None
-
-
-@dataclass(frozen=True)
-class Sweep:
-    """A parsed sweep file: the grid of runs is methods x seeds x orders x protocols."""
-
-    path: Path
-    preset: Path
-    methods: tuple[str, ...]
-    seeds: tuple[int, ...]
-    protocols: tuple[str, ...]
-    orders: tuple[Order, ...]
-    flags: Mapping[str, Any]
-
-
-@dataclass(frozen=True)
-class RunSpec:
-    """One run of a sweep: its name, grid coordinates, and its flags for ``llftc_bench.run``
-    (everything but ``--output``, ``--run-name``, ``--resume``, ``--overwrite``)."""
-
-    name: str
-    method: str
-    protocol: str
-    seed: int
-    order: str
-    args: tuple[str, ...]
 
 
 @dataclass(frozen=True)
@@ -149,205 +96,11 @@ class Job:
     log: Path
 
 
-# ----------------------------------------------------------------------------- sweep file
-
-
-def _resolve(path: str, base: Path) -> Path:
-    """A path from a sweep file: absolute, else relative to the sweep file's folder, the
-    current directory or the repository root (the first that exists; else the first)."""
-    p = Path(path)
-    if p.is_absolute():
-        return p
-    candidates = [base / p, Path.cwd() / p, REPO / p]
-    return next((c.resolve() for c in candidates if c.exists()), candidates[0].resolve())
-
-
-def _str_list(raw: Mapping, key: str, problems: list[str], where: str) -> tuple[str, ...]:
-    v = raw.get(key)
-    if not isinstance(v, list) or not v or not all(isinstance(x, str) and x for x in v):
-        problems.append(f"{where}{key} = {v!r}: expected a non-empty list of names, e.g. {key}: [a, b]")
-        return ()
-    if len(set(v)) != len(v):
-        problems.append(f"{where}{key} = {v!r}: a name is listed twice; list each once")
-    return tuple(v)
-
-
-def load_sweep(path: str | Path) -> Sweep:
-    """Read and check a sweep file; :class:`SweepError` lists every problem, naming the file.
-
-    Only the file's shape is checked here (keys, types, that the preset exists); whether
-    each run's config is valid is :func:`expand`'s job (it asks ``llftc_bench.config``).
-    """
-    path = Path(path)
-    try:
-        raw = yaml.safe_load(path.read_text())
-    except FileNotFoundError:
-        shipped = sorted(str(p.relative_to(REPO)) for p in (REPO / "baselines").glob("*.yaml"))
-        raise SweepError([f"sweep file {str(path)!r}: no such file; shipped sweeps: {shipped}"]) from None
-    except yaml.YAMLError as e:
-        raise SweepError([f"sweep file {path}: not valid YAML: {e}"]) from None
-    where = f"{path}: "
-    if not isinstance(raw, dict):
-        raise SweepError([f"{where}expected a mapping with keys {list(SWEEP_KEYS)}, got {type(raw).__name__}"])
-    problems = [f"{where}unknown key {k!r}; allowed keys: {list(SWEEP_KEYS)}" for k in raw if k not in SWEEP_KEYS]
-    preset = raw.get("preset")
-    preset_path = Path()
-    if not isinstance(preset, str) or not preset:
-        problems.append(f"{where}preset = {preset!r}: expected a preset path, e.g. preset: configs/default.yaml")
-    else:
-        preset_path = _resolve(preset, path.parent)
-        if not preset_path.is_file():
-            problems.append(
-                f"{where}preset = {preset!r}: no such file (looked next to the sweep file, in the "
-                f"current directory and in {REPO})"
-            )
-    methods = _str_list(raw, "methods", problems, where)
-    protocols = _str_list(raw, "protocols", problems, where)
-    seeds = raw.get("seeds")
-    if (
-        not isinstance(seeds, list)
-        or not seeds
-        or not all(isinstance(s, int) and not isinstance(s, bool) for s in seeds)
-    ):
-        problems.append(f"{where}seeds = {seeds!r}: expected a non-empty list of integers, e.g. seeds: [0, 1, 2]")
-        seeds = []
-    elif len(set(seeds)) != len(seeds):
-        problems.append(f"{where}seeds = {seeds!r}: a seed is listed twice; list each once")
-    orders: list[Order] = []
-    raw_orders = raw.get("orders")
-    if not isinstance(raw_orders, dict) or not raw_orders:
-        problems.append(
-            f"{where}orders = {raw_orders!r}: expected a mapping of order names to "
-            "{scenes: [...], tasks: [...]}, e.g. orders: {default: {scenes: [kitchen, living]}}"
-        )
-    else:
-        for name, o in raw_orders.items():
-            w = f"{where}orders.{name}."
-            if not isinstance(o, dict) or set(o) - {"scenes", "tasks"} or "scenes" not in o:
-                problems.append(f"{w[:-1]} = {o!r}: expected {{scenes: [...]}} with an optional tasks: [...]")
-                continue
-            scenes = _str_list(o, "scenes", [], w) or None
-            if scenes is None:
-                problems.append(f"{w}scenes = {o['scenes']!r}: expected a non-empty list of scene names or paths")
-                continue
-            tasks = None
-            if "tasks" in o:
-                tasks = (
-                    tuple(o["tasks"])
-                    if isinstance(o["tasks"], list) and all(isinstance(t, str) and t for t in o["tasks"])
-                    else None
-                )
-                if tasks is None or len(tasks) != len(scenes):
-                    problems.append(
-                        f"{w}tasks = {o['tasks']!r}: expected one task name per scene "
-                        f"({len(scenes)}), or leave tasks out for the preset's"
-                    )
-                    continue
-            orders.append(Order(str(name), scenes, tasks))
-    flags = raw.get("flags") or {}
-    if not isinstance(flags, dict):
-        problems.append(
-            f"{where}flags = {flags!r}: expected a mapping of config names to values, "
-            "e.g. flags: {{wandb: disabled, policy.lr: 0.01}}"
-        )
-        flags = {}
-    for k in flags:
-        if str(k).replace("-", "_") in MANAGED:
-            problems.append(
-                f"{where}flags.{k}: set by the sweep itself; use methods/seeds/protocols/orders "
-                f"or compare's --output instead (managed: {list(MANAGED)})"
-            )
-    if problems:
-        raise SweepError(problems)
-    return Sweep(path, preset_path, methods, tuple(seeds), protocols, tuple(orders), dict(flags))
-
-
-def _flag_args(name: str, value: Any) -> list[str]:
-    """A config value as ``llftc_bench.run`` flags: lists comma-joined, booleans as
-    ``--x``/``--no-x``, None as ``none``."""
-    flag = "--" + str(name).replace("_", "-")
-    if isinstance(value, bool):
-        return [flag if value else "--no-" + flag[2:]]
-    if value is None:
-        return [flag, "none"]
-    if isinstance(value, list | tuple):
-        return [flag, ",".join(map(str, value))]
-    return [flag, str(value)]
-
-
-def expand(sweep: Sweep) -> list[RunSpec]:
-    """The sweep's runs in grid order (method, seed, order, protocol), each validated by
-    ``llftc_bench.config.parse_cli`` and named by ``llftc_bench.cli.run.run_name``.
-
-    Raises :class:`SweepError` listing every invalid run (with the config's own message) and
-    any two runs that would share a folder. Imports the config registries (torch, SAPIEN):
-    a few seconds once.
-    """
-    from llftc_bench.cli.run import run_name
-    from llftc_bench.config import ConfigError, parse_cli
-
-    runs: list[RunSpec] = []
-    problems: list[str] = []
-    seen: dict[str, str] = {}
-    extra = [a for k, v in sweep.flags.items() for a in _flag_args(k, v)]
-    for method, seed, order, protocol in itertools.product(sweep.methods, sweep.seeds, sweep.orders, sweep.protocols):
-        args = [
-            "--config",
-            str(sweep.preset),
-            "--method",
-            method,
-            "--protocol",
-            protocol,
-            "--seed",
-            str(seed),
-            "--scenes",
-            ",".join(order.scenes),
-        ]
-        if order.tasks is not None:
-            args += ["--tasks", ",".join(order.tasks)]
-        args += extra
-        label = f"method={method} seed={seed} order={order.name} protocol={protocol}"
-        try:
-            cfg = parse_cli(args)
-        except ConfigError as e:
-            problems.append(f"{label}: " + "; ".join(e.problems))
-            continue
-        except SystemExit:  # argparse: unknown flag (it printed the usage line to stderr)
-            problems.append(
-                f"{label}: llftc_bench.run rejects the flags {extra} (see the message above); "
-                f"fix the sweep file's flags"
-            )
-            continue
-        name = run_name(cfg)
-        if name in seen:
-            problems.append(
-                f"{label} and {seen[name]} are the same run {name} (same config and seed); "
-                "make the orders differ or drop one"
-            )
-            continue
-        seen[name] = label
-        runs.append(RunSpec(name, method, protocol, seed, order.name, tuple(args)))
-    if problems:
-        raise SweepError([f"{sweep.path}: {p}" for p in problems])
-    return runs
-
-
-def _status(run_dir: Path) -> str | None:
-    """The ``status`` of ``run_dir/results.json``; None without one, ``unreadable`` if corrupt."""
-    f = run_dir / "results.json"
-    if not f.exists():
-        return None
-    try:
-        return str(json.loads(f.read_text()).get("status"))
-    except (OSError, ValueError, AttributeError):
-        return "unreadable"
-
-
 def plan(spec: RunSpec, output: Path, python: str = sys.executable) -> Job:
     """What to do with ``spec`` given the state of ``output/spec.name`` (see the module doc)."""
     run_dir = output / spec.name
     base = [python, "-m", "llftc_bench.run", *spec.args, "--output", str(output), "--run-name", spec.name]
-    status = _status(run_dir)
+    status = read_status(run_dir)
     if status == "finished":
         action, extra = "skip", None
     elif (run_dir / "checkpoint.pt").exists():
@@ -358,114 +111,6 @@ def plan(spec: RunSpec, output: Path, python: str = sys.executable) -> Job:
         action, extra = "fresh", []
     command = () if extra is None else tuple(base + extra)
     return Job(spec, action, command, run_dir, run_dir / "log.txt")
-
-
-# ----------------------------------------------------------------------------- executing
-
-
-def execute(command: Sequence[str], log: str, cwd: str, pythonpath: str) -> tuple[int, float]:
-    """Run ``command`` with its stdout and stderr appended to ``log`` (after a header line);
-    returns (exit status, seconds). ``pythonpath`` goes first on PYTHONPATH, so the run
-    imports the same ``llftc_bench`` as the sweep. The one function both launchers run."""
-    Path(log).parent.mkdir(parents=True, exist_ok=True)
-    env = dict(os.environ)
-    env["PYTHONPATH"] = os.pathsep.join(p for p in (pythonpath, env.get("PYTHONPATH")) if p)
-    t0 = time.perf_counter()
-    with open(log, "a") as fh:
-        fh.write(f"\n# {time.strftime('%Y-%m-%d %H:%M:%S')} {shlex.join(command)}\n")
-        fh.flush()
-        try:
-            rc = subprocess.run(list(command), stdout=fh, stderr=subprocess.STDOUT, cwd=cwd, env=env).returncode
-        except OSError as e:
-            fh.write(f"llftc_bench.compare: could not start the run: {e}\n")
-            rc = 127
-    return rc, time.perf_counter() - t0
-
-
-def log_tail(log: Path, lines: int = 15) -> str:
-    """The last ``lines`` lines of a run's log, progress-bar redraws (``\\r``) collapsed."""
-    try:
-        text = log.read_text(errors="replace")
-    except OSError as e:
-        return f"(no log: {e})"
-    rows = [row.rsplit("\r", 1)[-1] for row in text.splitlines()]
-    rows = [r for r in rows if r.strip()]
-    return "\n".join(rows[-lines:])
-
-
-class _LocalLauncher:
-    """A thread per in-flight run, each waiting on its subprocess."""
-
-    def __init__(self, workers: int):
-        self.pool = ThreadPoolExecutor(max_workers=workers)
-
-    def start(self, job: Job, cwd: str) -> Future:
-        return self.pool.submit(execute, job.command, str(job.log), cwd, str(REPO))
-
-    def wait(self, handles: list) -> list[tuple[Any, int, float, str]]:
-        done, _ = wait_futures(handles, return_when=FIRST_COMPLETED)
-        return [(h, *h.result(), "") for h in done]
-
-    def close(self) -> None:
-        self.pool.shutdown(wait=True, cancel_futures=True)
-
-
-class _RayLauncher:
-    """Each run a Ray task running :func:`execute` on its worker."""
-
-    def __init__(self, ray: Any, address: str | None, workers: int):
-        self.ray = ray
-        if address:
-            ray.init(address=address, log_to_driver=False)
-        else:
-            # address="local": always a new instance, never a cluster found via RAY_ADDRESS or /tmp/ray
-            ray.init(
-                address="local",
-                num_cpus=workers,
-                include_dashboard=False,
-                _node_ip_address="127.0.0.1",
-                log_to_driver=False,
-            )
-            gcs = ray.get_runtime_context().gcs_address
-            if not gcs.startswith("127.0.0.1:"):
-                ray.shutdown()
-                raise RuntimeError(
-                    f"the local Ray instance bound {gcs}, expected the loopback 127.0.0.1; set "
-                    "RAY_ENABLE_WINDOWS_OR_OSX_CLUSTER=0 before Ray is imported (compare does this "
-                    "when it imports Ray itself), or pass --ray-address of a cluster you started"
-                )
-        self.task = ray.remote(num_cpus=1, memory=RUN_MEMORY, max_retries=0)(execute)
-
-    def start(self, job: Job, cwd: str) -> Any:
-        return self.task.remote(job.command, str(job.log), cwd, str(REPO))
-
-    def wait(self, handles: list) -> list[tuple[Any, int, float, str]]:
-        done, _ = self.ray.wait(handles, num_returns=1)
-        out = []
-        for h in done:
-            try:
-                rc, secs = self.ray.get(h)
-                out.append((h, rc, secs, ""))
-            except Exception as e:  # the task itself died (worker killed, node lost): report, go on
-                out.append((h, -1, float("nan"), f"Ray task failed: {type(e).__name__}: {e}"))
-        return out
-
-    def close(self) -> None:
-        self.ray.shutdown()
-
-
-def import_ray(local: bool) -> Any:
-    """``import ray`` (None when it is not installed). For a local instance, first make
-    Ray bind the loopback only: Ray 2.60 listens on the node's outward IP unless its
-    ``ENABLE_RAY_CLUSTER`` constant (env ``RAY_ENABLE_WINDOWS_OR_OSX_CLUSTER``) is off, read
-    when ``ray`` is first imported."""
-    if local and "ray" not in sys.modules:
-        os.environ.setdefault("RAY_ENABLE_WINDOWS_OR_OSX_CLUSTER", "0")
-    try:
-        import ray
-    except ImportError:
-        return None
-    return ray
 
 
 # ----------------------------------------------------------------------------- driving
@@ -492,7 +137,7 @@ def _drive(launcher: Any, jobs: list[Job], workers: int, say: Callable[[str], No
     while running:
         for handle, rc, secs, why in launcher.wait(list(running)):
             job = running.pop(handle)
-            status = _status(job.run_dir)
+            status = read_status(job.run_dir)
             if rc == 0 and status == "finished":
                 done += 1
                 line(f"done    {job.spec.name} ({secs:.1f} s)")
@@ -591,14 +236,14 @@ def main(argv: Sequence[str] | None = None) -> int:
     if todo:
         if ray is not None:
             try:
-                launcher: Any = _RayLauncher(ray, args.ray_address, args.workers or os.cpu_count() or 1)
+                launcher: Any = RayLauncher(ray, args.ray_address, args.workers or os.cpu_count() or 1)
             except (RuntimeError, ConnectionError) as e:
                 print(f"llftc_bench.compare: error: {e}", file=sys.stderr)
                 return 2
             workers = args.workers or int(ray.cluster_resources().get("CPU", 1))
         else:
             workers = args.workers or os.cpu_count() or 1
-            launcher = _LocalLauncher(workers)
+            launcher = LocalLauncher(workers)
         say(f"launcher {args.launcher}, {workers} worker(s)")
         try:
             failed = _drive(launcher, todo, workers, say)

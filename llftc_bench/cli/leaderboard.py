@@ -1,7 +1,8 @@
 """Leaderboard: finished ``results.json`` files -> ``leaderboards/results.csv`` and ``README.md``.
 
 Run ``python -m llftc_bench.leaderboard [--runs DIR ...] [--out leaderboards]
-[--wandb disabled|offline|online]``. The default ``--runs`` is ``leaderboards/runs`` (the
+[--wandb disabled|offline|online]``. Result files are read through
+:func:`llftc_bench.protocol.results.read_results` (schema 1 and 2). The default ``--runs`` is ``leaderboards/runs`` (the
 committed result files) and nothing else, so the committed tables regenerate from the
 committed files alone.
 
@@ -41,7 +42,8 @@ from pathlib import Path
 
 import numpy as np
 
-from llftc_bench.evaluation.metrics import bootstrap_interval
+from llftc_bench.evaluation.intervals import bootstrap_interval
+from llftc_bench.protocol.results import RunResults, read_results
 
 __all__ = ["Row", "Stat", "METRICS", "collect", "aggregate", "write", "main", "DEFAULT_RUNS", "DEFAULT_OUT"]
 
@@ -107,15 +109,16 @@ class Row:
 # --------------------------------------------------------------------------- collect
 
 
-def collect(paths: Sequence[Path | str]) -> list[dict]:
-    """Every finished result under each folder of ``paths`` (``**/results.json``).
+def collect(paths: Sequence[Path | str]) -> list[RunResults]:
+    """Every finished result under each folder of ``paths`` (``**/results.json``), read by
+    :func:`llftc_bench.protocol.results.read_results` (schema 1 and 2; ``path`` is the file
+    as found under the given folder).
 
-    Each returned dict is the file's JSON plus ``"_path"`` (the file, as found under the
-    given folder). Results whose ``status`` is not ``"finished"`` are skipped. A folder
-    that does not exist, or holds no finished result, raises ``FileNotFoundError`` naming
-    it; a file that is not valid JSON or lacks a needed key raises ``ValueError`` naming it.
+    Results whose ``status`` is not ``"finished"`` are skipped. A folder that does not
+    exist, or holds no finished result, raises ``FileNotFoundError`` naming it; a file that
+    is not valid JSON or lacks a needed key raises ``ValueError`` naming it.
     """
-    out: list[dict] = []
+    out: list[RunResults] = []
     for folder in map(Path, paths):
         if not folder.is_dir():
             raise FileNotFoundError(
@@ -125,25 +128,10 @@ def collect(paths: Sequence[Path | str]) -> list[dict]:
         files = sorted(folder.rglob("results.json"))
         found, skipped = [], 0
         for f in files:
-            try:
-                res = json.loads(f.read_text())
-            except (OSError, json.JSONDecodeError) as err:
-                raise ValueError(
-                    f"{f}: could not be read as JSON ({err}). Fix: re-run or remove this result file."
-                ) from err
-            if not isinstance(res, dict):
-                raise ValueError(f"{f}: expected a JSON object (a results.json), got {type(res).__name__}.")
-            if res.get("status") != "finished":
+            res = read_results(f)  # ResultsError is a ValueError naming the file
+            if not res.finished:
                 skipped += 1
                 continue
-            missing = [k for k in ("method", "protocol", "config_hash", "seed", "metrics") if k not in res]
-            if missing:
-                raise ValueError(
-                    f"{f}: finished result lacks {missing}; expected the results.json schema written by the "
-                    f"trainer. Fix: re-run, or remove the file from {folder}."
-                )
-            res = dict(res)
-            res["_path"] = str(f)
             found.append(res)
         if not found:
             raise FileNotFoundError(
@@ -165,9 +153,9 @@ def _num(v) -> float:
     return float(v)
 
 
-def _values(res: dict) -> dict[str, float]:
-    m = res.get("metrics") or {}
-    theta = (res.get("metrics_by_policy") or {}).get("pi_theta") or {}
+def _values(res: RunResults) -> dict[str, float]:
+    m = res.metrics
+    theta = res.metrics_by_policy.get("pi_theta") or {}
     ma = m.get("mean_actions")
     if isinstance(ma, list):
         xs = [_num(v) for v in ma]
@@ -185,8 +173,8 @@ def _values(res: dict) -> dict[str, float]:
         "theta_acc": _num(theta.get("acc")),
         "theta_bwt": _num(theta.get("bwt")),
         "theta_forgetting": _num(theta.get("forgetting")),
-        "wall_time_s": _num(res.get("wall_time_s")),
-        "peak_rss_mb": _num(res.get("peak_rss_mb")),
+        "wall_time_s": _num(res.wall_time_s),
+        "peak_rss_mb": _num(res.peak_rss_mb),
     }
 
 
@@ -210,36 +198,38 @@ def _sort_key(row: Row):
     )
 
 
-def aggregate(results: Sequence[dict]) -> list[Row]:
+def aggregate(results: Sequence[RunResults]) -> list[Row]:
     """Group results by (method, protocol, config_hash, git_commit); one :class:`Row` each,
     sorted by protocol, then ACC descending. Raises ``ValueError`` on a duplicate
     (same seed and task order twice in one group), naming both files."""
-    groups: dict[tuple[str, str, str, str], list[dict]] = {}
+    groups: dict[tuple[str, str, str, str], list[RunResults]] = {}
     for res in results:
-        key = (
-            str(res["method"]),
-            str(res["protocol"]),
-            str(res["config_hash"]),
-            str(res.get("git_commit") or "unknown"),
-        )
-        groups.setdefault(key, []).append(res)
+        m = res.meta
+        groups.setdefault((m.method, m.protocol, m.config_hash, m.git_commit or "unknown"), []).append(res)
+
+    def path(r: RunResults) -> str:
+        return "?" if r.path is None else str(r.path)
+
+    def order(r: RunResults) -> str:
+        return json.dumps(r.meta.task_order)
+
     rows = []
     for (method, protocol, chash, commit), members in groups.items():
-        members = sorted(members, key=lambda r: (int(r["seed"]), json.dumps(r.get("task_order")), r.get("_path", "")))
+        members = sorted(members, key=lambda r: (r.meta.seed, order(r), "" if r.path is None else str(r.path)))
         seen: dict[tuple, str] = {}
         for r in members:
-            k = (int(r["seed"]), json.dumps(r.get("task_order")))
+            k = (r.meta.seed, order(r))
             if k in seen:
                 raise ValueError(
-                    f"{r.get('_path', '?')} and {seen[k]} are both method={method}, protocol={protocol}, "
+                    f"{path(r)} and {seen[k]} are both method={method}, protocol={protocol}, "
                     f"config_hash={chash}, commit={commit}, seed={k[0]}, task_order={k[1]}; a duplicate would count "
                     f"one seed twice. Fix: remove one of the two result files."
                 )
-            seen[k] = r.get("_path", "?")
+            seen[k] = path(r)
         vals = [_values(r) for r in members]
         stats = {key: _stat([v[key] for v in vals]) for key, _, _ in METRICS}
         warnings = []
-        versions = {json.dumps(r.get("versions"), sort_keys=True) for r in members}
+        versions = {json.dumps(r.meta.versions, sort_keys=True) for r in members}
         if len(versions) > 1:
             warnings.append(
                 f"{method}/{protocol}/{chash}: package versions differ between its {len(members)} results "
@@ -251,10 +241,10 @@ def aggregate(results: Sequence[dict]) -> list[Row]:
                 protocol=protocol,
                 config_hash=chash,
                 git_commit=commit,
-                seeds=[int(r["seed"]) for r in members],
-                task_orders=len({json.dumps(r.get("task_order")) for r in members}),
+                seeds=[r.meta.seed for r in members],
+                task_orders=len({order(r) for r in members}),
                 stats=stats,
-                runs=[r.get("_path", "?") for r in members],
+                runs=[path(r) for r in members],
                 warnings=warnings,
             )
         )

@@ -3,6 +3,9 @@
 ``python -m llftc_bench.plot runs/<run> [--leaderboard leaderboards/results.csv] [--out DIR]``
 writes into ``DIR`` (default: ``runs/<run>/plots``):
 
+Result files are read through :func:`llftc_bench.protocol.results.read_results` (schema 1
+and 2).
+
 - ``success_matrix.png``: the success matrix R of ``results.json`` (``matrices.success``,
   the method's main test policy) as a heatmap with the rate in each cell; rows "before
   training", "after <task 1>", ...; columns the tasks in training order.
@@ -20,7 +23,6 @@ from __future__ import annotations
 
 import argparse
 import csv
-import json
 import math
 import sys
 from collections.abc import Sequence
@@ -31,6 +33,8 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402 - after choosing the backend
 import numpy as np  # noqa: E402
+
+from llftc_bench.protocol.results import RunResults, read_results  # noqa: E402
 
 __all__ = [
     "plot_success_matrix",
@@ -46,41 +50,33 @@ FONT_SIZE = 10
 DPI = 150
 
 
-def load_results(run: Path | str) -> dict:
-    """``results.json`` of a run folder (or the file itself); errors name the path."""
-    run = Path(run)
-    path = run / "results.json" if run.is_dir() else run
-    if not path.is_file():
-        raise FileNotFoundError(
-            f"{path} does not exist; expected a run folder holding results.json (e.g. runs/gem-cyclic-s0-...). "
-            f"Fix: pass the folder of a run the trainer wrote."
-        )
+def load_results(run: Path | str) -> RunResults:
+    """``results.json`` of a run folder (or the file itself), read by
+    :func:`llftc_bench.protocol.results.read_results`; errors name the path."""
     try:
-        return json.loads(path.read_text())
-    except json.JSONDecodeError as err:
-        raise ValueError(
-            f"{path} is not valid JSON ({err}). Fix: re-run, or wait until the trainer has written it."
-        ) from err
+        return read_results(run)
+    except FileNotFoundError as err:
+        raise FileNotFoundError(f"{err}. Fix: pass the folder of a run the trainer wrote.") from None
 
 
-def _title(res: dict) -> str:
-    return f"{res.get('method', '?')} / {res.get('protocol', '?')} / seed {res.get('seed', '?')}"
+def _title(res: RunResults) -> str:
+    return f"{res.meta.method} / {res.meta.protocol} / seed {res.meta.seed}"
 
 
-def _task_names(res: dict, T: int) -> list[str]:
-    order = res.get("task_order") or []
+def _task_names(res: RunResults, T: int) -> list[str]:
+    order = res.meta.task_order
     if len(order) == T:
         return [str(t) for t in order]
     return [f"task {j}" for j in range(T)]
 
 
-def plot_success_matrix(res: dict, path: Path | str) -> Path:
-    """Heatmap of ``res["matrices"]["success"]`` (T+1 rows, T columns) with numbers in cells."""
-    R = res.get("matrices", {}).get("success")
+def plot_success_matrix(res: RunResults, path: Path | str) -> Path:
+    """Heatmap of ``res.matrices["success"]`` (T+1 rows, T columns) with numbers in cells."""
+    R = res.matrices.get("success")
     if not R:
         raise ValueError(
-            f"run {res.get('run', '?')!r}: results.json has no matrices.success; expected the (T+1) x T success "
-            f"matrix. Fix: plot a finished run (status {res.get('status')!r})."
+            f"run {res.meta.run!r}: results.json has no matrices.success; expected the (T+1) x T success "
+            f"matrix. Fix: plot a finished run (status {res.status!r})."
         )
     M = np.array([[np.nan if v is None else float(v) for v in row] for row in R], dtype=float)
     n_rows, T = M.shape
@@ -110,23 +106,23 @@ def plot_success_matrix(res: dict, path: Path | str) -> Path:
     return Path(path)
 
 
-def plot_actions_over_training(res: dict, path: Path | str) -> Path:
+def plot_actions_over_training(res: RunResults, path: Path | str) -> Path:
     """Actions per training episode, one line per task, against the training-episode index."""
-    train = [e for e in res.get("episodes", []) if e.get("phase") == "train" and e.get("actions") is not None]
+    train = [e for e in res.episodes if e.phase == "train" and e.actions is not None]
     if not train:
         raise ValueError(
-            f"run {res.get('run', '?')!r}: results.json has no training episodes (phase 'train') with actions. "
+            f"run {res.meta.run!r}: results.json has no training episodes (phase 'train') with actions. "
             f"Fix: plot a run that trained (not a test-only or pi-only run without training episodes)."
         )
-    order = res.get("task_order") or []
+    order = res.meta.task_order
     with plt.rc_context({"font.size": FONT_SIZE}):
         fig, ax = plt.subplots(figsize=(10.5, 4.8))
         by_task: dict[int, list[tuple[int, float]]] = {}
         names: dict[int, str] = {}
         for idx, e in enumerate(train):
-            t = int(e.get("task", -1))
-            by_task.setdefault(t, []).append((idx, float(e["actions"])))
-            names.setdefault(t, str(e.get("scene") or (order[t] if 0 <= t < len(order) else f"task {t}")))
+            t = e.task
+            by_task.setdefault(t, []).append((idx, float(e.actions)))
+            names.setdefault(t, str(e.scene or (order[t] if 0 <= t < len(order) else f"task {t}")))
         marker = "o" if len(train) <= 200 else None
         for t in sorted(by_task):
             # A line only joins consecutive episodes of the task: in the cyclic protocol other
@@ -141,7 +137,7 @@ def plot_actions_over_training(res: dict, path: Path | str) -> Path:
                 ys.append(y)
             ax.plot(xs, ys, marker=marker, markersize=3, linewidth=1.2, label=f"task {t}: {names[t]}")
         # epochs: dotted lines where the epoch number changes, names centred on each span (top axis)
-        epochs = [e.get("epoch") for e in train]
+        epochs = [e.epoch for e in train]
         starts = [0] + [i for i in range(1, len(train)) if epochs[i] != epochs[i - 1]]
         # Only when there are few spans (the cyclic protocol): in the sequential protocol the epoch
         # changes every few episodes and the task colours already show the structure.

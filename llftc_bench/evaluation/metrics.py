@@ -17,9 +17,9 @@ Conventions (shared by every function here):
   the value, what was expected, and the fix.
 
 References: GEM (Lopez-Paz and Ranzato 2017) for ACC/BWT/FWT; Chaudhry et al. 2018
-(RWalk) for forgetting; LIBERO (Liu et al. 2023, section 5) for FWT/NBT/AUC on
-per-epoch curves; Wilson (1927) for the score interval; Continual World (Wolczyk et
-al. 2021) for 90% percentile-bootstrap intervals over seeds with 4000 resamples.
+(RWalk) for forgetting. LIBERO's per-epoch metrics are in :mod:`~llftc_bench.evaluation.libero`,
+confidence intervals in :mod:`~llftc_bench.evaluation.intervals`, the input checks in
+:mod:`~llftc_bench.evaluation.checks`.
 """
 
 from __future__ import annotations
@@ -29,6 +29,8 @@ from collections.abc import Sequence
 
 import numpy as np
 
+from llftc_bench.evaluation.checks import _as_float_array, _check_A, _check_R, _check_row
+
 __all__ = [
     "acc",
     "bwt",
@@ -37,11 +39,6 @@ __all__ = [
     "mean_actions",
     "action_forgetting",
     "action_ratio",
-    "libero_fwt",
-    "nbt",
-    "auc",
-    "wilson_interval",
-    "bootstrap_interval",
     "cycle_metrics",
     "all_metrics",
 ]
@@ -57,109 +54,6 @@ METRIC_KEYS = (
 )
 """The keys of :func:`all_metrics`, fixed: result files and leaderboards use them."""
 
-
-# --------------------------------------------------------------------------- validation
-
-
-def _as_float_array(x, name: str) -> np.ndarray:
-    try:
-        arr = np.asarray(x, dtype=float)
-    except (TypeError, ValueError) as err:
-        raise ValueError(
-            f"{name} could not be read as a numeric array ({err}); expected numbers, "
-            f"e.g. a numpy array or a list of lists of floats. Fix: pass numeric values."
-        ) from err
-    return arr
-
-
-def _first_bad(arr: np.ndarray, bad_mask: np.ndarray) -> tuple[str, float, int] | None:
-    """(index text like ``2, 1``, the value there, how many are bad) of the first True of
-    ``bad_mask``, or None."""
-    bad = np.argwhere(bad_mask)
-    if not bad.size:
-        return None
-    idx = tuple(int(v) for v in bad[0])
-    return ", ".join(map(str, idx)), float(arr[idx]), len(bad)
-
-
-def _check_finite(arr: np.ndarray, name: str, fix: str) -> None:
-    first = _first_bad(arr, ~np.isfinite(arr))
-    if first:
-        where, value, count = first
-        raise ValueError(
-            f"{name}[{where}] = {value!r} ({count} non-finite "
-            f"entr{'y' if count == 1 else 'ies'} in all); expected every entry measured and finite. "
-            f"Fix: {fix}"
-        )
-
-
-def _check_matrix(M, name: str) -> np.ndarray:
-    """Shape check shared by R and A: 2-D, (T+1, T), T >= 1, finite."""
-    arr = _as_float_array(M, name)
-    if arr.ndim != 2 or arr.shape[1] < 1 or arr.shape[0] != arr.shape[1] + 1:
-        if arr.ndim == 2 and arr.shape[1] >= 1:
-            expected = f"(T+1, T) = ({arr.shape[1] + 1}, {arr.shape[1]}) for T = {arr.shape[1]} tasks"
-        else:
-            expected = "(T+1, T) with T >= 1 tasks"
-        raise ValueError(
-            f"{name} has shape {arr.shape}; expected {expected}: row 0 is the evaluation before any "
-            f"training, row i the evaluation after training through task i, one column per task. "
-            f"Fix: include the pre-training row 0 and one row per trained task "
-            f"(a square T x T matrix usually lacks row 0)."
-        )
-    _check_finite(
-        arr,
-        name,
-        "evaluate every task after every training stage (and before training, row 0); "
-        "an episode cut at max_actions is a failure, not a missing value.",
-    )
-    return arr
-
-
-def _check_R(R, name: str = "R") -> np.ndarray:
-    arr = _check_matrix(R, name)
-    _check_rates(arr, name)
-    return arr
-
-
-def _check_rates(arr: np.ndarray, name: str) -> None:
-    first = _first_bad(arr, (arr < 0.0) | (arr > 1.0))
-    if first:
-        where, value, _ = first
-        raise ValueError(
-            f"{name}[{where}] = {value!r} is outside [0, 1]; {name} holds success "
-            f"rates (successful test episodes / test episodes). Fix: divide success counts by the "
-            f"number of test episodes (percentages by 100)."
-        )
-
-
-def _check_A(A, name: str = "A") -> np.ndarray:
-    arr = _check_matrix(A, name)
-    _check_nonneg(arr, name)
-    return arr
-
-
-def _check_nonneg(arr: np.ndarray, name: str) -> None:
-    first = _first_bad(arr, arr < 0.0)
-    if first:
-        where, value, _ = first
-        raise ValueError(
-            f"{name}[{where}] = {value!r} is negative; expected a mean action "
-            f"count >= 0 (failures counted at max_actions). Fix: pass actions per episode, not a "
-            f"difference or a normalised score."
-        )
-
-
-def _check_row(x, name: str) -> np.ndarray:
-    arr = _as_float_array(x, name)
-    if arr.ndim != 1 or arr.size < 1:
-        raise ValueError(
-            f"{name} has shape {arr.shape}; expected a 1-D row of T >= 1 per-task mean action counts. "
-            f"Fix: pass the final row A[T] (e.g. A[-1]) of the action matrix."
-        )
-    _check_finite(arr, name, "evaluate every task; count a failed episode at max_actions.")
-    _check_nonneg(arr, name)
-    return arr
 
 
 # --------------------------------------------------------------------------- GEM metrics
@@ -273,159 +167,6 @@ def action_ratio(A_method_final_row, A_pi_final_row) -> float:
             f"Fix: check that the pi-only run recorded actions (failures count at max_actions)."
         )
     return float(m.mean() / denom)
-
-
-# --------------------------------------------------------------------------- LIBERO metrics
-
-
-def _libero_prepare(c) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Validate ``c`` and return (frozen diagonal curves (K, E), e* (K,), c_{tau,k} (K, K))."""
-    c = _as_float_array(c, "c")
-    if c.ndim != 3 or c.shape[0] != c.shape[1] or c.shape[0] < 1 or c.shape[2] < 1:
-        raise ValueError(
-            f"c has shape {c.shape}; expected (K, K, E): c[i, j, e] = success on task j at checkpoint e "
-            f"of training task i (K tasks, E evaluated checkpoints). Fix: stack one (K, E) block per "
-            f"training stage, e.g. np.stack(per_stage, axis=0)."
-        )
-    K, _, _E = c.shape
-    diag = c[np.arange(K), np.arange(K), :]  # (K, E): each task's own learning curve
-    for k, e in zip(*np.nonzero(~np.isfinite(diag) | (diag < 0.0) | (diag > 1.0)), strict=True):
-        raise ValueError(
-            f"c[{k}, {k}, {e}] = {float(diag[k, e])!r}; expected a success rate in [0, 1] for every checkpoint of "
-            f"the task being trained. Fix: evaluate task {k} at every checkpoint of its own training "
-            f"(a rate, successes / episodes)."
-        )
-    e_star = diag.argmax(axis=1)  # numpy's argmax returns the FIRST maximum
-    best = diag.max(axis=1)
-    frozen = diag.copy()
-    for k in range(K):
-        frozen[k, e_star[k] :] = best[k]
-    # c_{tau,k} = c[tau, k, e*_tau]: task k's success at the checkpoint that stage tau keeps
-    later = c[np.arange(K), :, e_star]  # (K, K): row tau, column k
-    for tau in range(K):
-        for k in range(tau):
-            v = later[tau, k]
-            if not np.isfinite(v) or not 0.0 <= v <= 1.0:
-                raise ValueError(
-                    f"c[{tau}, {k}, {int(e_star[tau])}] = {float(v)!r}; expected a success rate in [0, 1]: task {k} "
-                    f"evaluated at checkpoint e* = {int(e_star[tau])} of stage {tau}, the first checkpoint "
-                    f"where task {tau} peaked. Fix: evaluate every earlier task at that checkpoint "
-                    f"(simplest: at every checkpoint)."
-                )
-    return frozen, e_star, later
-
-
-def libero_fwt(c) -> float:
-    """LIBERO's forward transfer: ``FWT = 1/K sum_k FWT_k``, ``FWT_k = mean_e c_{k,k,e}``.
-
-    Array layout (used by :func:`nbt` and :func:`auc` too): ``c`` has shape
-    ``(K, K, E)``; ``c[i, j, e]`` is the success rate on task ``j`` at checkpoint ``e``
-    of training on task ``i`` (0-based; checkpoints on a grid, LIBERO uses
-    ``e in {0, 5, ..., 50}``, so ``E = 11`` with ``e = 0`` before any epoch of task ``i``).
-    Following LIBERO, each task's curve is frozen at its best: with ``e*_k`` the first
-    checkpoint where ``c[k, k, :]`` reaches its max ``c_{k,k}``, every ``e >= e*_k``
-    counts as ``c_{k,k}``. Only ``c[k, k, :]`` and ``c[tau, k, e*_tau]`` (``k < tau``)
-    are read; other entries (e.g. future tasks) may be ``nan``.
-    Unlike GEM's FWT this is the area under a task's own learning curve, not a
-    zero-shot transfer.
-    """
-    frozen, _, _ = _libero_prepare(c)
-    return float(frozen.mean(axis=1).mean())
-
-
-def nbt(c) -> float:
-    """LIBERO's negative backward transfer (lower is better):
-    ``NBT_k = 1/(K-k) sum_{tau>k} (c_{k,k} - c_{tau,k})`` with ``c_{tau,k} = c[tau, k, e*_tau]``.
-
-    Layout of ``c`` as in :func:`libero_fwt`. The last task has no later task, so its
-    ``NBT_K`` (0/0) is undefined; ``NBT`` here is the mean over the ``K - 1`` tasks that
-    have one. (The paper prints ``1/K sum_k``; counting ``NBT_K = 0`` would give
-    ``(K-1)/K`` of this value.) ``K == 1``: returns ``nan``.
-    """
-    frozen, _, later = _libero_prepare(c)
-    K = frozen.shape[0]
-    if K == 1:
-        return math.nan
-    best = frozen[:, -1]  # frozen curves end at c_{k,k}
-    per_task = [float((best[k] - later[k + 1 :, k]).mean()) for k in range(K - 1)]
-    return float(np.mean(per_task))
-
-
-def auc(c) -> float:
-    """LIBERO's area under the success curve:
-    ``AUC = 1/K sum_k AUC_k``, ``AUC_k = 1/(K-k+1) (FWT_k + sum_{tau>k} c_{tau,k})``
-    (1-based ``k``; for the last task ``AUC_K = FWT_K``). Layout of ``c`` as in
-    :func:`libero_fwt`. Higher is better.
-    """
-    frozen, _, later = _libero_prepare(c)
-    K = frozen.shape[0]
-    fwt_k = frozen.mean(axis=1)
-    per_task = [float((fwt_k[k] + later[k + 1 :, k].sum()) / (K - k)) for k in range(K)]
-    return float(np.mean(per_task))
-
-
-# --------------------------------------------------------------------------- intervals
-
-
-def wilson_interval(successes: int, n: int, z: float = 1.96) -> tuple[float, float]:
-    """Wilson score interval for a success rate ``p = successes / n`` at normal quantile ``z``.
-
-    Centre ``(p + z^2/2n) / (1 + z^2/n)``, half-width
-    ``z sqrt(p(1-p)/n + z^2/4n^2) / (1 + z^2/n)``; e.g. 8/10 at z = 1.96 gives
-    (0.4902, 0.9433). ``n == 0``: returns ``(0.0, 1.0)``, no information, which is also
-    the interval's limit as ``n -> 0``. Endpoints are clipped to ``[0, 1]`` against
-    rounding.
-    """
-    if not (isinstance(n, (int, np.integer)) or (isinstance(n, float) and n.is_integer())) or n < 0:
-        raise ValueError(
-            f"n = {n!r}; expected a whole number of test episodes >= 0. Fix: pass the episode count, not a rate."
-        )
-    if not math.isfinite(float(successes)) or not 0 <= successes <= n:
-        raise ValueError(
-            f"successes = {successes!r} with n = {n!r}; expected 0 <= successes <= n. Fix: pass the "
-            f"number of successful episodes (rate * n), not the rate."
-        )
-    if not math.isfinite(float(z)) or z <= 0:
-        raise ValueError(f"z = {z!r}; expected a positive normal quantile (1.96 for 95%). Fix: pass z > 0.")
-    n = int(n)
-    if n == 0:
-        return (0.0, 1.0)
-    p = successes / n
-    z2 = z * z
-    denom = 1.0 + z2 / n
-    centre = (p + z2 / (2 * n)) / denom
-    half = z * math.sqrt(p * (1 - p) / n + z2 / (4 * n * n)) / denom
-    return (max(0.0, centre - half), min(1.0, centre + half))
-
-
-def bootstrap_interval(values, n_resamples: int = 4000, confidence: float = 0.9, seed: int = 0) -> tuple[float, float]:
-    """Percentile-bootstrap interval of the mean of ``values`` (e.g. one metric per seed).
-
-    Draws ``n_resamples`` resamples of ``len(values)`` with replacement from
-    ``numpy.random.default_rng(seed)``, takes each resample's mean, and returns the
-    ``(1-confidence)/2`` and ``(1+confidence)/2`` quantiles (numpy's default linear
-    interpolation). Defaults follow Continual World: 90%, 4000 resamples.
-    Deterministic given ``seed``. One value ``v`` gives ``(v, v)``; so do equal values.
-    """
-    x = _as_float_array(values, "values")
-    if x.ndim != 1 or x.size < 1:
-        raise ValueError(
-            f"values has shape {x.shape}; expected a non-empty 1-D sequence (one number per seed). "
-            f"Fix: pass e.g. [metric_seed0, metric_seed1, ...]."
-        )
-    _check_finite(x, "values", "drop or re-run the seed whose metric is undefined (nan), e.g. BWT with T = 1.")
-    if int(n_resamples) != n_resamples or n_resamples < 1:
-        raise ValueError(f"n_resamples = {n_resamples!r}; expected a whole number >= 1. Fix: e.g. 4000.")
-    if not 0.0 < confidence < 1.0:
-        raise ValueError(f"confidence = {confidence!r}; expected a level in (0, 1). Fix: e.g. 0.9 for 90%.")
-    if x.size == 1 or np.all(x == x[0]):
-        return (float(x[0]), float(x[0]))
-    rng = np.random.default_rng(seed)
-    idx = rng.integers(0, x.size, size=(int(n_resamples), x.size))
-    means = x[idx].mean(axis=1)
-    alpha = (1.0 - confidence) / 2.0
-    low, high = np.quantile(means, [alpha, 1.0 - alpha])
-    return (float(low), float(high))
 
 
 # --------------------------------------------------------------------------- bundles

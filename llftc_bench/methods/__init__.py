@@ -1,7 +1,15 @@
-"""Continual-learning methods for pi_theta; all read the one :class:`~llftc_bench.llftc.buffer.SharedBuffer`.
+"""Continual-learning methods: the learning rules that train pi_theta from the shared buffer.
 
-``METHODS`` is the explicit registry (name -> class); :func:`make_method` builds one by name.
-Each class documents the paper it follows and where it departs.
+Owns the :class:`~llftc_bench.methods.base.Method` base (the one update step and its
+hooks), one module per learning rule (each documents the paper it follows and where it
+departs), and the registry :data:`METHODS` (name -> class) with :func:`make_method`, which
+builds a method from keyword arguments: the base's (lr, steps, batch_size, seed,
+optimizer) plus the method's hyperparameters, the fields of its ``config_section``. A
+method is a learning rule only: which policies a run tests, and whether it learns at all
+(the ``pi_only`` and ``random`` baselines), is the protocol's business
+(:mod:`llftc_bench.protocol.plan`). Adding a method: its module, a line in
+:data:`METHODS`, and its config section (:mod:`llftc_bench.config.sections`) when it has
+hyperparameters. May import ``sim`` and ``llftc`` only.
 """
 from __future__ import annotations
 
@@ -17,9 +25,8 @@ from llftc_bench.methods.ewc import EWC, OnlineEWC
 from llftc_bench.methods.finetune import FineTune
 from llftc_bench.methods.gem import GEM
 from llftc_bench.methods.joint import Joint
-from llftc_bench.methods.pi_only import PiOnly
-from llftc_bench.methods.random import RandomMethod
 
+#: the learning rules by CLI name, in the order ``--help`` lists them
 METHODS: dict[str, type[Method]] = {
     "gem": GEM,
     "finetune": FineTune,
@@ -28,9 +35,22 @@ METHODS: dict[str, type[Method]] = {
     "agem": AGEM,
     "er": ER,
     "joint": Joint,
-    "pi_only": PiOnly,
-    "random": RandomMethod,
 }
+
+
+def accepted_arguments(cls: type[Method]) -> list[str]:
+    """The keyword arguments ``cls`` takes besides ``net``: its own and those of every
+    constructor it passes ``**base`` on to, up to :class:`Method`'s."""
+    names: list[str] = []
+    for klass in cls.__mro__:
+        if "__init__" not in vars(klass):
+            continue
+        params = inspect.signature(vars(klass)["__init__"]).parameters.values()
+        names += [p.name for p in params if p.name not in ("self", "net") and p.kind not in
+                  (p.VAR_KEYWORD, p.VAR_POSITIONAL) and p.name not in names]
+        if not any(p.kind is p.VAR_KEYWORD for p in params):
+            break
+    return names
 
 
 def make_method(name: str, net: torch.nn.Module, **kwargs: Any) -> Method:
@@ -39,7 +59,7 @@ def make_method(name: str, net: torch.nn.Module, **kwargs: Any) -> Method:
         raise ValueError(f"unknown method {name!r}; expected one of {sorted(METHODS)}; add new ones to METHODS "
                          "in llftc_bench/methods/__init__.py")
     cls = METHODS[name]
-    accepted = [p for p in inspect.signature(cls.__init__).parameters if p not in ("self", "net")]
+    accepted = accepted_arguments(cls)
     unknown = sorted(set(kwargs) - set(accepted))
     if unknown:
         raise ValueError(f"method {name!r} got unknown argument(s) {unknown}; it accepts {accepted}")
@@ -47,4 +67,4 @@ def make_method(name: str, net: torch.nn.Module, **kwargs: Any) -> Method:
 
 
 __all__ = ["METHODS", "AGEM", "ER", "EWC", "GEM", "FineTune", "Joint", "Method", "NonFiniteLossError", "OnlineEWC",
-           "PiOnly", "RandomMethod", "make_method"]
+           "accepted_arguments", "make_method"]

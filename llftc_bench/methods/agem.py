@@ -12,7 +12,7 @@ generator, once per optimizer step.
 """
 from __future__ import annotations
 
-from typing import Literal
+from typing import Any
 
 import torch
 
@@ -36,10 +36,10 @@ class AGEM(Method):
     """A-GEM; ``sample_size`` = entries of the reference batch (paper: 256)."""
 
     name = "agem"
+    config_section = "agem"
 
-    def __init__(self, net: torch.nn.Module, lr: float = 1e-3, steps: int = 1, batch_size: int | None = None,
-                 seed: int = 0, optimizer: Literal["sgd", "adam"] = "sgd", sample_size: int = 256) -> None:
-        super().__init__(net, lr=lr, steps=steps, batch_size=batch_size, seed=seed, optimizer=optimizer)
+    def __init__(self, net: torch.nn.Module, *, sample_size: int = 256, **base: Any) -> None:
+        super().__init__(net, **base)
         if isinstance(sample_size, bool) or not isinstance(sample_size, int) or sample_size < 1:
             raise ValueError(f"sample_size={sample_size!r}: expected an int >= 1 (A-GEM paper: 256)")
         self.sample_size = sample_size

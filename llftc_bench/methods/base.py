@@ -68,6 +68,10 @@ def set_flat_grad(params: list[torch.nn.Parameter], vec: torch.Tensor) -> None:
 class Method:
     """Base of every method; subclasses override hooks only, never :meth:`update`.
 
+    A subclass with hyperparameters takes them as keyword arguments and passes the rest
+    on: ``def __init__(self, net, *, margin: float = 0.5, **base): super().__init__(net,
+    **base)``; :func:`~llftc_bench.methods.make_method` checks names against the whole chain.
+
     Args:
         net: pi_theta, ``(N, feature_dim) -> (N, num_actions)`` logits.
         lr: learning rate (paper Table 1: 0.001).
@@ -79,11 +83,10 @@ class Method:
     """
 
     name: ClassVar[str] = "base"
-    #: False for the no-learning methods (pi_only, random): update() is a no-op
-    learns: ClassVar[bool] = True
-    #: which policy the trainer's test uses: "llftc" (Eq. 4: pi and pi_theta candidates,
-    #: lowest B), "pi" (pi alone) or "random" (uniformly random valid actions)
-    test_policy: ClassVar[Literal["llftc", "pi", "random"]] = "llftc"
+    #: the run config's section holding this method's hyperparameters (``gem`` -> the
+    #: ``gem:`` mapping, flags ``--gem.*``); its fields are passed to the constructor as
+    #: keyword arguments. None: the method has no hyperparameters of its own.
+    config_section: ClassVar[str | None] = None
 
     def __init__(self, net: torch.nn.Module, lr: float = 1e-3, steps: int = 1, batch_size: int | None = None,
                  seed: int = 0, optimizer: Literal["sgd", "adam"] = "sgd") -> None:
@@ -184,7 +187,7 @@ class Method:
         stats: dict[str, float] = {"loss": math.nan, "ce": math.nan, "penalty": math.nan, "entries": float(n),
                                    "tasks": float(len(set(entries.get(TASK).tolist()))) if n else 0.0,
                                    "steps": 0.0}
-        if not self.learns or n == 0:
+        if n == 0:
             return stats
         losses, ces, pens = [], [], []
         extra: dict[str, float] = {}

@@ -24,7 +24,7 @@ leaves no entries of its task keeps its previous (F_k, theta*_k) (online: adds n
 """
 from __future__ import annotations
 
-from typing import Literal
+from typing import Any
 
 import torch
 import torch.nn.functional as F
@@ -63,11 +63,11 @@ class EWC(Method):
     """EWC; ``ewc_lambda`` the penalty weight, ``online`` switches to online EWC with decay ``gamma``."""
 
     name = "ewc"
+    config_section = "ewc"
 
-    def __init__(self, net: torch.nn.Module, lr: float = 1e-3, steps: int = 1, batch_size: int | None = None,
-                 seed: int = 0, optimizer: Literal["sgd", "adam"] = "sgd", ewc_lambda: float = 100.0,
-                 online: bool = False, gamma: float = 1.0) -> None:
-        super().__init__(net, lr=lr, steps=steps, batch_size=batch_size, seed=seed, optimizer=optimizer)
+    def __init__(self, net: torch.nn.Module, *, ewc_lambda: float = 100.0, online: bool = False, gamma: float = 1.0,
+                 **base: Any) -> None:
+        super().__init__(net, **base)
         if not ewc_lambda >= 0:
             raise ValueError(f"ewc_lambda={ewc_lambda!r}: expected >= 0")
         if not 0 <= gamma <= 1:
@@ -123,8 +123,5 @@ class OnlineEWC(EWC):
 
     name = "ewc_online"
 
-    def __init__(self, net: torch.nn.Module, lr: float = 1e-3, steps: int = 1, batch_size: int | None = None,
-                 seed: int = 0, optimizer: Literal["sgd", "adam"] = "sgd", ewc_lambda: float = 100.0,
-                 gamma: float = 1.0) -> None:
-        super().__init__(net, lr=lr, steps=steps, batch_size=batch_size, seed=seed, optimizer=optimizer,
-                         ewc_lambda=ewc_lambda, online=True, gamma=gamma)
+    def __init__(self, net: torch.nn.Module, *, ewc_lambda: float = 100.0, gamma: float = 1.0, **base: Any) -> None:
+        super().__init__(net, ewc_lambda=ewc_lambda, online=True, gamma=gamma, **base)

@@ -27,7 +27,7 @@ minibatch; "past" means every task present other than the current one (cyclic pr
 """
 from __future__ import annotations
 
-from typing import Literal
+from typing import Any
 
 import numpy as np
 import quadprog
@@ -75,11 +75,11 @@ class GEM(Method):
     """GEM over the shared buffer; ``memory_strength`` = the QP margin (paper: 0.5), ``eps`` = 1e-3."""
 
     name = "gem"
+    config_section = "gem"
 
-    def __init__(self, net: torch.nn.Module, lr: float = 1e-3, steps: int = 1, batch_size: int | None = None,
-                 seed: int = 0, optimizer: Literal["sgd", "adam"] = "sgd", memory_strength: float = 0.5,
-                 eps: float = 1e-3) -> None:
-        super().__init__(net, lr=lr, steps=steps, batch_size=batch_size, seed=seed, optimizer=optimizer)
+    def __init__(self, net: torch.nn.Module, *, memory_strength: float = 0.5, eps: float = 1e-3,
+                 **base: Any) -> None:
+        super().__init__(net, **base)
         if not memory_strength >= 0:
             raise ValueError(f"memory_strength={memory_strength!r}: expected >= 0 (paper: 0.5)")
         if not eps >= 0:

@@ -13,7 +13,7 @@ the state dict.
 """
 from __future__ import annotations
 
-from typing import Literal
+from typing import Any
 
 import torch
 from tensordict import TensorDict
@@ -27,9 +27,8 @@ class Joint(Method):
 
     name = "joint"
 
-    def __init__(self, net: torch.nn.Module, lr: float = 1e-3, steps: int = 1, batch_size: int | None = None,
-                 seed: int = 0, optimizer: Literal["sgd", "adam"] = "sgd") -> None:
-        super().__init__(net, lr=lr, steps=steps, batch_size=batch_size, seed=seed, optimizer=optimizer)
+    def __init__(self, net: torch.nn.Module, **base: Any) -> None:
+        super().__init__(net, **base)
         self.archive: TensorDict | None = None
 
     def train_entries(self, task: int, buffer: SharedBuffer) -> TensorDict:

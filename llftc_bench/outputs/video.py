@@ -9,7 +9,9 @@ render nothing.
 
 :class:`EpisodeVideo` collects one frame after the reset and one after every executed
 action (pass :meth:`EpisodeVideo.on_step` as ``run_episode``'s ``on_step``) and writes an
-MP4 (H.264 through imageio-ffmpeg) or, when no ffmpeg can be loaded, a GIF. Rendering
+MP4 (H.264 through imageio-ffmpeg) or, when no ffmpeg can be loaded, a GIF.
+:class:`TestVideos` is the trainer's ``test_hook``: a video of each test episode of the
+chosen policies, named by :func:`video_name`. Rendering
 reads the simulator's poses and does not change them: a run's numbers are the same with
 and without ``--video``.
 """
@@ -21,6 +23,8 @@ from pathlib import Path
 import numpy as np
 
 from llftc_bench.env.llftc_env import LLfTCEnv
+from llftc_bench.protocol.schedule import TestStep
+from llftc_bench.protocol.trainer import TaskSlot
 
 #: ManiSkill's name of Fetch's head camera sensor
 HEAD_SENSOR = "fetch_head"
@@ -60,6 +64,10 @@ class EpisodeVideo:
         """``run_episode``'s hook: take a frame; never stops the episode."""
         self.frames.append(self.camera.frame())
 
+    def finish(self) -> None:
+        """The trainer's end-of-episode hook: :meth:`write`."""
+        self.write()
+
     def write(self) -> Path:
         """Write the video atomically (temporary file, then rename); returns its path."""
         import imageio.v2 as imageio
@@ -79,3 +87,30 @@ class EpisodeVideo:
             imageio.mimwrite(tmp, frames, duration=1000 / self.fps, loop=0)
         os.replace(tmp, path)
         return path
+
+
+def video_name(slots: list[TaskSlot], step: TestStep, test_episodes: int) -> str:
+    """``<row>-<scene>-<policy>[-<i>].mp4`` of a test step (the task number is added to
+    the scene when a scene occurs twice in the task order; ``-<i>`` with several test
+    episodes per cell)."""
+    scene = slots[step.task].scene
+    if sum(s.scene == scene for s in slots) > 1:
+        scene = f"{scene}{step.task + 1}"
+    i = f"-{step.i}" if test_episodes > 1 else ""
+    return f"{step.row.key}-{scene}-{step.policy}{i}.mp4"
+
+
+class TestVideos:
+    """The trainer's ``test_hook``: an :class:`EpisodeVideo` of every test episode of
+    ``policies`` into ``folder`` (the envs must be built with ``render=True``)."""
+
+    __test__ = False  # not a pytest class
+
+    def __init__(self, slots: list[TaskSlot], folder: Path, policies: tuple[str, ...], test_episodes: int):
+        self.slots, self.folder, self.policies, self.test_episodes = slots, Path(folder), policies, test_episodes
+
+    def __call__(self, step: TestStep) -> EpisodeVideo | None:
+        if step.policy not in self.policies:
+            return None
+        return EpisodeVideo(HeadCamera(self.slots[step.task].env),
+                            self.folder / video_name(self.slots, step, self.test_episodes))

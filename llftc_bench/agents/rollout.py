@@ -1,0 +1,148 @@
+"""One episode: reset, act until the goal task holds or ``max_actions``, count what happened.
+
+:func:`run_episode` runs any actor (:mod:`~llftc_bench.agents.actors`,
+:mod:`~llftc_bench.agents.lookahead`). Every attempted action counts toward ``max_actions``
+and failed ones are also counted apart (the paper's Table 3 "fails"). With ``keep_pairs``
+the executed (state, action, B) pairs come back as :class:`Pair` records;
+:func:`erase_loops` keeps those of the episode's loop-free path (what the trainer adds to
+the shared buffer).
+"""
+from __future__ import annotations
+
+import math
+import time
+from collections import Counter
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
+
+import torch
+from tensordict import TensorDict
+
+from llftc_bench.agents.actors import cost
+from llftc_bench.agents.lookahead import LLfTCActor
+from llftc_bench.env.llftc_env import LLfTCEnv
+from llftc_bench.llftc.buffer import ACTION, B_KEY, EPISODE, EPOCH, FEATURES, OBJECT, TASK
+from llftc_bench.llftc.features import features
+
+
+@dataclass(frozen=True)
+class Pair:
+    """One executed (state, action) pair of an episode, before it becomes a buffer entry.
+
+    ``features`` is pi_theta's input for the state the action was taken from, ``verb`` the
+    action's index in ``Action``, ``obj`` its object (-1: none), ``B`` its optimality cost
+    (``-inf`` for a sub-goal-completing action, see :func:`run_episode`) and ``pose`` where
+    the robot acted from (:func:`pose_key`, what :func:`erase_loops` compares).
+    """
+
+    features: torch.Tensor
+    verb: int
+    obj: int
+    B: float
+    pose: tuple
+
+
+@dataclass
+class EpisodeResult:
+    """What one episode did: success, actions attempted and failed, which policy chose how
+    many actions (``chosen_by``), seconds, the kept pairs, and why it failed (``reason``)."""
+
+    success: bool
+    actions: int
+    failed_actions: int
+    chosen_by: dict[str, int]
+    wall_time: float
+    pairs: list[Pair] = field(default_factory=list)
+    reason: str = ""  # why the episode ended without success
+
+
+def buffer_entries(pairs: Sequence[Pair], task: int, epoch: int, episode: int) -> TensorDict:
+    """``pairs`` as the rows :meth:`~llftc_bench.llftc.buffer.SharedBuffer.extend` takes,
+    tagged with the task, epoch and episode they came from (``pairs`` must not be empty)."""
+    n = len(pairs)
+    return TensorDict({
+        FEATURES: torch.stack([p.features for p in pairs]),
+        ACTION: torch.tensor([p.verb for p in pairs], dtype=torch.int64),
+        OBJECT: torch.tensor([p.obj for p in pairs], dtype=torch.int64),
+        B_KEY: torch.tensor([p.B for p in pairs], dtype=torch.float32),
+        TASK: torch.full((n,), task, dtype=torch.int64),
+        EPOCH: torch.full((n,), epoch, dtype=torch.int64),
+        EPISODE: torch.full((n,), episode, dtype=torch.int64),
+    }, batch_size=[n])
+
+
+def pose_key(state: TensorDict) -> tuple:
+    """Where the robot is, as a hashable key: position (5 cm), heading (5 degrees), held object."""
+    x, y = (float(v) for v in state["agent_pos"][:2])
+    return (round(x / 0.05), round(y / 0.05), round(math.degrees(float(state["heading"][0])) / 5) % 72,
+            tuple(state["held"].nonzero().flatten().tolist()))
+
+
+def erase_loops(pairs: Sequence[Pair]) -> list[Pair]:
+    """The loop-free path of an episode: when the robot comes back to a pose it acted from
+    before, the pairs in between were a detour and are dropped (hindsight: only the
+    actions on the way that led to success are "successful (state, action) pairs")."""
+    path: list[Pair] = []
+    index: dict[tuple, int] = {}
+    for pair in pairs:
+        key = pair.pose
+        if key in index:
+            cut = index[key]
+            for dropped in path[cut:]:
+                index.pop(dropped.pose, None)
+            path = path[:cut]
+        index[key] = len(path)
+        path.append(pair)
+    return path
+
+
+def run_episode(env: LLfTCEnv, actor, seed: int, max_actions: int, feature_set: str,
+                keep_pairs: bool = False,
+                on_step: Callable[[LLfTCEnv, int], str | None] | None = None) -> EpisodeResult:
+    """Reset ``env`` with ``seed`` and act until the goal task holds or ``max_actions``.
+
+    ``keep_pairs`` records the executed (state, action, B) pairs; a pair whose action
+    completed a sub-goal gets B = -inf, so the buffer's shrink (lowest B kept) keeps it
+    before any move. By Eq. 2 alone it would have B = 0 and lose to every progress move
+    (B < 0): the buffer then held only MoveAhead pairs and pi_theta never learned to pick
+    the apple up. Eq. 4's text ranks "the action that is successful" first; so does this.
+
+    ``on_step(env, actions)`` is called after the reset (``actions`` = 0) and after every
+    executed action; a non-empty string it returns ends the episode at once as a failure
+    with that string as its reason (the trainer's simulator-fault check; video frames).
+    """
+    t0 = time.perf_counter()
+    env.reset(seed=seed)
+    actor.reset(env)
+    stop = on_step(env, 0) if on_step is not None else None
+    chosen: Counter[str] = Counter()
+    pairs: list[Pair] = []
+    actions = failed = 0
+    last_success = True
+    reason = ""
+    while not stop and not env.complete and actions < max_actions:
+        before, goal = env.state, env.subgoal
+        if isinstance(actor, LLfTCActor):
+            choice, by = actor.choose(env, last_success)
+            prop, result, b = choice.proposal, choice.result, choice.B
+        else:
+            prop = actor.propose(env, last_success)
+            result, completed = env.step_action(prop.verb, prop.obj)
+            b = cost(before, env, goal, prop.verb, prop.obj, result.success, completed > 0) if keep_pairs else 0.0
+            if completed:
+                b = -math.inf  # the buffer keeps a (sub-)goal-completing pair first: see run_episode
+            by = prop.by
+        chosen[by] += 1
+        actions += 1
+        last_success = result.success
+        if not result.success:
+            failed += 1
+            reason = result.reason
+        elif keep_pairs:
+            pairs.append(Pair(features(before, feature_set), int(prop.verb), int(prop.obj), float(b), pose_key(before)))
+        if on_step is not None:
+            stop = on_step(env, actions)
+    done = env.complete and not stop
+    return EpisodeResult(done, actions, failed, dict(chosen), time.perf_counter() - t0, pairs,
+                         "" if done else stop or
+                         f"no completion in {max_actions} actions (last failure: {reason or 'none'})")

@@ -1,0 +1,129 @@
+"""Every object of a run, from its validated config: the one place a whole Config is read.
+
+:func:`build` makes the environments (one per distinct scene and task), the initial
+policy, the method (a learning rule from :data:`llftc_bench.methods.METHODS`, built from
+the policy section's optimizer settings and its own config section, see
+:func:`llftc_bench.config.method_arguments`; none for a baseline without a learning rule,
+:mod:`llftc_bench.protocol.plan`), the shared buffer, the trainer and its checkpoints.
+"""
+from __future__ import annotations
+
+import dataclasses
+import platform
+import random
+import subprocess
+from collections.abc import Callable
+from dataclasses import dataclass
+from importlib.metadata import PackageNotFoundError, version
+from pathlib import Path
+from typing import Any
+
+from llftc_bench.config import Config, config_hash, method_arguments, order_id
+
+REPO = Path(__file__).resolve().parents[2]
+
+
+def git_commit() -> str:
+    try:
+        out = subprocess.run(["git", "-C", str(REPO), "rev-parse", "HEAD"], capture_output=True, text=True, timeout=5)
+        dirty = subprocess.run(["git", "-C", str(REPO), "status", "--porcelain", "--untracked-files=no"],
+                               capture_output=True, text=True, timeout=5).stdout.strip()
+        return out.stdout.strip() + ("-dirty" if dirty else "") if out.returncode == 0 else "unknown"
+    except (OSError, subprocess.SubprocessError):
+        return "unknown"
+
+
+def versions() -> dict[str, str]:
+    out = {"python": platform.python_version()}
+    for pkg in ("llftc_bench", "torch", "torchrl", "tensordict", "mani_skill", "sapien", "numpy", "quadprog"):
+        try:
+            out[pkg] = version(pkg.replace("_", "-") if pkg == "mani_skill" else pkg)
+        except PackageNotFoundError:
+            out[pkg] = "not installed"
+    return out
+
+
+def recorded_config(cfg: Config) -> dict:
+    """The config a result file records: without ``resume`` and ``overwrite``, which say
+    how this process started, not what the run is (a resumed run records what a fresh one does)."""
+    return dataclasses.replace(cfg, resume=None, overwrite=False).to_dict()
+
+
+def run_name(cfg: Config) -> str:
+    """``<method>-<protocol>-s<seed>-<config hash>-o<task order id>`` unless ``--run-name``."""
+    return cfg.run_name or f"{cfg.method}-{cfg.protocol}-s{cfg.seed}-{config_hash(cfg)}-o{order_id(cfg)}"
+
+
+def method_kwargs(cfg: Config) -> dict[str, Any]:
+    """The keyword arguments of ``cfg.method``'s constructor: the optimizer settings of the
+    ``policy`` section, the seed, and the fields of the method's own config section."""
+    from llftc_bench.methods import METHODS
+
+    p = cfg.policy
+    section = METHODS[cfg.method].config_section
+    hyper = method_arguments(getattr(cfg, section)) if section else {}
+    return dict(lr=p.lr, steps=p.steps, batch_size=p.batch_size, seed=cfg.seed, optimizer=p.optimizer, **hyper)
+
+
+@dataclass
+class RunParts:
+    """What :func:`build` makes: the trainer, its checkpoints, the results' fixed part and
+    the environments (close them when done)."""
+
+    trainer: Any  # llftc_bench.protocol.trainer.Trainer
+    checkpoints: Any  # llftc_bench.outputs.checkpoint.Checkpoints
+    meta: Any  # llftc_bench.protocol.results.RunMeta
+    envs: list
+
+
+def build(cfg: Config, run_dir: Path, on_episode: Callable | None = None) -> RunParts:
+    """Every object of a run, from its config."""
+    import numpy as np
+    import torch
+
+    from llftc_bench.env.llftc_env import LLfTCEnv
+    from llftc_bench.llftc.buffer import SharedBuffer
+    from llftc_bench.llftc.features import feature_dim
+    from llftc_bench.llftc.initial_policy import INITIAL_POLICIES
+    from llftc_bench.llftc.policy_net import PolicyNet
+    from llftc_bench.methods import make_method
+    from llftc_bench.outputs.checkpoint import Checkpoints
+    from llftc_bench.outputs.video import TestVideos
+    from llftc_bench.protocol.plan import plan_for
+    from llftc_bench.protocol.results import RunMeta
+    from llftc_bench.protocol.trainer import TaskSlot, Trainer
+
+    # one seed for everything (each episode also reseeds its scene and its own generators)
+    random.seed(cfg.seed)
+    np.random.seed(cfg.seed)
+    torch.manual_seed(cfg.seed)
+    torch.set_num_threads(1)  # one process per run; sweeps run processes in parallel
+    e = cfg.env
+    envs: dict[tuple[str, str], LLfTCEnv] = {}
+    slots = []
+    for scene, task in zip(cfg.scenes, cfg.tasks, strict=True):
+        if (scene, task) not in envs:
+            envs[(scene, task)] = LLfTCEnv(
+                scene, task, navigation=e.navigation, grasp=e.grasp, max_actions=e.max_actions, seed=cfg.seed,
+                move_step=e.move_step, rotate_degrees=e.rotate_degrees, look_degrees=e.look_degrees,
+                visibility_distance=e.visibility_distance, interaction_distance=e.interaction_distance,
+                render=cfg.video)
+        slots.append(TaskSlot(Path(scene).stem, task, envs[(scene, task)]))
+    dim = feature_dim(cfg.policy.features)
+    plan = plan_for(cfg.method)
+    method = None
+    if plan.learns:
+        method = make_method(cfg.method, PolicyNet(dim, hidden=cfg.policy.hidden), **method_kwargs(cfg))
+    buffer = SharedBuffer(cfg.buffer.capacity, dim, headroom=e.max_actions)
+    meta = RunMeta(run=run_dir.name, method=cfg.method, protocol=cfg.protocol, seed=cfg.seed,
+                   task_order=[s.scene for s in slots], tasks=list(cfg.tasks), config=recorded_config(cfg),
+                   config_hash=config_hash(cfg), git_commit=git_commit(), versions=versions())
+    videos = TestVideos(slots, run_dir / "videos", (plan.main,), cfg.eval.test_episodes) if cfg.video else None
+    trainer = Trainer(slots=slots, method=method, plan=plan, buffer=buffer, make_pi=INITIAL_POLICIES[cfg.policy.initial],
+                      feature_set=cfg.policy.features, protocol=cfg.protocol, epochs=cfg.epochs,
+                      max_actions=e.max_actions, seed=cfg.seed, test_episodes=cfg.eval.test_episodes,
+                      test_seed_offset=cfg.eval.seed_offset, every_cycle=cfg.eval.every_cycle,
+                      checkpoint_every=cfg.checkpoint_every, on_episode=on_episode, test_hook=videos)
+    checkpoints = Checkpoints(trainer, run_dir, meta)
+    trainer.on_checkpoint = checkpoints.save
+    return RunParts(trainer, checkpoints, meta, list(envs.values()))

@@ -1,0 +1,67 @@
+"""What a run prints and logs at the end: the paper's Tables 2 and 3, the matrices as tables, the summary."""
+from __future__ import annotations
+
+from llftc_bench.protocol.results import RunResults, json_safe
+from llftc_bench.protocol.schedule import Step, TestRow, tested_rows
+
+
+def _unique(names: list[str]) -> list[str]:
+    return [f"{n} ({i + 1})" if names.count(n) > 1 else n for i, n in enumerate(names)]
+
+
+def tables(results: RunResults) -> str:
+    """The paper's Table 2 (test) and Table 3 (training) for a run, as text."""
+    order = results.meta.task_order
+    pol = results.policies
+    main = "llftc" if "llftc" in pol else next(iter(pol))
+    final_s, final_a = pol[main].final
+    pi_final_a = pol.get("pi", pol[main]).final[1]
+    lines = [f"Table 2 (test, after all training; {main} vs pi alone)",
+             f"{'#':>2} {'scene':16s} {'completed':>9s} {'actions ' + main:>14s} {'actions pi':>11s}"]
+    for j, scene in enumerate(order):
+        s = final_s[j]
+        lines.append(f"{j + 1:>2} {scene:16s} {('T' if s and s >= 0.5 else 'F') + f' ({s:.2f})':>9s} "
+                     f"{final_a[j]:>14.1f} {pi_final_a[j]:>11.1f}")
+    done = sum(1 for s in final_s if s and s >= 0.5)
+    fmt = lambda v: "n/a" if v is None or v != v else f"{v:.2f}"  # noqa: E731  (None or NaN: undefined)
+    lines.append(f"completed {done} of {len(order)} after all training")
+    for p, mp in results.metrics_by_policy.items():
+        lines.append(f"{p} over the first pass (rows 0..T): ACC {fmt(mp.get('acc'))}, BWT {fmt(mp.get('bwt'))}, "
+                     f"FWT {fmt(mp.get('fwt'))}, forgetting {fmt(mp.get('forgetting'))}, "
+                     f"action ratio vs pi {fmt(mp.get('action_ratio_vs_pi'))}")
+    train = [e for e in results.episodes if e.phase == "train"]
+    if train:
+        lines += ["", "Table 3 (training, mean per episode)",
+                  f"{'#':>2} {'scene':16s} {'completions':>11s} {'fails':>7s} {'actions':>8s}"]
+        for j, scene in enumerate(order):
+            eps = [e for e in train if e.task == j]
+            if eps:
+                lines.append(f"{j + 1:>2} {scene:16s} {sum(e.success for e in eps) / len(eps):>11.2f} "
+                             f"{sum(e.failed_actions for e in eps) / len(eps):>7.1f} "
+                             f"{sum(e.actions for e in eps) / len(eps):>8.1f}")
+    return "\n".join(lines)
+
+
+def matrix_rows(n_tasks: int, schedule: list[Step]) -> list[TestRow]:
+    """The rows of the logged matrices: rows 0..T of the first pass, then the later rows
+    the schedule tests (``c<e>.<k>``, ``final``) in test order."""
+    later = [r for r in tested_rows(schedule) if not r.first_pass]
+    return [*(TestRow(after=k) for k in range(n_tasks + 1)), *later]
+
+
+def log_results(logger, results: RunResults, rows: list[TestRow]) -> None:
+    """Every tested policy's success and action matrices as tables, and the summary."""
+    cols = _unique(list(results.meta.task_order))
+    labels = [r.label(cols) for r in rows]
+    T = len(cols)
+    for policy, m in results.policies.items():
+        for i, what in enumerate(("success", "actions")):
+            cells = [m.row(r)[i] for r in rows]
+            cells = [c if c is not None else [None] * T for c in cells]
+            logger.log_matrix(f"matrices/{policy}_{what}", cells, labels, cols)
+    summary = {"status": results.status, "steps": results.steps_done, "wall_time_s": results.wall_time_s,
+               "peak_rss_mb": results.peak_rss_mb, **results.metrics}
+    for policy, metrics in results.metrics_by_policy.items():
+        summary.update({f"{policy}/{k}": v for k, v in metrics.items()})
+    summary.update({f"method_stats/{k}": v for k, v in results.method_stats.items()})
+    logger.log_summary(json_safe(summary))

@@ -1,0 +1,248 @@
+"""A sweep file (``baselines/*.yaml``) and the grid of benchmark runs it expands to.
+
+See :mod:`llftc_bench.cli.compare` for the file's keys. :func:`load_sweep` checks the file's
+shape; :func:`expand` makes one :class:`RunSpec` per (method, seed, order, protocol), each
+validated by ``llftc_bench.config.parse_cli`` and named by
+:func:`llftc_bench.cli.build.run_name`.
+"""
+
+from __future__ import annotations
+
+import itertools
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import yaml
+
+REPO = Path(__file__).resolve().parents[2]
+#: flags a sweep sets itself; a sweep file's ``flags`` may not set them
+MANAGED = ("method", "protocol", "seed", "scenes", "tasks", "output", "run_name", "resume", "overwrite")
+SWEEP_KEYS = ("preset", "methods", "seeds", "protocols", "orders", "flags")
+
+
+class SweepError(ValueError):
+    """An invalid sweep file or run; ``problems`` holds one line per problem."""
+
+    def __init__(self, problems: Sequence[str]):
+        self.problems = list(problems)
+        super().__init__("\n  - ".join([f"{len(self.problems)} sweep problem(s):", *self.problems]))
+
+
+@dataclass(frozen=True)
+class Order:
+    """A named task order: the scenes in order and their goal tasks (None: the preset's)."""
+
+    name: str
+    scenes: tuple[str, ...]
+    tasks: tuple[str, ...] | None = None
+
+
+@dataclass(frozen=True)
+class Sweep:
+    """A parsed sweep file: the grid of runs is methods x seeds x orders x protocols."""
+
+    path: Path
+    preset: Path
+    methods: tuple[str, ...]
+    seeds: tuple[int, ...]
+    protocols: tuple[str, ...]
+    orders: tuple[Order, ...]
+    flags: Mapping[str, Any]
+
+
+@dataclass(frozen=True)
+class RunSpec:
+    """One run of a sweep: its name, grid coordinates, and its flags for ``llftc_bench.run``
+    (everything but ``--output``, ``--run-name``, ``--resume``, ``--overwrite``)."""
+
+    name: str
+    method: str
+    protocol: str
+    seed: int
+    order: str
+    args: tuple[str, ...]
+
+
+# ----------------------------------------------------------------------------- sweep file
+
+
+def _resolve(path: str, base: Path) -> Path:
+    """A path from a sweep file: absolute, else relative to the sweep file's folder, the
+    current directory or the repository root (the first that exists; else the first)."""
+    p = Path(path)
+    if p.is_absolute():
+        return p
+    candidates = [base / p, Path.cwd() / p, REPO / p]
+    return next((c.resolve() for c in candidates if c.exists()), candidates[0].resolve())
+
+
+def _str_list(raw: Mapping, key: str, problems: list[str], where: str) -> tuple[str, ...]:
+    v = raw.get(key)
+    if not isinstance(v, list) or not v or not all(isinstance(x, str) and x for x in v):
+        problems.append(f"{where}{key} = {v!r}: expected a non-empty list of names, e.g. {key}: [a, b]")
+        return ()
+    if len(set(v)) != len(v):
+        problems.append(f"{where}{key} = {v!r}: a name is listed twice; list each once")
+    return tuple(v)
+
+
+def load_sweep(path: str | Path) -> Sweep:
+    """Read and check a sweep file; :class:`SweepError` lists every problem, naming the file.
+
+    Only the file's shape is checked here (keys, types, that the preset exists); whether
+    each run's config is valid is :func:`expand`'s job (it asks ``llftc_bench.config``).
+    """
+    path = Path(path)
+    try:
+        raw = yaml.safe_load(path.read_text())
+    except FileNotFoundError:
+        shipped = sorted(str(p.relative_to(REPO)) for p in (REPO / "baselines").glob("*.yaml"))
+        raise SweepError([f"sweep file {str(path)!r}: no such file; shipped sweeps: {shipped}"]) from None
+    except yaml.YAMLError as e:
+        raise SweepError([f"sweep file {path}: not valid YAML: {e}"]) from None
+    where = f"{path}: "
+    if not isinstance(raw, dict):
+        raise SweepError([f"{where}expected a mapping with keys {list(SWEEP_KEYS)}, got {type(raw).__name__}"])
+    problems = [f"{where}unknown key {k!r}; allowed keys: {list(SWEEP_KEYS)}" for k in raw if k not in SWEEP_KEYS]
+    preset = raw.get("preset")
+    preset_path = Path()
+    if not isinstance(preset, str) or not preset:
+        problems.append(f"{where}preset = {preset!r}: expected a preset path, e.g. preset: configs/default.yaml")
+    else:
+        preset_path = _resolve(preset, path.parent)
+        if not preset_path.is_file():
+            problems.append(
+                f"{where}preset = {preset!r}: no such file (looked next to the sweep file, in the "
+                f"current directory and in {REPO})"
+            )
+    methods = _str_list(raw, "methods", problems, where)
+    protocols = _str_list(raw, "protocols", problems, where)
+    seeds = raw.get("seeds")
+    if (
+        not isinstance(seeds, list)
+        or not seeds
+        or not all(isinstance(s, int) and not isinstance(s, bool) for s in seeds)
+    ):
+        problems.append(f"{where}seeds = {seeds!r}: expected a non-empty list of integers, e.g. seeds: [0, 1, 2]")
+        seeds = []
+    elif len(set(seeds)) != len(seeds):
+        problems.append(f"{where}seeds = {seeds!r}: a seed is listed twice; list each once")
+    orders: list[Order] = []
+    raw_orders = raw.get("orders")
+    if not isinstance(raw_orders, dict) or not raw_orders:
+        problems.append(
+            f"{where}orders = {raw_orders!r}: expected a mapping of order names to "
+            "{scenes: [...], tasks: [...]}, e.g. orders: {default: {scenes: [kitchen, living]}}"
+        )
+    else:
+        for name, o in raw_orders.items():
+            w = f"{where}orders.{name}."
+            if not isinstance(o, dict) or set(o) - {"scenes", "tasks"} or "scenes" not in o:
+                problems.append(f"{w[:-1]} = {o!r}: expected {{scenes: [...]}} with an optional tasks: [...]")
+                continue
+            scenes = _str_list(o, "scenes", [], w) or None
+            if scenes is None:
+                problems.append(f"{w}scenes = {o['scenes']!r}: expected a non-empty list of scene names or paths")
+                continue
+            tasks = None
+            if "tasks" in o:
+                tasks = (
+                    tuple(o["tasks"])
+                    if isinstance(o["tasks"], list) and all(isinstance(t, str) and t for t in o["tasks"])
+                    else None
+                )
+                if tasks is None or len(tasks) != len(scenes):
+                    problems.append(
+                        f"{w}tasks = {o['tasks']!r}: expected one task name per scene "
+                        f"({len(scenes)}), or leave tasks out for the preset's"
+                    )
+                    continue
+            orders.append(Order(str(name), scenes, tasks))
+    flags = raw.get("flags") or {}
+    if not isinstance(flags, dict):
+        problems.append(
+            f"{where}flags = {flags!r}: expected a mapping of config names to values, "
+            "e.g. flags: {{wandb: disabled, policy.lr: 0.01}}"
+        )
+        flags = {}
+    for k in flags:
+        if str(k).replace("-", "_") in MANAGED:
+            problems.append(
+                f"{where}flags.{k}: set by the sweep itself; use methods/seeds/protocols/orders "
+                f"or compare's --output instead (managed: {list(MANAGED)})"
+            )
+    if problems:
+        raise SweepError(problems)
+    return Sweep(path, preset_path, methods, tuple(seeds), protocols, tuple(orders), dict(flags))
+
+
+def _flag_args(name: str, value: Any) -> list[str]:
+    """A config value as ``llftc_bench.run`` flags: lists comma-joined, booleans as
+    ``--x``/``--no-x``, None as ``none``."""
+    flag = "--" + str(name).replace("_", "-")
+    if isinstance(value, bool):
+        return [flag if value else "--no-" + flag[2:]]
+    if value is None:
+        return [flag, "none"]
+    if isinstance(value, list | tuple):
+        return [flag, ",".join(map(str, value))]
+    return [flag, str(value)]
+
+
+def expand(sweep: Sweep) -> list[RunSpec]:
+    """The sweep's runs in grid order (method, seed, order, protocol), each validated by
+    ``llftc_bench.config.parse_cli`` and named by ``llftc_bench.cli.run.run_name``.
+
+    Raises :class:`SweepError` listing every invalid run (with the config's own message) and
+    any two runs that would share a folder. Imports the config registries (torch, SAPIEN):
+    a few seconds once.
+    """
+    from llftc_bench.cli.build import run_name
+    from llftc_bench.config import ConfigError, parse_cli
+
+    runs: list[RunSpec] = []
+    problems: list[str] = []
+    seen: dict[str, str] = {}
+    extra = [a for k, v in sweep.flags.items() for a in _flag_args(k, v)]
+    for method, seed, order, protocol in itertools.product(sweep.methods, sweep.seeds, sweep.orders, sweep.protocols):
+        args = [
+            "--config",
+            str(sweep.preset),
+            "--method",
+            method,
+            "--protocol",
+            protocol,
+            "--seed",
+            str(seed),
+            "--scenes",
+            ",".join(order.scenes),
+        ]
+        if order.tasks is not None:
+            args += ["--tasks", ",".join(order.tasks)]
+        args += extra
+        label = f"method={method} seed={seed} order={order.name} protocol={protocol}"
+        try:
+            cfg = parse_cli(args)
+        except ConfigError as e:
+            problems.append(f"{label}: " + "; ".join(e.problems))
+            continue
+        except SystemExit:  # argparse: unknown flag (it printed the usage line to stderr)
+            problems.append(
+                f"{label}: llftc_bench.run rejects the flags {extra} (see the message above); "
+                f"fix the sweep file's flags"
+            )
+            continue
+        name = run_name(cfg)
+        if name in seen:
+            problems.append(
+                f"{label} and {seen[name]} are the same run {name} (same config and seed); "
+                "make the orders differ or drop one"
+            )
+            continue
+        seen[name] = label
+        runs.append(RunSpec(name, method, protocol, seed, order.name, tuple(args)))
+    if problems:
+        raise SweepError([f"{sweep.path}: {p}" for p in problems])
+    return runs

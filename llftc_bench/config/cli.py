@@ -1,0 +1,81 @@
+"""Command-line flags of a run: ``--config`` plus one flag per config field, then validation."""
+from __future__ import annotations
+
+import argparse
+from collections.abc import Sequence
+from typing import Any
+
+from llftc_bench.config.fields import ConfigError
+from llftc_bench.config.presets import CONFIG_DIR, DEFAULT_PRESET, load_preset
+from llftc_bench.config.schema import Config, all_leaves, build
+from llftc_bench.config.validate import choices, validate
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The argparse parser behind :func:`parse_cli`: ``--config`` plus one flag per field.
+
+    Flags keep their raw strings (``dest`` is the dotted field name) so that
+    :func:`parse_cli` can report every bad value at once; booleans are ``--video`` /
+    ``--no-video`` style.
+    """
+    allowed_names = choices()
+    preset = load_preset(DEFAULT_PRESET)
+    parser = argparse.ArgumentParser(
+        prog="python -m llftc_bench.run", allow_abbrev=False,
+        description="Lifelong learning of mobile-robot task completion (LLfTC): train and test one method. "
+                    "Flags override the preset given by --config; the defaults shown are those of "
+                    f"{DEFAULT_PRESET.relative_to(CONFIG_DIR.parent)}, the preset used without --config.")
+    parser.add_argument("--config", default=None, metavar="YAML",
+                        help=f"preset to start from (default: {DEFAULT_PRESET.relative_to(CONFIG_DIR.parent)})")
+    groups: dict[str, argparse._ArgumentGroup] = {}
+    for leaf in all_leaves():
+        group = groups.get(leaf.section)
+        if group is None:
+            group = groups[leaf.section] = parser.add_argument_group(leaf.section or "run")
+        default = leaf.get(preset)
+        shown = ",".join(map(str, default)) if isinstance(default, tuple) else default
+        help_text = f"{leaf.help} (default: {shown})".replace("%", "%%")
+        if leaf.type is bool:
+            group.add_argument(leaf.flag, dest=leaf.name, action=argparse.BooleanOptionalAction,
+                               default=argparse.SUPPRESS, help=help_text)
+        else:
+            allowed = allowed_names.get(leaf.name)
+            metavar = "{" + ",".join(allowed) + "}" if allowed else leaf.key.upper()
+            group.add_argument(leaf.flag, dest=leaf.name, default=argparse.SUPPRESS, metavar=metavar,
+                               help=help_text)
+    return parser
+
+
+def parse_cli(argv: Sequence[str] | None = None, base: Config | None = None) -> Config:
+    """The validated Config of a command line: ``--config`` preset first, then the flags.
+
+    Without ``--config``, ``base`` is the starting point when given (``run.py --resume``
+    passes the resumed run's config), else :data:`DEFAULT_PRESET`. Raises :class:`ConfigError`
+    with every bad flag value and every :func:`validate` problem at once (each naming the
+    flag or preset it came from); argparse itself exits (status 2) on an unknown flag or a
+    missing flag argument. ``run.py`` prints the ConfigError and exits with status 2.
+    """
+    parser = build_parser()
+    ns = vars(parser.parse_args(argv))
+    preset = ns.pop("config")
+    config = base if preset is None and base is not None else load_preset(DEFAULT_PRESET if preset is None else preset)
+    by_name = {leaf.name: leaf for leaf in all_leaves()}
+    problems: list[str] = []
+    values: dict[str, Any] = {}
+    for name, raw in ns.items():
+        leaf = by_name[name]
+        if leaf.type is bool:
+            values[name] = raw
+            continue
+        try:
+            values[name] = leaf.parse(raw)
+        except ValueError as e:
+            problems.append(f"{name} = {raw!r} (from flag {leaf.flag}): {e}")
+    config = build(values, {name: f"flag {by_name[name].flag}" for name in values}, base=config)
+    try:
+        validate(config)
+    except ConfigError as e:
+        problems += e.problems
+    if problems:
+        raise ConfigError(problems)
+    return config

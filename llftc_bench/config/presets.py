@@ -1,0 +1,31 @@
+"""YAML presets: where the shipped ones are, and reading one into a :class:`~llftc_bench.config.schema.Config`."""
+from __future__ import annotations
+
+from pathlib import Path
+
+import yaml
+
+from llftc_bench.config.fields import ConfigError
+from llftc_bench.config.schema import Config
+
+#: the shipped presets, scenes and goal tasks (``configs/`` of the repository)
+CONFIG_DIR = Path(__file__).resolve().parents[2] / "configs"
+#: the preset :func:`~llftc_bench.config.cli.parse_cli` loads when no ``--config`` is given
+DEFAULT_PRESET = CONFIG_DIR / "default.yaml"
+
+
+def load_preset(path: str | Path) -> Config:
+    """Read a YAML preset (partial nested mappings; unspecified fields keep the defaults).
+
+    Raises :class:`ConfigError` naming the file for a missing file, invalid YAML, an
+    unknown key or a wrong type. Values are not range-checked here: call :func:`validate`.
+    """
+    p = Path(path)
+    try:
+        raw = yaml.safe_load(p.read_text())
+    except FileNotFoundError:
+        shipped = sorted(str(q.relative_to(CONFIG_DIR.parent)) for q in CONFIG_DIR.glob("*.yaml"))
+        raise ConfigError([f"preset {str(path)!r}: no such file; shipped presets: {shipped}"]) from None
+    except yaml.YAMLError as e:
+        raise ConfigError([f"preset {p}: not valid YAML: {e}"]) from None
+    return Config.from_dict({} if raw is None else raw, source=str(path))

@@ -1,0 +1,103 @@
+"""The sections of a run config: one frozen dataclass each, and the method sections' registry.
+
+Core sections (fixed fields of :class:`~llftc_bench.config.schema.Config`): ``env``,
+``policy``, ``buffer``, ``eval``. Method sections hold a learning rule's hyperparameters;
+:data:`METHOD_SECTIONS` registers them by name (the ``config_section`` a method class
+names, see :mod:`llftc_bench.methods`), and :func:`method_arguments` turns a section into
+the method constructor's keyword arguments: each field by its attribute name, or by its
+``arg`` (see :func:`~llftc_bench.config.fields.setting`). A new method with hyperparameters
+adds its dataclass here and one line to :data:`METHOD_SECTIONS`: it then has YAML keys, flags
+(``--<section>.<field>``), ``--help`` lines and a place in the config hash, with no other
+change. Files and ``--help`` list method sections between ``buffer`` and ``eval``.
+"""
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass
+from typing import Any
+
+from llftc_bench.config.fields import setting
+
+#: the task protocols: cyclic = the paper, sequential = classic continual learning
+PROTOCOLS = ("cyclic", "sequential")
+#: wandb modes (``disabled`` logs CSV only)
+WANDB_MODES = ("offline", "online", "disabled")
+#: pi_theta optimizers; must match what ``llftc_bench.methods.base.Method`` accepts
+OPTIMIZERS = ("sgd", "adam")
+#: the shipped scenes in the benchmark's task order (kitchen first, as in the paper's Table 2)
+PAPER_SCENES = ("kitchen", "kitchen_island", "dining", "living", "studio")
+
+
+@dataclass(frozen=True)
+class EnvConfig:
+    """The discrete action layer and perception of ``LLfTCEnv`` (``llftc_bench.env.llftc_env``)."""
+
+    navigation: str = setting("teleport", "base motion: teleport (collision-checked poses, ~10x faster) or physical; both PhysX")
+    grasp: str = setting("magic", "grasp: magic (a drive holds the object) or physical (IK + friction)")
+    max_actions: int = setting(200, "discrete actions per episode before it counts as failed (paper: 200)")
+    move_step: float = setting(0.25, "MoveAhead/MoveBack distance in metres (AI2-THOR: 0.25)")
+    rotate_degrees: float = setting(90.0, "RotateLeft/RotateRight angle in degrees")
+    look_degrees: float = setting(30.0, "LookUp/LookDown head tilt step in degrees")
+    visibility_distance: float = setting(1.5, "metres within which an object can be visible (AI2-THOR: 1.5)")
+    interaction_distance: float = setting(1.0, "metres from the shoulder within which an object is reachable (arm reach)")
+
+
+@dataclass(frozen=True)
+class PolicyConfig:
+    """The initial policy pi and the learned policy pi_theta (an MLP) with its optimizer."""
+
+    initial: str = setting("rrt", "initial policy pi: rrt (the paper's text) or random (the paper's code)")
+    features: str = setting("default", "pi_theta's input features: default (x, y, z, heading) or paper (x, y, z), ...")
+    hidden: tuple[int, ...] = setting((100, 100), "hidden layer widths of pi_theta (paper: 100, 100)")
+    lr: float = setting(0.001, "learning rate (paper: 0.001)")
+    optimizer: str = setting("adam", "optimizer: adam or sgd (the paper's GEM reference)")
+    steps: int = setting(20, "gradient steps per update (one update per training episode)")
+    batch_size: int | None = setting(None, "entries per gradient step; none = all train entries (the paper)")
+
+
+@dataclass(frozen=True)
+class BufferConfig:
+    """The one shared replay buffer of (s, a, B) entries."""
+
+    capacity: int = setting(300, "entries kept after each episode, the lowest B across all tasks (paper: 300)")
+
+
+@dataclass(frozen=True)
+class GEMConfig:
+    """GEM's projection (``llftc_bench.methods.gem``)."""
+
+    memory_strength: float = setting(0.5, "QP margin, the weight of past tasks' gradients, >= 0 (paper: 0.5)")
+    eps: float = setting(1e-3, "regularisation added to G G^T in the dual QP, >= 0 (GEM reference: 1e-3)")
+
+
+@dataclass(frozen=True)
+class EWCConfig:
+    """EWC's penalty (``llftc_bench.methods.ewc``; ``ewc_online`` uses gamma, ``ewc`` ignores it)."""
+
+    lambda_: float = setting(100.0, "penalty weight, >= 0", cli="lambda", arg="ewc_lambda")
+    gamma: float = setting(1.0, "online EWC's decay of the running Fisher, in [0, 1] (1 = no decay)")
+
+
+@dataclass(frozen=True)
+class AGEMConfig:
+    """A-GEM's reference gradient (``llftc_bench.methods.agem``)."""
+
+    sample_size: int = setting(256, "past-task entries sampled for the reference gradient (A-GEM paper: 256)")
+
+
+#: method sections by name (the ``config_section`` of a method class), in file order
+METHOD_SECTIONS: dict[str, type] = {"gem": GEMConfig, "ewc": EWCConfig, "agem": AGEMConfig}
+
+
+@dataclass(frozen=True)
+class EvalConfig:
+    """When and how often the test episodes run (they fill the R and A matrices)."""
+
+    test_episodes: int = setting(1, "test episodes per task per test point")
+    seed_offset: int = setting(100000, "test episode seeds are seed + seed_offset + i, apart from training seeds")
+    every_cycle: bool = setting(False, "test after every task of every epoch; off = after each task of the first pass + the end")
+
+
+def method_arguments(section: Any) -> dict[str, Any]:
+    """A method section as the method constructor's keyword arguments."""
+    return {f.metadata.get("arg") or f.name: getattr(section, f.name) for f in dataclasses.fields(section)}

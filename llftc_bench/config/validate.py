@@ -1,0 +1,150 @@
+"""Validation of a whole :class:`~llftc_bench.config.schema.Config`: every problem at once.
+
+The registries the values are checked against (method names, feature sets, initial
+policies, navigation and grasp backends, scene files and goal tasks) are imported when
+:func:`validate` or :func:`choices` first runs, since some of them import torch, SAPIEN
+and ManiSkill.
+"""
+from __future__ import annotations
+
+import difflib
+import math
+from pathlib import Path
+from typing import Any
+
+from llftc_bench.config.fields import ConfigError, short
+from llftc_bench.config.schema import Config, all_leaves
+from llftc_bench.config.sections import OPTIMIZERS, PAPER_SCENES, PROTOCOLS, WANDB_MODES
+
+
+def choices() -> dict[str, list[str]]:
+    """The allowed names per field, from the registries that own them (imported lazily:
+    ``llftc_bench.sim.executor`` imports SAPIEN, the others torch)."""
+    from llftc_bench.llftc.features import FEATURE_SETS
+    from llftc_bench.llftc.initial_policy import INITIAL_POLICIES
+    from llftc_bench.protocol.plan import method_names
+    from llftc_bench.sim.executor import GRASP_MODES, NAV_BACKENDS
+
+    return {"method": method_names(), "protocol": list(PROTOCOLS), "wandb": list(WANDB_MODES),
+            "env.navigation": list(NAV_BACKENDS), "env.grasp": list(GRASP_MODES),
+            "policy.initial": list(INITIAL_POLICIES), "policy.features": list(FEATURE_SETS),
+            "policy.optimizer": list(OPTIMIZERS)}
+
+
+def validate(config: Config) -> None:
+    """Raise :class:`ConfigError` listing every invalid value of ``config`` at once.
+
+    Each problem names the dotted field, the value, what is allowed and where the value
+    came from (``config.sources``, else "default"). Scenes are loaded from their layout
+    files and each goal task is checked against its scene's objects (``validate_task``).
+    """
+    from llftc_bench.env.llftc_env import scene_objects  # imports ManiSkill
+    from llftc_bench.env.tasks import TaskError, load_task, task_path, validate_task
+    from llftc_bench.sim.layout import LayoutError, load_layout, shipped_scenes
+
+    problems: list[str] = []
+    leaves = {leaf.name: leaf for leaf in all_leaves()}
+    missing = object()
+
+    def bad(name: str, expected: str, value: Any = missing, *, index: int | None = None) -> None:
+        v = leaves[name].get(config) if value is missing else value
+        at = name if index is None else f"{name}[{index}]"
+        problems.append(f"{at} = {short(v)} (from {config.sources.get(name, 'default')}): {expected}")
+
+    # only a Config built in Python can hold a wrong type (from_dict and parse_cli coerce);
+    # the range checks below need the types, so wrong types are reported on their own
+    mistyped = set()
+    for name, leaf in leaves.items():
+        try:
+            leaf.coerce(leaf.get(config))
+        except ValueError as e:
+            bad(name, str(e))
+            mistyped.add(name)
+    if mistyped:
+        raise ConfigError(problems)
+
+    for name, allowed in choices().items():
+        value = leaves[name].get(config)
+        if value not in allowed:
+            close = difflib.get_close_matches(str(value), allowed, n=1)
+            hint = f"; did you mean {close[0]!r}?" if close else ""
+            bad(name, f"expected one of {allowed}{hint}")
+
+    def at_least(name: str, low: int | float, note: str = "") -> None:
+        value = leaves[name].get(config)
+        if not (value >= low and math.isfinite(value)):
+            bad(name, f"expected a finite number >= {low}{note}")
+
+    def in_range(name: str, low: float, high: float, low_open: bool, note: str = "") -> None:
+        value = leaves[name].get(config)
+        if not ((low < value if low_open else low <= value) and value <= high):
+            bad(name, f"expected {'(' if low_open else '['}{low}, {high}]{note}")
+
+    at_least("epochs", 1, " (paper: 10)")
+    at_least("seed", 0)
+    at_least("checkpoint_every", 1, " (training episodes between checkpoints)")
+    at_least("env.max_actions", 1, " (paper: 200)")
+    in_range("env.move_step", 0, 1.0, True, " metres (AI2-THOR: 0.25)")
+    in_range("env.rotate_degrees", 0, 180, True, " degrees")
+    in_range("env.look_degrees", 0, 90, True, " degrees")
+    for name in ("env.visibility_distance", "env.interaction_distance"):
+        if not (leaves[name].get(config) > 0 and math.isfinite(leaves[name].get(config))):
+            bad(name, "expected a positive finite distance in metres")
+    if not (config.policy.lr > 0 and math.isfinite(config.policy.lr)):
+        bad("policy.lr", "expected a positive finite learning rate, e.g. 0.001 (paper)")
+    if not config.policy.hidden or any(h < 1 for h in config.policy.hidden):
+        bad("policy.hidden", "expected one or more layer widths >= 1, e.g. [100, 100] (paper)")
+    at_least("policy.steps", 1, " (gradient steps per update)")
+    if config.policy.batch_size is not None and config.policy.batch_size < 1:
+        bad("policy.batch_size", "expected an integer >= 1, or none for all entries")
+    at_least("buffer.capacity", 1, " (paper: 300)")
+    at_least("gem.memory_strength", 0, ", i.e. in [0, inf) (paper: 0.5)")
+    at_least("gem.eps", 0, " (GEM reference: 1e-3)")
+    at_least("ewc.lambda", 0)
+    in_range("ewc.gamma", 0, 1, False, " (1 = no decay)")
+    at_least("agem.sample_size", 1, " (A-GEM paper: 256)")
+    at_least("eval.test_episodes", 1)
+    at_least("eval.seed_offset", 1, " (0 would reuse the training seeds)")
+    if not config.output:
+        bad("output", "expected a directory path, e.g. runs")
+    if config.run_name is not None and (not config.run_name or "/" in config.run_name or config.run_name in (".", "..")):
+        bad("run_name", "expected a directory name without '/', or none for a generated one")
+    if config.resume is not None and not Path(config.resume).is_dir():
+        bad("resume", "expected an existing run directory to resume from, or none for a fresh run")
+    if config.resume is not None and config.overwrite:
+        bad("overwrite", f"cannot be true together with resume = {config.resume!r}: overwriting would delete "
+                         "the run being resumed; drop one of them")
+
+    layouts: list[Any] = []
+    if not config.scenes:
+        bad("scenes", f"expected at least one scene, e.g. {','.join(PAPER_SCENES)}")
+    for i, scene in enumerate(config.scenes):
+        try:
+            layouts.append(load_layout(scene))
+        except LayoutError as e:
+            layouts.append(None)
+            detail = (f"unknown scene; shipped scenes: {shipped_scenes()}, or the path of a scene .yaml file"
+                      if not str(scene).endswith((".yaml", ".yml")) or not Path(scene).exists() else str(e))
+            bad("scenes", detail, scene, index=i)
+    if len(config.tasks) != len(config.scenes):
+        bad("tasks", f"expected one goal task per scene: {len(config.tasks)} task(s) for "
+                     f"{len(config.scenes)} scene(s) {list(config.scenes)} "
+                     f"(scenes from {config.sources.get('scenes', 'default')})")
+    for i, name in enumerate(config.tasks):
+        try:
+            task = load_task(task_path(name))
+        except TaskError as e:
+            shipped = sorted(p.stem for p in task_path("x").parent.glob("*.json"))
+            detail = f"unknown goal task; shipped tasks: {shipped}, or the path of a .json file"
+            bad("tasks", detail if "does not exist" in str(e) else str(e), name, index=i)
+            continue
+        layout = layouts[i] if i < len(layouts) else None
+        if layout is None:
+            continue
+        try:
+            validate_task(task, layout.name, scene_objects(layout))
+        except TaskError as e:
+            fits = " ".join(str(e).splitlines()[1:]).strip()
+            bad("tasks", f"does not fit scene {layout.name!r} (scenes[{i}]): {fits}", name, index=i)
+    if problems:
+        raise ConfigError(problems)

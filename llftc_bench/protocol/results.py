@@ -1,0 +1,373 @@
+"""A run's results as typed records, and THE one reader and writer of ``results.json``.
+
+Records: :class:`EpisodeRecord` (one episode), :class:`PolicyResults` (one test policy's
+success and action matrices), :class:`RunMeta` (the fixed part: config, versions, ...) and
+:class:`RunResults` (everything a result file holds). :func:`assemble` builds the results
+of a trainer's episodes so far: the matrices (a cell is the mean over its test episodes;
+a failed episode counts ``max_actions`` actions; policies of
+:data:`~llftc_bench.protocol.plan.FIXED_POLICIES` are tested in row 0 and repeated) and,
+once the schedule is done, the metrics (:mod:`llftc_bench.evaluation.metrics`).
+
+File format (``schema`` :data:`SCHEMA`; rows become strings only here, see
+:class:`~llftc_bench.protocol.schedule.TestRow`): the :class:`RunMeta` keys, then
+``status`` (``running`` or ``finished``), ``progress``, ``episodes``, ``matrices`` (the
+main test policy's rows 0..T), ``policies`` (per policy: ``success``, ``actions`` and one
+``{success, actions}`` entry per later row, ``final`` always), ``metrics`` (the main
+policy's), ``metrics_by_policy``, ``cycle_metrics``, ``wall_time_s``, ``peak_rss_mb``,
+``method_stats``. Non-finite numbers are written as ``null``. Schema 1 has the same layout
+(only the number differs); :func:`read_results` reads both, and tolerates missing optional
+keys (a file written by hand or by an older version).
+"""
+from __future__ import annotations
+
+import json
+import math
+import os
+import resource
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+from llftc_bench.evaluation.metrics import all_metrics, cycle_metrics
+from llftc_bench.protocol.plan import FIXED_POLICIES
+from llftc_bench.protocol.schedule import TestRow, tested_rows
+
+if TYPE_CHECKING:
+    from llftc_bench.protocol.trainer import Trainer
+
+#: the result-file format written by this version (2: written through this module; 1: before it)
+SCHEMA = 2
+#: the formats :func:`read_results` reads
+READABLE_SCHEMAS = (1, 2)
+#: keys every result file must have
+REQUIRED = ("method", "protocol", "config_hash", "seed", "status")
+
+Row = list[float | None]
+Matrix = list[Row]
+
+
+class ResultsError(ValueError):
+    """A ``results.json`` that cannot be read: the message names the file and the fix."""
+
+
+def json_safe(x: Any) -> Any:
+    """Nested dicts/lists with non-finite floats as None and numpy scalars as Python numbers."""
+    if isinstance(x, float) and not math.isfinite(x):
+        return None
+    if isinstance(x, dict):
+        return {k: json_safe(v) for k, v in x.items()}
+    if isinstance(x, list | tuple):
+        return [json_safe(v) for v in x]
+    if isinstance(x, np.floating | np.integer):
+        return json_safe(x.item())
+    return x
+
+
+@dataclass
+class EpisodeRecord:
+    """One episode: where (task, scene), when (``epoch`` of a training episode, ``row`` of a
+    test episode), by which policy, with which seed, and what happened. ``loss`` and
+    ``buffer_size`` (after the update) are set for training episodes only."""
+
+    task: int
+    scene: str
+    phase: str  # "train" or "test"
+    policy: str
+    seed: int | None
+    success: bool
+    actions: int | None
+    failed_actions: int | None = None
+    chosen_by: dict[str, int] = field(default_factory=dict)
+    wall_time: float | None = None
+    reason: str = ""
+    epoch: int | None = None
+    row: TestRow | None = None
+    loss: float | None = None
+    buffer_size: int | None = None
+
+    def to_json(self) -> dict[str, Any]:
+        """The record as a dict, in the file's key order (non-finite numbers kept: see :func:`json_safe`)."""
+        out = {"task": self.task, "scene": self.scene, "epoch": self.epoch, "phase": self.phase,
+               "policy": self.policy, "after_task": None if self.row is None else self.row.key, "seed": self.seed,
+               "success": self.success, "actions": self.actions, "failed_actions": self.failed_actions,
+               "chosen_by": self.chosen_by, "wall_time": self.wall_time, "reason": self.reason}
+        if self.phase == "train":
+            out.update(loss=self.loss, buffer_size=self.buffer_size)
+        return out
+
+    @classmethod
+    def from_json(cls, d: dict[str, Any]) -> EpisodeRecord:
+        row = d.get("after_task")
+        loss = d.get("loss")
+        return cls(task=int(d.get("task", -1)), scene=str(d.get("scene") or ""), phase=str(d.get("phase")),
+                   policy=str(d.get("policy")), seed=d.get("seed"), success=bool(d.get("success")),
+                   actions=d.get("actions"), failed_actions=d.get("failed_actions"),
+                   chosen_by=dict(d.get("chosen_by") or {}), wall_time=d.get("wall_time"),
+                   reason=str(d.get("reason") or ""), epoch=d.get("epoch"),
+                   row=None if row is None else TestRow.from_key(row),
+                   loss=math.nan if loss is None and "loss" in d else loss, buffer_size=d.get("buffer_size"))
+
+
+@dataclass
+class PolicyResults:
+    """One test policy's (T+1, T) success and action matrices (rows 0..T of the first pass,
+    None where not tested yet) and its later rows (``c<e>.<k>``, ``final``) in test order."""
+
+    success: Matrix
+    actions: Matrix
+    later: dict[TestRow, tuple[Row, Row]] = field(default_factory=dict)
+
+    def row(self, row: TestRow) -> tuple[Row, Row]:
+        """(success, actions) of ``row``."""
+        if row.first_pass:
+            return self.success[row.after], self.actions[row.after]
+        return self.later[row]
+
+    @property
+    def final(self) -> tuple[Row, Row]:
+        """(success, actions) after all training."""
+        return self.later[TestRow.after_all_training()]
+
+    def to_json(self) -> dict[str, Any]:
+        return {"success": self.success, "actions": self.actions,
+                **{r.key: {"success": s, "actions": a} for r, (s, a) in self.later.items()}}
+
+    @classmethod
+    def from_json(cls, d: dict[str, Any]) -> PolicyResults:
+        later = {TestRow.from_key(k): (v["success"], v["actions"]) for k, v in d.items()
+                 if k not in ("success", "actions")}
+        return cls(d.get("success") or [], d.get("actions") or [], later)
+
+
+@dataclass
+class RunMeta:
+    """The fixed part of a result file: what was run, with which code."""
+
+    run: str
+    method: str
+    protocol: str
+    seed: int
+    task_order: list[str]
+    tasks: list[str]
+    config: dict[str, Any]
+    config_hash: str
+    git_commit: str = "unknown"
+    versions: dict[str, str] = field(default_factory=dict)
+    schema: int = SCHEMA
+
+    def to_json(self) -> dict[str, Any]:
+        return {"schema": self.schema, "run": self.run, "method": self.method, "protocol": self.protocol,
+                "seed": self.seed, "task_order": self.task_order, "tasks": self.tasks, "config": self.config,
+                "config_hash": self.config_hash, "git_commit": self.git_commit, "versions": self.versions}
+
+
+@dataclass
+class RunResults:
+    """Everything a ``results.json`` holds (see the module docstring); ``path`` is where it
+    was read from (None for results made in this process)."""
+
+    meta: RunMeta
+    status: str
+    steps_done: int
+    steps_total: int
+    episodes: list[EpisodeRecord]
+    matrices: dict[str, Matrix]
+    policies: dict[str, PolicyResults]
+    metrics: dict[str, Any]
+    metrics_by_policy: dict[str, dict[str, Any]]
+    cycle_metrics: dict[str, list[dict[str, Any]]] = field(default_factory=dict)
+    wall_time_s: float | None = None
+    peak_rss_mb: float | None = None
+    method_stats: dict[str, float] = field(default_factory=dict)
+    path: Path | None = None
+
+    @property
+    def finished(self) -> bool:
+        return self.status == "finished"
+
+    @property
+    def main_policy(self) -> str | None:
+        """The policy of ``matrices`` and ``metrics``: llftc when tested, else the only one."""
+        return "llftc" if "llftc" in self.policies else next(iter(self.policies), None)
+
+    def to_json(self) -> dict[str, Any]:
+        """The file's JSON (strict: non-finite numbers as null)."""
+        return json_safe({
+            **self.meta.to_json(), "status": self.status,
+            "progress": {"steps_done": self.steps_done, "steps_total": self.steps_total},
+            "episodes": [e.to_json() for e in self.episodes], "matrices": self.matrices,
+            "policies": {p: m.to_json() for p, m in self.policies.items()}, "metrics": self.metrics,
+            "metrics_by_policy": self.metrics_by_policy, "cycle_metrics": self.cycle_metrics,
+            "wall_time_s": self.wall_time_s, "peak_rss_mb": self.peak_rss_mb, "method_stats": self.method_stats})
+
+    @classmethod
+    def from_json(cls, d: Any, source: str = "results") -> RunResults:
+        """Parse a result file's JSON (schema 1 or 2); :class:`ResultsError` names ``source``."""
+        if not isinstance(d, dict):
+            raise ResultsError(f"{source}: expected a JSON object (a results.json), got {type(d).__name__}")
+        missing = [k for k in REQUIRED if k not in d] + (["metrics"] if d.get("status") == "finished"
+                                                          and "metrics" not in d else [])
+        if missing:
+            raise ResultsError(f"{source}: lacks {missing}; expected the results.json schema written by the "
+                               "trainer. Fix: re-run, or remove the file")
+        schema = d.get("schema", 1)
+        if schema not in READABLE_SCHEMAS:
+            raise ResultsError(f"{source}: schema {schema!r}; this version reads schemas {list(READABLE_SCHEMAS)}. "
+                               "Fix: read it with the llftc_bench version that wrote it")
+        try:
+            meta = RunMeta(run=str(d.get("run", "")), method=str(d["method"]), protocol=str(d["protocol"]),
+                           seed=int(d["seed"]), task_order=list(d.get("task_order") or []),
+                           tasks=list(d.get("tasks") or []), config=dict(d.get("config") or {}),
+                           config_hash=str(d["config_hash"]), git_commit=str(d.get("git_commit") or "unknown"),
+                           versions=dict(d.get("versions") or {}), schema=schema)
+            progress = d.get("progress") or {}
+            matrices = d.get("matrices") or {}
+            return cls(
+                meta=meta, status=str(d["status"]), steps_done=int(progress.get("steps_done", 0)),
+                steps_total=int(progress.get("steps_total", 0)),
+                episodes=[EpisodeRecord.from_json(e) for e in d.get("episodes") or []],
+                matrices={"success": matrices.get("success") or [], "actions": matrices.get("actions") or []},
+                policies={p: PolicyResults.from_json(m) for p, m in (d.get("policies") or {}).items()},
+                metrics=dict(d.get("metrics") or {}), metrics_by_policy=dict(d.get("metrics_by_policy") or {}),
+                cycle_metrics=dict(d.get("cycle_metrics") or {}), wall_time_s=d.get("wall_time_s"),
+                peak_rss_mb=d.get("peak_rss_mb"), method_stats=dict(d.get("method_stats") or {}))
+        except (TypeError, ValueError, KeyError, AttributeError) as e:
+            raise ResultsError(f"{source}: not a result file of llftc_bench.run ({type(e).__name__}: {e})") from None
+
+
+def read_results(path: Path | str) -> RunResults:
+    """Read ``path`` (a ``results.json``, or a run folder holding one).
+
+    Raises FileNotFoundError naming the path when it is missing, :class:`ResultsError` when
+    it is not valid JSON or not a result file.
+    """
+    path = Path(path)
+    if path.is_dir():
+        path = path / "results.json"
+    try:
+        text = path.read_text()
+    except FileNotFoundError:
+        raise FileNotFoundError(f"{path} does not exist; expected a run folder holding results.json "
+                                "(e.g. runs/gem-cyclic-s0-<hash>, as printed by the run)") from None
+    except OSError as e:
+        raise ResultsError(f"{path}: could not be read ({e}). Fix: re-run or remove this result file") from None
+    try:
+        raw = json.loads(text)
+    except (json.JSONDecodeError, UnicodeDecodeError) as e:
+        raise ResultsError(f"{path} is not valid JSON ({e}). Fix: re-run or remove this result file, or wait "
+                           "until the trainer has written it") from None
+    results = RunResults.from_json(raw, source=str(path))
+    results.path = path
+    return results
+
+
+def read_status(run_dir: Path) -> str | None:
+    """The ``status`` of ``run_dir/results.json``; None without one, ``unreadable`` when it
+    is not a readable result file."""
+    path = Path(run_dir) / "results.json"
+    if not path.exists():
+        return None
+    try:
+        raw = json.loads(path.read_text())
+        return str(raw["status"]) if isinstance(raw, dict) and "status" in raw else "unreadable"
+    except (OSError, ValueError):
+        return "unreadable"
+
+
+def write_results(path: Path, results: RunResults) -> None:
+    """Write ``results`` to ``path`` atomically (a temporary file, then a rename)."""
+    text = json.dumps(results.to_json(), indent=1)
+    tmp = path.with_name(path.name + ".tmp")
+    tmp.write_text(text)
+    os.replace(tmp, path)
+
+
+# ----------------------------------------------------------------------------- assembly
+
+
+def policy_results(episodes: list[EpisodeRecord], policy: str, n_tasks: int, rows: list[TestRow],
+                   max_actions: int) -> PolicyResults:
+    """``policy``'s matrices from the test episodes so far (see the module docstring);
+    ``rows`` are the schedule's test rows in order."""
+    by: dict[tuple[TestRow, int], list[EpisodeRecord]] = {}
+    for rec in episodes:
+        if rec.phase == "test" and rec.policy == policy:
+            by.setdefault((rec.row, rec.task), []).append(rec)
+    first = TestRow.before_training()
+    if policy in FIXED_POLICIES:  # tested once, the same in every row
+        for row in [*(TestRow(after=r) for r in range(n_tasks + 1)), *rows]:
+            for j in range(n_tasks):
+                if (first, j) in by:
+                    by.setdefault((row, j), by[(first, j)])
+
+    def cells(row: TestRow) -> tuple[Row, Row]:
+        s, a = [], []
+        for j in range(n_tasks):
+            recs = by.get((row, j))
+            s.append(sum(r.success for r in recs) / len(recs) if recs else None)
+            a.append(sum(r.actions if r.success else max_actions for r in recs) / len(recs) if recs else None)
+        return s, a
+
+    first_pass = [cells(TestRow(after=r)) for r in range(n_tasks + 1)]
+    later = {row: cells(row) for row in rows if not row.first_pass}
+    final = TestRow.after_all_training()
+    later.setdefault(final, first_pass[-1])  # no later row: the last of the first pass
+    return PolicyResults([s for s, _ in first_pass], [a for _, a in first_pass], later)
+
+
+def cycle_matrices(policies: dict[str, PolicyResults], n_tasks: int, epochs: int) -> dict[str, dict[str, list]]:
+    """Per policy, the (T+1, T) success and action matrices of every pass of the cyclic
+    protocol from rows ``c<e>.<k>`` (tested with ``every_cycle``): pass 1 is rows 0..T of
+    the first pass; pass e > 1 has as its row 0 the last row of pass e - 1. Empty when
+    the run did not test every pass."""
+    out = {}
+    for p, m in policies.items():
+        Rs, As = [m.success], [m.actions]
+        for e in range(1, epochs):
+            rows = [TestRow(after=k, pass_=e) for k in range(1, n_tasks + 1)]
+            if not all(r in m.later for r in rows):
+                break
+            Rs.append([Rs[-1][-1]] + [m.later[r][0] for r in rows])
+            As.append([As[-1][-1]] + [m.later[r][1] for r in rows])
+        if len(Rs) > 1:
+            out[p] = {"success": Rs, "actions": As}
+    return out
+
+
+def assemble(trainer: Trainer, meta: RunMeta) -> RunResults:
+    """The results of ``trainer``'s episodes so far; metrics only once its schedule is done.
+
+    Metrics (ACC, BWT, FWT, forgetting, actions) are computed for every tested policy but
+    pi when pi is not the main one; the action ratio compares with pi's final actions
+    when pi was tested.
+    """
+    n_tasks, plan = len(trainer.slots), trainer.plan
+    finished = trainer.cursor >= len(trainer.schedule)
+    rows = tested_rows(trainer.schedule)
+    policies = {p: policy_results(trainer.episodes, p, n_tasks, rows, trainer.max_actions) for p in plan.policies}
+    metrics_by_policy: dict[str, dict[str, Any]] = {}
+    if finished:
+        pi_final = policies["pi"].actions if "pi" in policies else None
+        for p, m in policies.items():
+            if p == "pi" and plan.main != "pi":
+                continue
+            metrics_by_policy[p] = all_metrics(np.array(m.success, dtype=float), np.array(m.actions, dtype=float),
+                                               None if pi_final is None else np.array(pi_final, dtype=float))
+    cycles = cycle_matrices(policies, n_tasks, trainer.epochs) if finished and trainer.protocol == "cyclic" else {}
+    main = policies[plan.main]
+    return RunResults(
+        meta=meta, status="finished" if finished else "running", steps_done=trainer.cursor,
+        steps_total=len(trainer.schedule), episodes=list(trainer.episodes),
+        matrices={"success": main.success, "actions": main.actions}, policies=policies,
+        metrics=metrics_by_policy.get(plan.main, {}), metrics_by_policy=metrics_by_policy,
+        cycle_metrics={p: cycle_metrics(c["success"], c["actions"]) for p, c in cycles.items()},
+        wall_time_s=round(trainer.wall_time, 2),
+        peak_rss_mb=round(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024, 1),
+        method_stats=dict(trainer.method_stats))
+
+
+__all__ = ["EpisodeRecord", "PolicyResults", "READABLE_SCHEMAS", "ResultsError", "RunMeta", "RunResults", "SCHEMA",
+           "assemble", "cycle_matrices", "json_safe", "policy_results", "read_results", "read_status",
+           "write_results"]
