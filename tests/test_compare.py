@@ -92,13 +92,13 @@ def local_sweep(tmp_path_factory):
 
 
 def test_reference_grid_covers_every_method():
-    from llftc_bench.methods import METHODS
+    from llftc_bench.protocol.plan import method_names
 
     s = load_sweep(REFERENCE)
-    assert set(s.methods) == set(METHODS)
+    assert set(s.methods) == set(method_names())
     runs = expand(s)
     # 9 methods x 3 seeds x 1 task order (the reversed one is commented out for time) x 2 protocols
-    assert len(runs) == len(METHODS) * 3 * 1 * 2 == 54
+    assert len(runs) == len(method_names()) * 3 * 1 * 2 == 54
     assert len({r.name for r in runs}) == 54
     assert {(r.protocol, r.order) for r in runs} == {(p, "default") for p in ("cyclic", "sequential")}
 

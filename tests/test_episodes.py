@@ -1,37 +1,71 @@
-"""Episode bookkeeping: loop erasure of a completed episode's pairs."""
+"""Episode bookkeeping: loop erasure of a completed episode's pairs, the random actor, cycle matrices."""
 from __future__ import annotations
 
-from llftc_bench.agents.episodes import erase_loops
+import io
+
+import pytest
+import torch
+
+from llftc_bench.agents.actors import RandomActor
+from llftc_bench.agents.rollout import Pair, erase_loops
+from llftc_bench.sim.vocabulary import NUM_ACTIONS
 
 
-def pair(name: str, key) -> tuple:
-    return (name, 0, -1, 0.0, key)
+def pair(name: str, key) -> Pair:
+    return Pair(name, 0, -1, 0.0, key)  # the name stands in for the features
 
 
 def test_erase_loops_drops_detours_back_to_a_pose():
     # poses A -> B -> C -> B -> D: the detour B -> C -> B is dropped, so the path acts from A, B, D
     pairs = [pair("a1", "A"), pair("b1", "B"), pair("c1", "C"), pair("b2", "B"), pair("d1", "D")]
-    assert [p[0] for p in erase_loops(pairs)] == ["a1", "b2", "d1"]
+    assert [p.features for p in erase_loops(pairs)] == ["a1", "b2", "d1"]
 
 
 def test_erase_loops_nested_and_back_to_start():
     # A B A C D C E: first loop A..A erased (keeps the last action from A), then C..C
     pairs = [pair(n, k) for n, k in [("a1", "A"), ("b1", "B"), ("a2", "A"), ("c1", "C"), ("d1", "D"),
                                       ("c2", "C"), ("e1", "E")]]
-    assert [p[0] for p in erase_loops(pairs)] == ["a2", "c2", "e1"]
+    assert [p.features for p in erase_loops(pairs)] == ["a2", "c2", "e1"]
     assert erase_loops([]) == []
     no_loop = [pair("x", 1), pair("y", 2)]
     assert erase_loops(no_loop) == no_loop
 
 
+def test_random_actor_draws_uniformly_among_the_valid_actions():
+    r = RandomActor(seed=3)
+    valid = torch.zeros(NUM_ACTIONS, dtype=torch.bool)
+    valid[[2, 5, 9]] = True
+    draws = [r.sample(valid) for _ in range(300)]
+    assert set(draws) == {2, 5, 9}
+    assert all(70 < draws.count(a) < 130 for a in (2, 5, 9))
+    with pytest.raises(ValueError, match="no True"):
+        r.sample(torch.zeros(NUM_ACTIONS, dtype=torch.bool))
+
+
+def test_random_actor_is_seeded_as_the_random_method_was_and_survives_a_checkpoint():
+    a = RandomActor(seed=7)
+    valid = torch.ones(NUM_ACTIONS, dtype=torch.bool)
+    # the generator the random method had: torch.Generator().manual_seed(seed), one torch.randint per draw
+    gen = torch.Generator().manual_seed(7)
+    assert [a.sample(valid) for _ in range(5)] == [int(torch.randint(NUM_ACTIONS, (1,), generator=gen))
+                                                   for _ in range(5)]
+    blob = io.BytesIO()
+    torch.save(a.state_dict(), blob)
+    blob.seek(0)
+    b = RandomActor(seed=0)  # another seed: everything must come from the state
+    b.load_state_dict(torch.load(blob, weights_only=True))
+    assert [a.sample(valid) for _ in range(5)] == [b.sample(valid) for _ in range(5)]
+
+
 def test_cycle_matrices_chain_the_passes():
-    from llftc_bench.protocol.trainer import cycle_matrices
+    from llftc_bench.protocol.results import PolicyResults, cycle_matrices
 
     # T = 2, 3 passes; pass 1 = rows 0..2, pass 2 starts from pass 1's last row, pass 3 from pass 2's
     m = {"success": [[0, 0], [1, 0], [1, 1]], "actions": [[9, 9], [5, 9], [5, 4]],
          "c1.1": {"success": [0, 1], "actions": [9, 4]}, "c1.2": {"success": [1, 1], "actions": [3, 3]},
          "c2.1": {"success": [1, 0], "actions": [2, 9]}, "c2.2": {"success": [1, 1], "actions": [2, 2]}}
-    out = cycle_matrices({"pi_theta": m}, 2, 3)["pi_theta"]
+    out = cycle_matrices({"pi_theta": PolicyResults.from_json(m)}, 2, 3)["pi_theta"]
     assert out["success"] == [[[0, 0], [1, 0], [1, 1]], [[1, 1], [0, 1], [1, 1]], [[1, 1], [1, 0], [1, 1]]]
     assert out["actions"][2] == [[3, 3], [2, 9], [2, 2]]
-    assert cycle_matrices({"p": {"success": [[0]], "actions": [[1]]}}, 1, 3) == {}  # not tested every pass
+    single = PolicyResults.from_json({"success": [[0]], "actions": [[1]]})
+    assert cycle_matrices({"p": single}, 1, 3) == {}  # not tested every pass

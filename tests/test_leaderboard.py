@@ -16,6 +16,7 @@ import scipy.stats
 
 from llftc_bench.cli import leaderboard
 from llftc_bench.cli.leaderboard import aggregate, collect, main, write
+from llftc_bench.protocol.results import RunResults
 
 ORDER = ["kitchen", "kitchen_island", "dining", "living", "studio"]
 
@@ -245,9 +246,11 @@ def test_commits_and_protocols_are_separate_rows_sorted_by_protocol_then_acc():
         make_result(method="finetune", protocol="sequential", acc=0.99),
         make_result(method="gem", protocol="sequential", acc=0.4),
     ]
+    typed = []
     for i, r in enumerate(results):
-        r["_path"] = f"r{i}"
-    rows = aggregate(results)
+        typed.append(RunResults.from_json(r))
+        typed[-1].path = Path(f"r{i}")
+    rows = aggregate(typed)
     assert [(r.protocol, r.method, r.git_commit[0], r.acc) for r in rows] == [
         ("cyclic", "gem", "c", 0.9),
         ("cyclic", "ewc", "c", 0.5),

@@ -316,29 +316,10 @@ def test_joint_keeps_entries_the_buffer_ejected():
     assert make_method("er", mlp()).update(1, buf)["entries"] == 4
 
 
-def test_no_learning_methods_leave_the_net_alone():
-    buf = make_buffer(rows(0, 5))
-    for name in ("pi_only", "random"):
-        net = mlp()
-        before = params_of(net)
-        m = make_method(name, net)
-        assert m.update(0, buf)["steps"] == 0
-        assert torch.equal(params_of(net), before) and not m.learns
-    assert METHODS["pi_only"].test_policy == "pi" and METHODS["random"].test_policy == "random"
-    r = make_method("random", mlp(), seed=3)
-    valid = torch.zeros(NUM_ACTIONS, dtype=torch.bool)
-    valid[[2, 5, 9]] = True
-    draws = [r.sample_action(valid) for _ in range(300)]
-    assert set(draws) == {2, 5, 9}
-    assert all(70 < draws.count(a) < 130 for a in (2, 5, 9))
-    with pytest.raises(ValueError, match="no True"):
-        r.sample_action(torch.zeros(NUM_ACTIONS, dtype=torch.bool))
-
-
 # ---------------------------------------------------------------- checkpoints
 
 EXTRA = {"gem": {}, "finetune": {}, "ewc": {"ewc_lambda": 5.0}, "ewc_online": {"ewc_lambda": 5.0, "gamma": 0.9},
-         "agem": {"sample_size": 4}, "er": {}, "joint": {}, "pi_only": {}, "random": {}}
+         "agem": {"sample_size": 4}, "er": {}, "joint": {}}
 
 
 @pytest.mark.parametrize("name", sorted(METHODS))
@@ -364,9 +345,6 @@ def test_state_dict_round_trip_gives_identical_next_update(name):
     b.after_task(1, buf)
     sa, sb = a.update(2, buf), b.update(2, buf)
     assert torch.equal(params_of(a.net), params_of(b.net))
-    if name == "random":
-        valid = torch.ones(NUM_ACTIONS, dtype=torch.bool)
-        assert [a.sample_action(valid) for _ in range(5)] == [b.sample_action(valid) for _ in range(5)]
 
 
 def test_load_state_dict_of_another_method_is_refused():

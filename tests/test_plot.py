@@ -162,7 +162,7 @@ def test_success_matrix_cells_hold_the_matrix_numbers(runs, tmp_path, monkeypatc
 
     monkeypatch.setattr(plt, "close", keep)
     _check_png(plot.plot_success_matrix(res, tmp_path / "R.png"))
-    R = res["matrices"]["success"]
+    R = res.matrices["success"]
     assert captured["cells"] == [f"{v:.2f}" for row in R for v in row]
     assert captured["yticks"] == ["before training"] + [f"after {t}" for t in ORDER]
     assert captured["xticks"] == ORDER
@@ -188,12 +188,12 @@ def test_actions_lines_one_per_task_with_the_episode_actions(runs, tmp_path, mon
 
     monkeypatch.setattr(plt, "close", keep)
     _check_png(plot.plot_actions_over_training(res, tmp_path / "a.png"))
-    train = [e for e in res["episodes"] if e["phase"] == "train"]
+    train = [e for e in res.episodes if e.phase == "train"]
     assert len(captured["lines"]) == 5
     for t, scene in enumerate(ORDER):
         xs, ys = captured["lines"][f"task {t}: {scene}"]
         # NaN breaks the line where other tasks' episodes come in between (one per later epoch)
         assert sum(map(np.isnan, xs)) == 2 and np.array_equal(np.isnan(xs), np.isnan(ys))
-        assert [x for x in xs if not np.isnan(x)] == [i for i, e in enumerate(train) if e["task"] == t]
-        assert [y for y in ys if not np.isnan(y)] == [float(e["actions"]) for e in train if e["task"] == t]
+        assert [x for x in xs if not np.isnan(x)] == [i for i, e in enumerate(train) if e.task == t]
+        assert [y for y in ys if not np.isnan(y)] == [float(e.actions) for e in train if e.task == t]
     assert all(captured["labels"])

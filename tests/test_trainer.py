@@ -23,7 +23,8 @@ from tensordict import TensorDict
 from llftc_bench.cli import run
 from llftc_bench.config import parse_cli
 from llftc_bench.methods.gem import GEM
-from llftc_bench.protocol.trainer import RunInterrupted, simulator_fault
+from llftc_bench.protocol.faults import simulator_fault
+from llftc_bench.protocol.trainer import RunInterrupted
 from llftc_bench.sim import state as S
 
 SMOKE2 = ["--config", "configs/smoke.yaml", "--epochs", "2", "--env.max-actions", "80", "--wandb", "disabled"]
@@ -31,7 +32,7 @@ SMOKE2 = ["--config", "configs/smoke.yaml", "--epochs", "2", "--env.max-actions"
 FIRST_TRAIN = 6
 
 
-def make(run_dir: Path, *flags: str):
+def make(run_dir: Path, *flags: str) -> run.RunParts:
     cfg = parse_cli([*SMOKE2, *flags])
     return run.build(cfg, run_dir)
 
@@ -42,34 +43,37 @@ def close(envs) -> None:
 
 
 def test_stop_after_then_resume_equals_uninterrupted(tmp_path):
-    trainer, envs = make(tmp_path / "a" / "run")
-    full = trainer.run()
-    close(envs)
+    parts = make(tmp_path / "a" / "run")
+    parts.trainer.run()
+    full = parts.checkpoints.results().to_json()
+    close(parts.envs)
     assert full["status"] == "finished"
     assert sum(e["success"] for e in full["episodes"] if e["phase"] == "train") >= 2  # it learned something
 
-    trainer, envs = make(tmp_path / "b" / "run")
+    parts = make(tmp_path / "b" / "run")
     with pytest.raises(RunInterrupted):
-        trainer.run(stop_after=FIRST_TRAIN + 3)  # past the first training episode: net, buffer, optimizer
-    close(envs)
-    assert torch.load(trainer.checkpoint_path, weights_only=False)["cursor"] == FIRST_TRAIN + 3
+        parts.trainer.run(stop_after=FIRST_TRAIN + 3)  # past the first training episode: net, buffer, optimizer
+    close(parts.envs)
+    assert torch.load(parts.checkpoints.path, weights_only=False)["cursor"] == FIRST_TRAIN + 3
 
-    trainer, envs = make(tmp_path / "b" / "run")
-    trainer.resume()
+    parts = make(tmp_path / "b" / "run")
+    parts.checkpoints.resume()
+    trainer = parts.trainer
     assert trainer.cursor == FIRST_TRAIN + 3 and len(trainer.buffer) > 0
-    resumed = trainer.run()
-    close(envs)
+    trainer.run()
+    resumed = parts.checkpoints.results().to_json()
+    close(parts.envs)
     assert stable(resumed) == stable(full)
 
 
 def test_request_stop_stops_after_the_step_with_a_checkpoint(tmp_path):
-    trainer, envs = make(tmp_path / "run", "--checkpoint-every", "5")
-    trainer.request_stop("SIGTERM")
+    parts = make(tmp_path / "run", "--checkpoint-every", "5")
+    parts.trainer.request_stop("SIGTERM")
     with pytest.raises(RunInterrupted, match=r"stopped after step 1 of 22 \(SIGTERM\)"):
-        trainer.run()
-    close(envs)
+        parts.trainer.run()
+    close(parts.envs)
     # a checkpoint is written at the stop even between two regular checkpoints
-    assert torch.load(trainer.checkpoint_path, weights_only=False)["cursor"] == 1
+    assert torch.load(parts.checkpoints.path, weights_only=False)["cursor"] == 1
     assert json.loads((tmp_path / "run" / "results.json").read_text())["progress"]["steps_done"] == 1
 
 
@@ -108,7 +112,8 @@ def test_gem_qp_failure_falls_back_and_is_counted(tmp_path, monkeypatch, capsys)
 
 
 def test_apple_below_the_floor_ends_the_episode_as_a_failure(tmp_path, monkeypatch):
-    trainer, envs = make(tmp_path / "run")
+    parts = make(tmp_path / "run")
+    trainer, envs = parts.trainer, parts.envs
     kitchen = trainer.slots[0].env
     real = kitchen.step_action
     calls = {"n": 0}

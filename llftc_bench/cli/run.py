@@ -28,13 +28,13 @@ import signal
 import sys
 from pathlib import Path
 
-from llftc_bench.cli.build import build, recorded_config, run_name
+from llftc_bench.cli.build import RunParts, build, recorded_config, run_name
 from llftc_bench.config import Config, ConfigError, config_hash, parse_cli
 
 EXIT_USAGE = 2
 EXIT_NONFINITE = 3
 
-__all__ = ["EXIT_NONFINITE", "EXIT_USAGE", "UsageError", "build", "check_resume", "main", "run_name"]
+__all__ = ["EXIT_NONFINITE", "EXIT_USAGE", "RunParts", "UsageError", "build", "check_resume", "main", "run_name"]
 
 
 class UsageError(Exception):
