@@ -12,8 +12,8 @@ Entry keys (one TensorDict row each; the one place they are defined):
 ============  ===============  =====  ==========================================================
 key           shape            dtype  meaning
 ============  ===============  =====  ==========================================================
-``features``  (feature_dim,)   f32    pi_theta's input for the state (see ``llftc/``)
-``action``    ()               i64    the verb's index in ``envs.vocabulary.Action``
+``features``  (feature_dim,)   f32    pi_theta's input for the state (``llftc.features``)
+``action``    ()               i64    the verb's index in ``sim.vocabulary.Action``
 ``object``    ()               i64    the object argument (index into the scene's objects), -1
                                       if the verb takes none
 ``B``         ()               f32    the optimality cost of the pair; lower is better; may be
