@@ -107,7 +107,7 @@ def test_installed_wheel_works_outside_the_repository(site, tmp_path):
         obs, _ = env.reset(seed=0)
         env.close()
         from llftc_bench import resources
-        from llftc_bench.cli.run import git_commit
+        from llftc_bench.cli.build import git_commit
         from llftc_bench.config import DEFAULT_PRESET, load_preset, parse_cli
         from llftc_bench.env.llftc_env import LLfTCEnv
         e = LLfTCEnv("kitchen", "pickup_apple")
