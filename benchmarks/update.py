@@ -1,0 +1,144 @@
+"""Wall time of one ``Method.update`` of every learning method on the same realistic buffer.
+
+    python benchmarks/update.py [--repeats 15] [--steps 20]
+
+The buffer is what the default preset's pi_theta trains from late in a run: 300 entries,
+60 of each of 5 tasks (tasks 0-3 are the past tasks, 4 the current one), the ``default``
+features (x, y, z, cos heading, sin heading; headings on the four compass points), random
+verbs; pi_theta is the preset's 100-100 MLP, trained with Adam, lr 0.001, 20 steps per
+update, all train entries per step, torch on 1 thread (as runs are). EWC and online EWC
+first close the visits of tasks 0-3 (their Fishers), so the penalty has 4 past tasks.
+
+Every repeat restores each method's starting state (net, optimizer, counters) and times
+one update; the methods take turns within a repeat, so a load spike on the machine hits
+them alike. Prints the median ms and its ratio to finetune's median from the same run,
+then GEM's previous implementation (one backward per past task, reading the buffer at
+every step; kept here only as the reference) against the library's, with a check that
+both end at bit-identical parameters, and the cost of EWC's Fisher (once per task visit).
+"""
+from __future__ import annotations
+
+import argparse
+import copy
+import math
+import statistics
+import time
+
+import torch
+from tensordict import TensorDict
+
+from llftc_bench.llftc.buffer import SharedBuffer
+from llftc_bench.llftc.features import feature_dim
+from llftc_bench.llftc.policy_net import PolicyNet
+from llftc_bench.methods import make_method
+from llftc_bench.methods.base import Method, flat_grad, set_flat_grad
+from llftc_bench.methods.gem import GEM, project_gem
+from llftc_bench.sim.vocabulary import NUM_ACTIONS
+
+METHODS = ("finetune", "gem", "agem", "er", "ewc", "ewc_online", "joint")
+TASKS, PER_TASK, CURRENT = 5, 60, 4
+
+
+def realistic_buffer(seed: int = 0) -> SharedBuffer:
+    """300 entries, 60 per task, ``default`` features, as the trainer's buffer holds them."""
+    dim = feature_dim("default")
+    gen = torch.Generator().manual_seed(seed)
+    buf = SharedBuffer(capacity=TASKS * PER_TASK, feature_dim=dim, headroom=200)
+    for task in range(TASKS):
+        n = PER_TASK
+        heading = torch.randint(4, (n,), generator=gen).float() * (math.pi / 2)
+        feats = torch.stack([torch.rand(n, generator=gen) * 8 - 4, torch.rand(n, generator=gen) * 8 - 4,
+                             torch.zeros(n), heading.cos(), heading.sin()], dim=1)
+        buf.extend(TensorDict({
+            "features": feats, "action": torch.randint(NUM_ACTIONS, (n,), generator=gen),
+            "object": torch.full((n,), -1), "B": torch.rand(n, generator=gen) * 50,
+            "task": torch.full((n,), task), "epoch": torch.zeros(n, dtype=torch.int64),
+            "episode": torch.full((n,), task, dtype=torch.int64)}, batch_size=[n]))
+    return buf
+
+
+class PerTaskGEM(GEM):
+    """GEM as it was before the batched gradients: one buffer read and one backward per past task per step."""
+
+    def after_backward(self, task: int, buffer: SharedBuffer) -> dict[str, float]:
+        past = [k for k in buffer.tasks_present() if k != task]
+        if not past:
+            return {"past_tasks": 0.0, "projections": 0.0, "fallbacks": 0.0}
+        G = torch.stack([self.grad_of(buffer.entries(tasks=[k])) for k in past])
+        g = flat_grad(self.params)
+        conflict = bool((G @ g < 0).any())
+        ok = True
+        if conflict:
+            g_tilde, ok = project_gem(g, G, margin=self.memory_strength, eps=self.eps)
+            set_flat_grad(self.params, g_tilde)
+            self.total_projections += 1
+            self.total_fallbacks += int(not ok)
+        return {"past_tasks": float(len(past)), "projections": float(conflict), "fallbacks": float(not ok)}
+
+
+def prepared(method: Method, buf: SharedBuffer) -> Method:
+    """EWC's past visits closed (their Fishers taken); every method one warm-up update."""
+    for task in range(CURRENT):
+        method.after_task(task, buf)
+    return method
+
+
+def time_updates(methods: dict[str, Method], buf: SharedBuffer, repeats: int) -> dict[str, list[float]]:
+    """ms of one update per repeat per method, each from the method's starting state."""
+    start = {name: copy.deepcopy(m.state_dict()) for name, m in methods.items()}
+    times: dict[str, list[float]] = {name: [] for name in methods}
+    for r in range(repeats + 1):              # repeat 0 is the warm-up
+        for name, m in methods.items():
+            m.load_state_dict(copy.deepcopy(start[name]))
+            t = time.perf_counter()
+            m.update(CURRENT, buf)
+            dt = (time.perf_counter() - t) * 1e3
+            if r:
+                times[name].append(dt)
+    return times
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--repeats", type=int, default=15)
+    ap.add_argument("--steps", type=int, default=20)
+    args = ap.parse_args()
+    torch.set_num_threads(1)
+    buf = realistic_buffer()
+    dim = feature_dim("default")
+    kw = dict(steps=args.steps, optimizer="adam", lr=1e-3)
+
+    def net() -> PolicyNet:
+        torch.manual_seed(0)
+        return PolicyNet(dim)
+
+    methods = {name: prepared(make_method(name, net(), **kw), buf) for name in METHODS}
+    methods["gem (per-task backward, before)"] = PerTaskGEM(net(), **kw)
+    times = time_updates(methods, buf, args.repeats)
+    med = {name: statistics.median(ts) for name, ts in times.items()}
+    print(f"one update: {args.steps} steps, {len(buf)} entries ({TASKS} tasks x {PER_TASK}, current {CURRENT}), "
+          f"features 'default' ({dim}), MLP 100-100, adam, torch threads {torch.get_num_threads()}, "
+          f"median of {args.repeats}")
+    print(f"{'method':34s} {'ms':>8s} {'x finetune':>11s}")
+    for name, ms in med.items():
+        print(f"{name:34s} {ms:8.2f} {ms / med['finetune']:11.2f}")
+
+    # the two GEM implementations take the same steps
+    new, old = make_method("gem", net(), **kw), PerTaskGEM(net(), **kw)
+    s_new, s_old = new.update(CURRENT, buf), old.update(CURRENT, buf)
+    same = all(torch.equal(a, b) for a, b in zip(new.net.parameters(), old.net.parameters(), strict=True))
+    print(f"\ngem new vs before: {med['gem (per-task backward, before)'] / med['gem']:.2f}x faster; "
+          f"parameters after one update bit-identical: {same}; projections {s_new['projections']:.0f} "
+          f"vs {s_old['projections']:.0f} of {args.steps} steps")
+
+    ewc = make_method("ewc", net(), **kw)
+    fisher = []
+    for _ in range(args.repeats):
+        t = time.perf_counter()
+        ewc.after_task(CURRENT, buf)
+        fisher.append((time.perf_counter() - t) * 1e3)
+    print(f"ewc Fisher of one task ({PER_TASK} entries, once per task visit): {statistics.median(fisher):.2f} ms")
+
+
+if __name__ == "__main__":
+    main()
