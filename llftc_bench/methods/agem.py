@@ -8,16 +8,19 @@ batch of the A-GEM paper's experiments. Departures: the memories are the shared 
 past-task entries (B-ranked, not a per-task ring buffer); "other tasks" are all tasks
 present except the current one (in the cyclic protocol that includes tasks visited after
 it in the previous epoch). The sample is drawn without replacement by the method's seeded
-generator, once per optimizer step.
+generator, once per optimizer step. The memories are read from the buffer once per update
+(:mod:`.memories`); g_ref is one backward on the sample.
 """
 from __future__ import annotations
 
 from typing import Literal
 
 import torch
+from tensordict import TensorDict
 
-from llftc_bench.llftc.buffer import TASK, SharedBuffer
+from llftc_bench.llftc.buffer import SharedBuffer
 from llftc_bench.methods.base import Method, flat_grad, set_flat_grad
+from llftc_bench.methods.memories import PastMemories
 
 
 def project_agem(g: torch.Tensor, g_ref: torch.Tensor) -> tuple[torch.Tensor, bool]:
@@ -45,9 +48,17 @@ class AGEM(Method):
         self.sample_size = sample_size
         self.total_projections = 0
 
+    _past: PastMemories | None = None          # the memories read by this update's train_entries
+
+    def train_entries(self, task: int, buffer: SharedBuffer) -> TensorDict:
+        self._past = PastMemories(buffer, task, self.num_updates)
+        return super().train_entries(task, buffer)
+
     def after_backward(self, task: int, buffer: SharedBuffer) -> dict[str, float]:
-        mem = buffer.entries()
-        mem = mem[mem.get(TASK) != task]
+        past = self._past
+        if past is None or not past.matches(buffer, task, self.num_updates):
+            past = PastMemories(buffer, task, self.num_updates)
+        mem = past.entries
         n = mem.batch_size[0]
         if n == 0:
             return {"projections": 0.0}

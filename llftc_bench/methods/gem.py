@@ -24,6 +24,10 @@ Departures from the reference: memories are the past tasks' entries of the one B
 buffer (the paper's design), not per-task ring buffers of the most recent examples, so a
 task may have no memory left (it then imposes no constraint); g_k uses all of M_k, not a
 minibatch; "past" means every task present other than the current one (cyclic protocol).
+
+Cost: the memories are read from the buffer once per update (:mod:`.memories`) and all rows
+of G come from one batched forward and backward (:mod:`.gradients`), equal to one backward
+per past task; the QP is solved only on a step where some g . g_k < 0.
 """
 from __future__ import annotations
 
@@ -32,10 +36,13 @@ from typing import Literal
 import numpy as np
 import quadprog
 import torch
+from tensordict import TensorDict
 
 from llftc_bench.llftc.buffer import SharedBuffer
 from llftc_bench.methods.agem import project_agem
 from llftc_bench.methods.base import Method, flat_grad, set_flat_grad
+from llftc_bench.methods.gradients import GroupGradients
+from llftc_bench.methods.memories import PastMemories
 
 
 def project_gem(g: torch.Tensor, G: torch.Tensor, margin: float = 0.5, eps: float = 1e-3
@@ -89,11 +96,28 @@ class GEM(Method):
         self.total_projections = 0
         self.total_fallbacks = 0
 
+    _past: PastMemories | None = None          # the memories read by this update's train_entries
+    _group_grads: GroupGradients | None = None
+
+    def train_entries(self, task: int, buffer: SharedBuffer) -> TensorDict:
+        self._past = PastMemories(buffer, task, self.num_updates)
+        return super().train_entries(task, buffer)
+
+    def memory_gradients(self, task: int, buffer: SharedBuffer) -> tuple[list[int], torch.Tensor]:
+        """The past tasks and G: row i the cross-entropy gradient on all of past task i's entries."""
+        past = self._past
+        if past is None or not past.matches(buffer, task, self.num_updates):
+            past = PastMemories(buffer, task, self.num_updates)
+        if not past.tasks:
+            return [], torch.zeros(0, sum(p.numel() for p in self.params))
+        if self._group_grads is None:
+            self._group_grads = GroupGradients(self.net, self.params)
+        return past.tasks, self._group_grads(*past.grouped())
+
     def after_backward(self, task: int, buffer: SharedBuffer) -> dict[str, float]:
-        past = [k for k in buffer.tasks_present() if k != task]
+        past, G = self.memory_gradients(task, buffer)
         if not past:
             return {"past_tasks": 0.0, "projections": 0.0, "fallbacks": 0.0}
-        G = torch.stack([self.grad_of(buffer.entries(tasks=[k])) for k in past])
         g = flat_grad(self.params)
         conflict = bool((G @ g < 0).any())
         ok = True
