@@ -11,11 +11,14 @@ from scipy.optimize import minimize, nnls
 from tensordict import TensorDict
 
 from llftc_bench.llftc.buffer import SharedBuffer
+from llftc_bench.llftc.policy_net import PolicyNet
 from llftc_bench.methods import METHODS, NonFiniteLossError, make_method
 from llftc_bench.methods.agem import project_agem
 from llftc_bench.methods.base import flat_grad
 from llftc_bench.methods.ewc import EWC, diagonal_fisher, ewc_penalty
-from llftc_bench.methods.gem import project_gem
+from llftc_bench.methods.gem import GEM, project_gem
+from llftc_bench.methods.gradients import SMALL_GROUP, GroupGradients
+from llftc_bench.methods.memories import PastMemories
 from llftc_bench.sim.vocabulary import NUM_ACTIONS
 
 FEAT = 3
@@ -164,6 +167,105 @@ def test_gem_update_applies_projected_step_and_counts_fallbacks():
     agem_g, _ = project_agem(g, G.mean(0))
     torch.testing.assert_close(params_of(net2), before - 0.1 * agem_g, atol=1e-6, rtol=0)
     assert gem0.state_dict()["extra"]["total_fallbacks"] == 1
+
+
+# ---------------------------------------------------------------- batched per-task gradients
+
+def per_task_autograd(net, features, actions, sizes):
+    """One torch.autograd.grad of the mean cross-entropy per group: the reference for GroupGradients."""
+    out, start = [], 0
+    params = [p for p in net.parameters() if p.requires_grad]
+    for n in sizes:
+        loss = torch.nn.functional.cross_entropy(net(features[start: start + n]), actions[start: start + n])
+        out.append(torch.cat([g.reshape(-1) for g in torch.autograd.grad(loss, params)]))
+        start += n
+    return torch.stack(out)
+
+
+class Scaled(torch.nn.Module):
+    """A parameter outside any nn.Linear: GroupGradients must take its per-group path."""
+
+    def __init__(self):
+        super().__init__()
+        self.inner = mlp()
+        self.scale = torch.nn.Parameter(torch.tensor(1.5))
+
+    def forward(self, x):
+        return self.scale * self.inner(x)
+
+
+@pytest.mark.parametrize("make_net", [lambda: PolicyNet(FEAT), mlp, linear_net, Scaled], ids=["policy", "tanh", "linear", "scaled"])
+def test_group_gradients_equal_per_task_autograd(make_net):
+    torch.manual_seed(3)
+    net = make_net()
+    sizes = [37, 1, 60, SMALL_GROUP - 1, SMALL_GROUP, 12]      # uneven, and groups below the small-group bound
+    features = torch.randn(sum(sizes), FEAT) * 3
+    actions = torch.randint(NUM_ACTIONS, (sum(sizes),))
+    got = GroupGradients(net, [p for p in net.parameters()])(features, actions, sizes)
+    ref = per_task_autograd(net, features, actions, sizes)
+    assert got.shape == ref.shape == (len(sizes), sum(p.numel() for p in net.parameters()))
+    torch.testing.assert_close(got, ref, atol=1e-6, rtol=0)
+    assert (ref.abs().sum(1) > 0).all()                            # every row a real gradient
+
+
+def test_group_gradients_reject_bad_sizes():
+    gg = GroupGradients(mlp(), list(mlp().parameters()))
+    with pytest.raises(ValueError, match=r"sizes \[2, 0\] \(each >= 1\) must sum to the 2 rows"):
+        gg(torch.zeros(2, FEAT), torch.zeros(2, dtype=torch.int64), [2, 0])
+
+
+def test_gem_memory_gradients_are_the_per_task_gradients_of_the_buffer():
+    buf = make_buffer(rows(0, 9, seed=1), rows(3, 2, seed=2), rows(1, 14, seed=3), rows(2, 7, seed=4))
+    net = PolicyNet(FEAT)
+    gem = make_method("gem", net)
+    past, G = gem.memory_gradients(1, buf)
+    assert past == [0, 2, 3]
+    ref = torch.stack([gem.grad_of(buf.entries(tasks=[k])) for k in past])
+    torch.testing.assert_close(G, ref, atol=1e-6, rtol=0)
+    assert gem.memory_gradients(0, make_buffer(rows(0, 5)))[0] == []
+
+
+@pytest.mark.parametrize("seed", range(3))
+def test_gem_step_equals_independent_dual_solve_of_per_task_gradients(seed):
+    """The whole update: the step taken is lr times the nnls solution of the dual on per-task autograd gradients."""
+    buf = make_buffer(rows(0, 20, seed=seed), rows(1, 15, seed=seed + 10), rows(2, 3, seed=seed + 20),
+                      rows(3, 25, seed=seed + 30))
+    net = PolicyNet(FEAT)
+    ref_net = copy.deepcopy(net)
+    cur = buf.entries(tasks=[3])
+    params = list(ref_net.parameters())
+    g = torch.cat([x.reshape(-1) for x in torch.autograd.grad(
+        torch.nn.functional.cross_entropy(ref_net(cur["features"]), cur["action"]), params)])
+    mem = [buf.entries(tasks=[k]) for k in (0, 1, 2)]
+    G = per_task_autograd(ref_net, torch.cat([m["features"] for m in mem]), torch.cat([m["action"] for m in mem]),
+                          [m.batch_size[0] for m in mem])
+    gem = make_method("gem", net, lr=0.1, memory_strength=0.5, eps=1e-3)
+    before = params_of(net)
+    stats = gem.update(3, buf)
+    if (G @ g < 0).any():
+        expected, _ = reference_dual(g.double().numpy(), G.double().numpy(), 0.5, 1e-3)
+        assert stats["projections"] == 1
+    else:
+        expected = g.double().numpy()
+        assert stats["projections"] == 0
+    np.testing.assert_allclose((before - params_of(net)).double().numpy() / 0.1, expected, atol=1e-5, rtol=0)
+
+
+def test_past_memories_are_read_once_per_update_and_never_reused_stale():
+    buf = make_buffer(rows(0, 6, seed=1), rows(1, 5, seed=2))
+    gem = make_method("gem", mlp(), steps=3)
+    gem.update(1, buf)
+    snap = gem._past
+    assert snap.tasks == [0] and snap.matches(buf, 1, 0) and not snap.matches(buf, 1, 1)
+    assert not snap.matches(buf, 0, 0) and not snap.matches(make_buffer(rows(0, 6, seed=1)), 1, 0)
+    features, actions, sizes = snap.grouped()
+    assert sizes == [6] and torch.equal(features, buf.entries(tasks=[0])["features"])
+    buf.extend(rows(2, 7, seed=3))                                # the buffer changes after the update
+    past, G = gem.memory_gradients(1, buf)                        # a direct call reads it afresh
+    assert past == [0, 2] and G.shape[0] == 2
+    memories = PastMemories(buf, 1, update=5)
+    assert memories.tasks == [0, 2] and memories.entries.batch_size[0] == 13
+    assert isinstance(gem, GEM)
 
 
 # ---------------------------------------------------------------- EWC
