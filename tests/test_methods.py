@@ -194,15 +194,30 @@ class Scaled(torch.nn.Module):
         return self.scale * self.inner(x)
 
 
-@pytest.mark.parametrize("make_net", [lambda: PolicyNet(FEAT), mlp, linear_net, Scaled], ids=["policy", "tanh", "linear", "scaled"])
+class Twice(torch.nn.Module):
+    """One Linear applied twice: the batched pass cannot split its gradient, GroupGradients must notice."""
+
+    def __init__(self):
+        super().__init__()
+        self.a = torch.nn.Linear(FEAT, FEAT)
+        self.out = torch.nn.Linear(FEAT, NUM_ACTIONS)
+
+    def forward(self, x):
+        return self.out(torch.tanh(self.a(torch.tanh(self.a(x)))))
+
+
+@pytest.mark.parametrize("make_net", [lambda: PolicyNet(FEAT), mlp, linear_net, Scaled, Twice],
+                         ids=["policy", "tanh", "linear", "scaled", "twice"])
 def test_group_gradients_equal_per_task_autograd(make_net):
     torch.manual_seed(3)
     net = make_net()
     sizes = [37, 1, 60, SMALL_GROUP - 1, SMALL_GROUP, 12]      # uneven, and groups below the small-group bound
     features = torch.randn(sum(sizes), FEAT) * 3
     actions = torch.randint(NUM_ACTIONS, (sum(sizes),))
-    got = GroupGradients(net, [p for p in net.parameters()])(features, actions, sizes)
+    gg = GroupGradients(net, [p for p in net.parameters()])
+    got = gg(features, actions, sizes)
     ref = per_task_autograd(net, features, actions, sizes)
+    assert (gg.layout is None) == (make_net in (Scaled, Twice))      # the batched pass only where it is exact
     assert got.shape == ref.shape == (len(sizes), sum(p.numel() for p in net.parameters()))
     torch.testing.assert_close(got, ref, atol=1e-6, rtol=0)
     assert (ref.abs().sum(1) > 0).all()                            # every row a real gradient

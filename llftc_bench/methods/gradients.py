@@ -80,14 +80,13 @@ class GroupGradients:
         out = torch.empty(len(sizes), self.numel, device=device)
         starts = [sum(sizes[:k]) for k in range(len(sizes))]
         big = [k for k, s in enumerate(sizes) if s >= SMALL_GROUP] if self.layout is not None else []
+        if big and not self._batched(features, actions, sizes, starts, big, out):
+            self.layout = None      # a layer was not called exactly once on 2-D input: per group from now on
+            big = []
         small = [k for k in range(len(sizes)) if k not in set(big)]
         for k in small:
             out[k] = self.one_group(features[starts[k]: starts[k] + sizes[k]],
                                     actions[starts[k]: starts[k] + sizes[k]])
-        if big and not self._batched(features, actions, sizes, starts, big, out):
-            for k in big:                   # a layer was not called exactly once on 2-D input
-                out[k] = self.one_group(features[starts[k]: starts[k] + sizes[k]],
-                                        actions[starts[k]: starts[k] + sizes[k]])
         return out
 
     def one_group(self, features: torch.Tensor, actions: torch.Tensor) -> torch.Tensor:
