@@ -122,7 +122,7 @@ def test_apple_below_the_floor_ends_the_episode_as_a_failure(tmp_path, monkeypat
         out = real(verb, obj)
         calls["n"] += 1
         if calls["n"] >= 3:  # from the third action on: the apple is under the floor
-            apple = kitchen.scene.pickables["apple"]
+            apple = kitchen.sim_env.pickables["apple"]
             apple.set_pose(Pose.create_from_pq(p=[0.5, 0.5, -0.8]))
             kitchen.state = kitchen.perception.read()
         return out

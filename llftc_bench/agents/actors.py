@@ -26,8 +26,8 @@ import numpy as np
 import torch
 from tensordict import TensorDict
 
+from llftc_bench.env.goals import SubGoal
 from llftc_bench.env.llftc_env import LLfTCEnv
-from llftc_bench.env.tasks import SubGoal
 from llftc_bench.llftc.features import features
 from llftc_bench.llftc.initial_policy import applicable_verbs
 from llftc_bench.llftc.optimality import optimality

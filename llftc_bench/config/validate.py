@@ -23,7 +23,8 @@ def choices() -> dict[str, list[str]]:
     from llftc_bench.llftc.features import FEATURE_SETS
     from llftc_bench.llftc.initial_policy import INITIAL_POLICIES
     from llftc_bench.protocol.plan import method_names
-    from llftc_bench.sim.executor import GRASP_MODES, NAV_BACKENDS
+    from llftc_bench.sim.grasp import GRASP_MODES
+    from llftc_bench.sim.navigation import NAV_BACKENDS
 
     return {"method": method_names(), "protocol": list(PROTOCOLS), "wandb": list(WANDB_MODES),
             "env.navigation": list(NAV_BACKENDS), "env.grasp": list(GRASP_MODES),
@@ -36,10 +37,10 @@ def validate(config: Config) -> None:
 
     Each problem names the dotted field, the value, what is allowed and where the value
     came from (``config.sources``, else "default"). Scenes are loaded from their layout
-    files and each goal task is checked against its scene's objects (``validate_task``).
+    files and each goal task is checked against its scene's objects (``validate_goal``).
     """
-    from llftc_bench.env.llftc_env import scene_objects  # imports ManiSkill
-    from llftc_bench.env.tasks import TaskError, load_task, task_path, validate_task
+    from llftc_bench.env.goals import GoalError, goal_file, load_goal, validate_goal
+    from llftc_bench.sim.catalog import scene_objects
     from llftc_bench.sim.layout import LayoutError, load_layout, shipped_scenes
 
     problems: list[str] = []
@@ -132,9 +133,9 @@ def validate(config: Config) -> None:
                      f"(scenes from {config.sources.get('scenes', 'default')})")
     for i, name in enumerate(config.tasks):
         try:
-            task = load_task(task_path(name))
-        except TaskError as e:
-            shipped = sorted(p.stem for p in task_path("x").parent.glob("*.json"))
+            task = load_goal(goal_file(name))
+        except GoalError as e:
+            shipped = sorted(p.stem for p in goal_file("x").parent.glob("*.json"))
             detail = f"unknown goal task; shipped tasks: {shipped}, or the path of a .json file"
             bad("tasks", detail if "does not exist" in str(e) else str(e), name, index=i)
             continue
@@ -142,8 +143,8 @@ def validate(config: Config) -> None:
         if layout is None:
             continue
         try:
-            validate_task(task, layout.name, scene_objects(layout))
-        except TaskError as e:
+            validate_goal(task, layout.name, scene_objects(layout))
+        except GoalError as e:
             fits = " ".join(str(e).splitlines()[1:]).strip()
             bad("tasks", f"does not fit scene {layout.name!r} (scenes[{i}]): {fits}", name, index=i)
     if problems:

@@ -37,7 +37,8 @@ from llftc_bench.env.goals import GoalTask, SubGoal, goal_file, load_goal, subgo
 from llftc_bench.env.navgrid import NavGrid
 from llftc_bench.sim import state as S
 from llftc_bench.sim.catalog import scene_objects
-from llftc_bench.sim.executor import ActionExecutor, ActionResult, Snapshot
+from llftc_bench.sim.drive import ActionResult
+from llftc_bench.sim.executor import ActionExecutor, Snapshot
 from llftc_bench.sim.household import SCENE_IDS
 from llftc_bench.sim.layout import SCENE_DIR, load_layout
 from llftc_bench.sim.perception import Perception
@@ -56,7 +57,7 @@ class EnvSnapshot:
     state: TensorDict
 
 
-__all__ = ["EnvSnapshot", "LLfTCEnv", "scene_objects"]  # scene_objects: from sim.catalog, kept importable here
+__all__ = ["EnvSnapshot", "LLfTCEnv"]
 
 
 class LLfTCEnv(EnvBase):
@@ -111,12 +112,6 @@ class LLfTCEnv(EnvBase):
         self._navgrid: NavGrid | None = None
         self.state = self.perception.read()
         self._make_specs()
-
-    @property
-    def scene(self):
-        """The unwrapped ManiSkill env: the old name of :attr:`sim_env`, kept because
-        ``outputs/video.py`` and ``tests/test_trainer.py`` read it; use ``sim_env``."""
-        return self.sim_env
 
     # ------------------------------------------------------------------ specs
     def _make_specs(self) -> None:

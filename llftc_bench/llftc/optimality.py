@@ -11,7 +11,7 @@ import math
 import torch
 from tensordict import TensorDictBase
 
-from llftc_bench.env.tasks import SubGoal
+from llftc_bench.env.goals import SubGoal
 from llftc_bench.llftc.diff import diff
 from llftc_bench.sim import state as S
 from llftc_bench.sim.vocabulary import IRREVERSIBLE, MOVEMENT, TAKES_OBJECT, Action
@@ -29,7 +29,7 @@ def _target_index(subgoal: SubGoal, object_names: tuple[str, ...]) -> int:
     except ValueError:
         raise ValueError(
             f"sub-goal {subgoal.describe()} targets {subgoal.target!r}, which is not in the scene's "
-            f"object_names {list(object_names)}; validate the task against the scene (tasks.validate_task)"
+            f"object_names {list(object_names)}; validate the task against the scene (env.goals.validate_goal)"
         ) from None
 
 

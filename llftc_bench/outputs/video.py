@@ -34,7 +34,7 @@ class HeadCamera:
     """RGB frames (H, W, 3) uint8 from ``env``'s head camera."""
 
     def __init__(self, env: LLfTCEnv):
-        sensors = getattr(env.scene, "_sensors", {})  # ManiSkill keeps its sensors there
+        sensors = getattr(env.sim_env, "_sensors", {})  # ManiSkill keeps its sensors there
         if HEAD_SENSOR not in sensors:
             raise ValueError(f"the env of scene {env.layout.name!r} has no {HEAD_SENSOR!r} camera "
                              f"(sensors: {sorted(sensors)}); build it with LLfTCEnv(..., render=True)")
@@ -42,7 +42,7 @@ class HeadCamera:
         self.sensor = sensors[HEAD_SENSOR]
 
     def frame(self) -> np.ndarray:
-        self.env.scene.scene.update_render()  # copy the PhysX poses into the renderer
+        self.env.sim_env.scene.update_render()  # copy the PhysX poses into the renderer
         self.sensor.capture()
         return self.sensor.get_obs(rgb=True)["rgb"][0].cpu().numpy()
 

@@ -27,13 +27,13 @@ import numpy as np
 from llftc_bench.sim.assets import DOOR_OPEN_ANGLE
 from llftc_bench.sim.drive import ActionResult, FetchDrive
 from llftc_bench.sim.fetch import ARM_TUCK, BODY_REST, HEAD_TILT_LIMITS
-from llftc_bench.sim.grasp import GRASP_BACKENDS, GRASP_MODES, GraspBackend
+from llftc_bench.sim.grasp import GRASP_BACKENDS, GraspBackend
 from llftc_bench.sim.household import HouseholdScene
-from llftc_bench.sim.navigation import NAV_BACKENDS, NAVIGATION_BACKENDS, NavigationBackend
+from llftc_bench.sim.navigation import NAVIGATION_BACKENDS, NavigationBackend
 from llftc_bench.sim.perception import Perception
 from llftc_bench.sim.vocabulary import TAKES_OBJECT, Action
 
-__all__ = ["GRASP_MODES", "NAV_BACKENDS", "ActionExecutor", "ActionResult", "Snapshot"]
+__all__ = ["ActionExecutor", "Snapshot"]
 
 MOVES = {Action.MoveAhead: 0.0, Action.MoveBack: math.pi, Action.MoveLeft: math.pi / 2,
          Action.MoveRight: -math.pi / 2}
