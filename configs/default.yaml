@@ -2,7 +2,7 @@
 # --config is given. It finishes in about 80 s on 2 CPU cores (measured: 79 s wall for
 # gem, seed 0); it departs from the
 # paper (configs/paper.yaml) only where noted. Fields left out keep the dataclass defaults
-# of llftc_bench/config.py.
+# of llftc_bench/config/ (schema.py, sections.py).
 method: gem              # the paper's method
 protocol: cyclic         # the paper's protocol: every epoch visits all five tasks in order
 epochs: 10               # the paper's 10 passes; the whole run takes about 80 s on 2 cores

@@ -10,7 +10,6 @@ import numpy as np
 import pytest
 import scipy.stats
 
-from llftc_bench.evaluation.intervals import bootstrap_interval, wilson_interval
 from llftc_bench.evaluation.libero import auc, libero_fwt, nbt
 from llftc_bench.evaluation.metrics import (
     METRIC_KEYS,
@@ -24,6 +23,7 @@ from llftc_bench.evaluation.metrics import (
     fwt,
     mean_actions,
 )
+from llftc_bench.evaluation.statistics import bootstrap_interval, wilson_interval
 
 approx = pytest.approx
 

@@ -42,7 +42,7 @@ from pathlib import Path
 
 import numpy as np
 
-from llftc_bench.evaluation.intervals import bootstrap_interval
+from llftc_bench.evaluation.statistics import bootstrap_interval
 from llftc_bench.protocol.results import RunResults, read_results
 
 __all__ = ["Row", "Stat", "METRICS", "collect", "aggregate", "write", "main", "DEFAULT_RUNS", "DEFAULT_OUT"]

@@ -2,7 +2,8 @@
 
 Owns the matrix metrics of a run (:mod:`~llftc_bench.evaluation.metrics`: ACC, BWT, FWT,
 forgetting, action counts, per-cycle metrics), LIBERO's per-epoch metrics
-(:mod:`~llftc_bench.evaluation.libero`), intervals (:mod:`~llftc_bench.evaluation.intervals`)
+(:mod:`~llftc_bench.evaluation.libero`), intervals, paired differences and aggregates over seeds and episodes
+(:mod:`~llftc_bench.evaluation.statistics`)
 and their shared input checks (:mod:`~llftc_bench.evaluation.checks`). Functions of numpy
 arrays and lists only: imports numpy and no package of llftc_bench.
 """

@@ -18,7 +18,7 @@ Conventions (shared by every function here):
 
 References: GEM (Lopez-Paz and Ranzato 2017) for ACC/BWT/FWT; Chaudhry et al. 2018
 (RWalk) for forgetting. LIBERO's per-epoch metrics are in :mod:`~llftc_bench.evaluation.libero`,
-confidence intervals in :mod:`~llftc_bench.evaluation.intervals`, the input checks in
+confidence intervals in :mod:`~llftc_bench.evaluation.statistics`, the input checks in
 :mod:`~llftc_bench.evaluation.checks`.
 """
 
