@@ -11,5 +11,5 @@ objects:
   apple: {support: counter, offset: [0.3, 0.0]}
   mug: {support: table, offset: [-0.1, 0.1]}
 robot: {position: [-1.6, -1.2], yaw: 0}
-jitter: {position: 0.05, yaw: 8.6}
+jitter: {position: 0.05, yaw: 8.6, test_objects: 0.15}   # training: start +-0.05 m / +-8.6 deg, objects +-0.05 m; tests: start anywhere on the reachable lattice, objects +-0.15 m (+-0.05 in the fridge)
 task: pickup_apple

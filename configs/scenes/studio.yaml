@@ -12,5 +12,5 @@ objects:
   apple: {support: desk, offset: [0.1, 0.0]}
   mug: {support: counter, offset: [0.2, 0.0]}
 robot: {position: [-2.0, -0.6], yaw: 0}
-jitter: {position: 0.05, yaw: 8.6}
+jitter: {position: 0.05, yaw: 8.6, test_objects: 0.15}   # training: start +-0.05 m / +-8.6 deg, objects +-0.05 m; tests: start anywhere on the reachable lattice, objects +-0.15 m (+-0.05 in the fridge)
 task: pickup_apple

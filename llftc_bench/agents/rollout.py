@@ -98,8 +98,10 @@ def erase_loops(pairs: Sequence[Pair]) -> list[Pair]:
 
 def run_episode(env: LLfTCEnv, actor, seed: int, max_actions: int, feature_set: str,
                 keep_pairs: bool = False,
-                on_step: Callable[[LLfTCEnv, int], str | None] | None = None) -> EpisodeResult:
-    """Reset ``env`` with ``seed`` and act until the goal task holds or ``max_actions``.
+                on_step: Callable[[LLfTCEnv, int], str | None] | None = None,
+                start: str = "jitter") -> EpisodeResult:
+    """Reset ``env`` with ``seed`` (and ``start``, see :mod:`llftc_bench.env.start`) and act
+    until the goal task holds or ``max_actions``.
 
     ``keep_pairs`` records the executed (state, action, B) pairs; a pair whose action
     completed a sub-goal gets B = -inf, so the buffer's shrink (lowest B kept) keeps it
@@ -112,7 +114,7 @@ def run_episode(env: LLfTCEnv, actor, seed: int, max_actions: int, feature_set: 
     with that string as its reason (the trainer's simulator-fault check; video frames).
     """
     t0 = time.perf_counter()
-    env.reset(seed=seed)
+    env.reset(seed=seed, start=start)
     actor.reset(env)
     stop = on_step(env, 0) if on_step is not None else None
     chosen: Counter[str] = Counter()

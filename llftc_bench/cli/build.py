@@ -126,6 +126,7 @@ def build(cfg: Config, run_dir: Path, on_episode: Callable | None = None) -> Run
                       feature_set=cfg.policy.features, protocol=cfg.protocol, epochs=cfg.epochs,
                       max_actions=e.max_actions, seed=cfg.seed, test_episodes=cfg.eval.test_episodes,
                       test_seed_offset=cfg.eval.seed_offset, every_cycle=cfg.eval.every_cycle,
+                      test_start=cfg.eval.start,
                       checkpoint_every=cfg.checkpoint_every, on_episode=on_episode, test_hook=videos)
     checkpoints = Checkpoints(trainer, run_dir, meta)
     trainer.on_checkpoint = checkpoints.save

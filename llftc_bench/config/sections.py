@@ -96,6 +96,7 @@ class EvalConfig:
     test_episodes: int = setting(1, "test episodes per task per test point")
     seed_offset: int = setting(100000, "test episode seeds are seed + seed_offset + i, apart from training seeds")
     every_cycle: bool = setting(False, "test after every task of every epoch; off = after each task of the first pass + the end")
+    start: str = setting("lattice", "test episodes' start: lattice (anywhere on the reachable lattice, objects varied) or jitter (the training start)")
 
 
 def method_arguments(section: Any) -> dict[str, Any]:

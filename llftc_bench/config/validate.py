@@ -20,6 +20,7 @@ from llftc_bench.config.sections import OPTIMIZERS, PAPER_SCENES, PROTOCOLS, WAN
 def choices() -> dict[str, list[str]]:
     """The allowed names per field, from the registries that own them (imported lazily:
     ``llftc_bench.sim.executor`` imports SAPIEN, the others torch)."""
+    from llftc_bench.env.start import START_MODES
     from llftc_bench.llftc.features import FEATURE_SETS
     from llftc_bench.llftc.initial_policy import INITIAL_POLICIES
     from llftc_bench.protocol.plan import method_names
@@ -29,7 +30,7 @@ def choices() -> dict[str, list[str]]:
     return {"method": method_names(), "protocol": list(PROTOCOLS), "wandb": list(WANDB_MODES),
             "env.navigation": list(NAV_BACKENDS), "env.grasp": list(GRASP_MODES),
             "policy.initial": list(INITIAL_POLICIES), "policy.features": list(FEATURE_SETS),
-            "policy.optimizer": list(OPTIMIZERS)}
+            "policy.optimizer": list(OPTIMIZERS), "eval.start": list(START_MODES)}
 
 
 def validate(config: Config) -> None:

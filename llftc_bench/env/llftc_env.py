@@ -15,7 +15,9 @@ Reward: +1 for each sub-goal completed, -0.01 per action (benchmark methods here
 from the optimality cost B, not from this reward; it is there for RL users).
 
 Determinism: ``set_seed(s)`` then ``reset()`` uses episode seeds s, s+1, ...; ``reset(seed=k)``
-uses k. The same seed and actions give the same trajectory (PhysX on the CPU is
+uses k. ``reset(seed=k, start="lattice")`` starts a test episode: the start pose drawn over
+the reachable lattice and the objects' places varied (:mod:`llftc_bench.env.start`);
+the default ``start="jitter"`` is the layout's start +- its jitter (training). The same seed and actions give the same trajectory (PhysX on the CPU is
 deterministic for the same inputs on the same machine).
 """
 from __future__ import annotations
@@ -35,6 +37,7 @@ from torchrl.envs import EnvBase
 import llftc_bench.sim.household  # noqa: F401  (registers the LLfTC-* ManiSkill envs)
 from llftc_bench.env.goals import GoalTask, SubGoal, goal_file, load_goal, subgoal_done, validate_goal
 from llftc_bench.env.navgrid import NavGrid
+from llftc_bench.env.start import START_MODES, lattice_start
 from llftc_bench.sim import state as S
 from llftc_bench.sim.catalog import scene_objects
 from llftc_bench.sim.drive import ActionResult
@@ -164,11 +167,19 @@ class LLfTCEnv(EnvBase):
         td["reason"] = "" if result is None else result.reason
         return td
 
-    def _reset(self, tensordict: TensorDictBase | None = None, seed: int | None = None, **kwargs) -> TensorDict:
+    def _reset(self, tensordict: TensorDictBase | None = None, seed: int | None = None, start: str = "jitter",
+               **kwargs) -> TensorDict:
         if seed is None:
             seed = self._next_seed
         self._next_seed = seed + 1
-        self.gym_env.reset(seed=seed)
+        if start not in START_MODES:
+            raise ValueError(f"start={start!r}: expected one of {list(START_MODES)} (jitter: the layout's start "
+                             "+- its jitter, for training; lattice: a test episode's start, llftc_bench.env.start)")
+        options = None
+        if start == "lattice":
+            options = {"start_pose": lattice_start(self.layout, self.executor.move_step, seed),
+                       "object_spread": self.layout.test_spread}
+        self.gym_env.reset(seed=seed, options=options)
         self.executor.reset()
         self._navgrid = None
         self.steps = 0

@@ -20,8 +20,11 @@ Departures from the paper, by intent: only completed episodes add pairs to the b
 episode's pairs would teach the walk that failed), and only the pairs of the episode's
 loop-free path (:func:`~llftc_bench.agents.rollout.erase_loops`: a detour that came back
 to a pose it left is dropped); the goal-completing pair ranks first (B = -inf, see
-:func:`~llftc_bench.agents.rollout.run_episode`). Test episodes of every row use the same
-seeds, so rows differ only by what was learned.
+:func:`~llftc_bench.agents.rollout.run_episode`). Test episodes of every row, policy and
+method use the same seeds (seed ``i`` of task ``j`` depends on the run's seed, j and i
+only), and start from a pose drawn from that seed over the reachable lattice
+(``test_start="lattice"``), so rows differ only by what was learned and methods are
+compared on the same episodes (paired).
 
 Resuming: every episode's randomness comes from its own seed, and all learning state is in
 the state dict, so a resumed run ends with the results of an uninterrupted one. A stop
@@ -94,7 +97,9 @@ class Trainer:
         max_actions: actions per episode (paper: 200).
         seed: the run's seed (episode seeds derive from it; it seeds the random actor).
         test_episodes: test episodes per (row, task, policy); test_seed_offset: test
-            episode seeds start there (apart from training seeds).
+            episode seeds start there (apart from training seeds); test_start: how a test
+            episode starts (``lattice``: anywhere on the reachable lattice, objects varied;
+            ``jitter``: the training start; :mod:`llftc_bench.env.start`).
         checkpoint_every: steps between two ``on_checkpoint`` calls.
         on_episode: called with each episode's record, the steps done and the total.
         on_checkpoint: called when a checkpoint is due.
@@ -104,6 +109,7 @@ class Trainer:
     def __init__(self, *, slots: list[TaskSlot], method: Method | None, plan: TestPlan, buffer: SharedBuffer,
                  make_pi: Callable[[], object], feature_set: str, protocol: str, epochs: int, max_actions: int,
                  seed: int, test_episodes: int, test_seed_offset: int, every_cycle: bool, checkpoint_every: int = 1,
+                 test_start: str = "lattice",
                  on_episode: Callable[[EpisodeRecord, int, int], None] | None = None,
                  on_checkpoint: Callable[[], None] | None = None,
                  test_hook: Callable[[TestStep], EpisodeHook | None] | None = None):
@@ -115,7 +121,7 @@ class Trainer:
         self.slots, self.method, self.plan, self.buffer = slots, method, plan, buffer
         self.make_pi, self.feature_set = make_pi, feature_set
         self.protocol, self.epochs, self.max_actions, self.seed = protocol, epochs, max_actions, seed
-        self.test_episodes, self.test_seed_offset = test_episodes, test_seed_offset
+        self.test_episodes, self.test_seed_offset, self.test_start = test_episodes, test_seed_offset, test_start
         self.checkpoint_every = checkpoint_every
         self.on_episode, self.on_checkpoint, self.test_hook = on_episode, on_checkpoint, test_hook
         self.schedule: list[Step] = build_schedule(len(slots), protocol, epochs, plan, test_episodes, every_cycle)
@@ -181,7 +187,7 @@ class Trainer:
             return simulator_fault(env)
 
         res = run_episode(self.slots[j].env, self._actor(step.policy, rng), seed, self.max_actions,
-                          self.feature_set, on_step=on_step)
+                          self.feature_set, on_step=on_step, start=self.test_start)
         if hook is not None:
             hook.finish()
         return self._record(j, "test", step.policy, seed, res, row=step.row)

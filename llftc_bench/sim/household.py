@@ -12,7 +12,10 @@ file runs as ``gym.make("LLfTC-Household-v0", layout="path/to/scene.yaml")``.
 
 What is randomised by the episode seed: the robot's start position (uniform within
 +- ``jitter.position`` metres on x and y) and heading (+- ``jitter.yaw``), and each
-pickable object's place on its support (+- ``jitter.position`` on both axes).
+pickable object's place on its support (+- ``jitter.position`` on both axes). A test
+episode passes ``options={"start_pose": (x, y, yaw), "object_spread": m}`` (from
+:mod:`llftc_bench.env.start`): the robot starts at that pose and each pickable at its offset
++- m, inside its support's top and apart from the others on it.
 
 Pitfalls handled here (found while building the first scene): the ground ignores Fetch's
 wheel and base collision bits (or the base rubs the floor); the arm starts tucked (the
@@ -41,6 +44,9 @@ from llftc_bench.sim.registration import release
 
 #: collision group-2 bit shared by the robot and a held object, so they ignore each other
 HOLD_BIT = 28
+#: metres a test episode's pickable stays inside its support's top edge, and apart from another on it
+PLACE_MARGIN = 0.08
+PLACE_APART = 0.15
 
 
 class HouseholdScene(BaseEnv):
@@ -201,10 +207,17 @@ class HouseholdScene(BaseEnv):
         rng = self._episode_rng
         lay = self.layout
         j = lay.jitter_position
+        start = options.get("start_pose") if options else None  # (x, y, yaw): a test episode's start
+        spread = options.get("object_spread") if options else None  # metres: a test episode's placements
         self.release_held()
+        placed: dict[str, list[np.ndarray]] = {}
         for name, place in lay.objects.items():
             obj = self.pickables[name]
-            p = self.support_point(place.support, np.asarray(place.offset) + rng.uniform(-j, j, size=2))
+            if spread is None:
+                local = np.asarray(place.offset) + rng.uniform(-j, j, size=2)
+            else:
+                local = self._spread_place(place, spread, placed.setdefault(place.support, []), rng)
+            p = self.support_point(place.support, local)
             obj.set_pose(Pose.create_from_pq(p=[p[0], p[1], p[2] + self.object_half_height(name) + 0.002],
                                              q=self.upright(name)))
             obj.set_linear_velocity(torch.zeros(1, 3))
@@ -214,12 +227,34 @@ class HouseholdScene(BaseEnv):
         qpos = self.agent.keyframes["rest"].qpos.copy()
         arm_idx = [i for i, jt in enumerate(self.agent.robot.active_joints) if jt.name in self.agent.arm_joint_names]
         qpos[arm_idx] = ARM_TUCK
-        qpos[0] = lay.robot_position[0] + rng.uniform(-j, j)
-        qpos[1] = lay.robot_position[1] + rng.uniform(-j, j)
-        qpos[2] = lay.robot_yaw + rng.uniform(-lay.jitter_yaw, lay.jitter_yaw)
+        if start is None:
+            qpos[0] = lay.robot_position[0] + rng.uniform(-j, j)
+            qpos[1] = lay.robot_position[1] + rng.uniform(-j, j)
+            qpos[2] = lay.robot_yaw + rng.uniform(-lay.jitter_yaw, lay.jitter_yaw)
+        else:
+            qpos[0], qpos[1], qpos[2] = (float(v) for v in start)
         self.agent.reset(qpos)
         self.agent.robot.set_pose(sapien.Pose())
         self.light_on = False
+
+    def _spread_place(self, place, spread: float, others: list[np.ndarray], rng) -> np.ndarray:
+        """A test episode's place of a pickable on its support (local xy from the support's
+        centre): its offset +- ``spread`` on each axis (+- ``jitter.position`` on the fridge's
+        shelf), kept :data:`PLACE_MARGIN` inside the top and :data:`PLACE_APART` from the
+        ``others`` already on this support (up to 20 draws, then the offset itself); the
+        chosen place is appended to ``others``."""
+        _, half, _ = self.support_frame(place.support)
+        s = self.layout.jitter_position if place.support == FRIDGE else spread
+        lim = np.maximum(np.asarray(half) - PLACE_MARGIN, 0.0)
+        off = np.clip(np.asarray(place.offset, dtype=float), -lim, lim)
+        local = off
+        for _ in range(20):
+            cand = np.clip(off + rng.uniform(-s, s, size=2), -lim, lim)
+            if all(np.linalg.norm(cand - o) >= PLACE_APART for o in others):
+                local = cand
+                break
+        others.append(local)
+        return local
 
     # ------------------------------------------------------------------ holding
     def hold(self, name: str, magic: bool = True) -> None:
@@ -288,8 +323,11 @@ register_env("LLfTC-Household-v0", max_episode_steps=100_000)(HouseholdScene)
 
 _SHEET = """Task sheet: {what}
 
-    Randomised by the seed: robot start position +-0.05 m and heading +-8.6 deg; the apple's
-    and the mug's place on their support +-0.05 m. Layout: ``configs/scenes/{name}.yaml``.
+    Randomised by the seed: training episodes: robot start position +-0.05 m and heading
+    +-8.6 deg, the apple's and the mug's place on their support +-0.05 m. Test episodes: the
+    start anywhere on the reachable lattice (0.25 m) facing one of its four headings, the
+    apple's and the mug's place +-0.15 m on their support's top (+-0.05 m in the fridge).
+    Layout: ``configs/scenes/{name}.yaml``.
     Default goal task: PickUp apple ({note})."""
 
 KitchenScene = _scene_class("LLfTC-Kitchen-v0", "kitchen", _SHEET.format(

@@ -17,7 +17,8 @@ Example (``configs/scenes/kitchen.yaml``)::
       apple: {support: counter, offset: [0.3, 0.0]}
       mug: {support: table, offset: [-0.1, 0.1]}
     robot: {position: [-1.6, -1.2], yaw: 0}
-    jitter: {position: 0.05, yaw: 8.6}   # uniform +- jitter of start pose and object places
+    jitter: {position: 0.05, yaw: 8.6, test_objects: 0.15}   # uniform +- jitter of start pose and
+                                     # object places; test episodes: +- test_objects (llftc_bench.env.start)
     task: pickup_apple                   # the default goal task, a file in configs/tasks/
 
 Kinds: ``table`` (a top on four legs), ``counter`` (a solid block), ``sofa`` (a solid
@@ -45,6 +46,9 @@ from llftc_bench.sim.catalog import (
 )
 
 SCENE_DIR = CONFIG_DIR / "scenes"
+#: metres: a pickable's place is varied by up to this on each axis in test episodes
+#: (``jitter.test_objects``; see :mod:`llftc_bench.env.start`)
+DEFAULT_TEST_SPREAD = 0.15
 
 
 class LayoutError(ValueError):
@@ -84,6 +88,7 @@ class SceneLayout:
     robot_yaw: float
     jitter_position: float
     jitter_yaw: float
+    test_spread: float  # ``jitter.test_objects``: metres, a pickable's variation in test episodes
     default_goal: str  # the file's ``task``: the name of its default goal task
     source: str
 
@@ -197,7 +202,7 @@ def parse_layout(raw: object, source: str = "<layout>") -> SceneLayout:
         off = r.pair(p, "offset", f"objects.{obj}.offset") if "offset" in p else (0.0, 0.0)
         objects[obj] = Placement(str(on), off)
     robot = r.mapping(top.get("robot"), "robot", {"position", "yaw"}, {"position"})
-    jitter = r.mapping(top.get("jitter", {}), "jitter", {"position", "yaw"}, set())
+    jitter = r.mapping(top.get("jitter", {}), "jitter", {"position", "yaw", "test_objects"}, set())
     layout = SceneLayout(
         name=name, room=room, furniture=tuple(furniture),
         fridge_center=r.pair(fridge, "center", f"{FRIDGE}.center"),
@@ -209,6 +214,7 @@ def parse_layout(raw: object, source: str = "<layout>") -> SceneLayout:
         robot_yaw=math.radians(r.number(robot, "yaw", "robot.yaw", 0.0)),
         jitter_position=r.number(jitter, "position", "jitter.position", 0.05, lo=0.0, hi=0.5),
         jitter_yaw=math.radians(r.number(jitter, "yaw", "jitter.yaw", 8.6, lo=0.0, hi=45.0)),
+        test_spread=r.number(jitter, "test_objects", "jitter.test_objects", DEFAULT_TEST_SPREAD, lo=0.0, hi=1.0),
         default_goal=r.string(top, "task", "task", "pickup_apple"),
         source=source,
     )

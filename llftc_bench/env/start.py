@@ -1,0 +1,62 @@
+"""Where a test episode starts: a start pose drawn over the room's reachable lattice.
+
+Two start modes (``LLfTCEnv.reset(seed=s, start=...)``):
+
+- ``jitter`` (training, and every episode before this module): the layout's robot pose
+  with the seed's +- ``jitter.position`` / ``jitter.yaw``, each pickable at its offset
+  +- ``jitter.position`` (so a deterministic greedy policy sees near-copies of one episode).
+- ``lattice`` (test episodes): the start position is a free point of the
+  reachable-positions lattice (:class:`~llftc_bench.env.navgrid.NavGrid` built from the
+  layout's robot pose) that is connected to the layout's start by lattice moves, drawn
+  uniformly from the episode seed; the heading is the layout's yaw plus a multiple of 90
+  degrees, also drawn (so the pose is on the same lattice the discrete moves walk). Each
+  pickable's place on its support is its offset +- ``jitter.test_objects`` metres (a
+  layout field, default :data:`~llftc_bench.sim.layout.DEFAULT_TEST_SPREAD`), kept a
+  margin inside the support's top, apart from other objects on the same support; on the
+  fridge's shelf only +- ``jitter.position`` (a reach into the fridge has little room).
+
+The draw uses its own generator seeded with ``(seed, LATTICE_STREAM)``: the same seed
+gives the same pose in every env of the scene and in every row and method (paired tests).
+"""
+from __future__ import annotations
+
+import math
+from collections import deque
+
+import numpy as np
+
+from llftc_bench.env.navgrid import NEIGHBOURS, Cell, NavGrid
+from llftc_bench.sim.layout import SceneLayout
+
+START_MODES = ("jitter", "lattice")
+LATTICE_STREAM = 7919  # a fixed second key of the draw's generator, apart from other uses of the seed
+
+
+def reachable_cells(grid: NavGrid, start: Cell = (0, 0)) -> list[Cell]:
+    """The free cells connected to ``start`` by lattice moves (breadth-first), sorted."""
+    if start not in grid.free:
+        return sorted(grid.free)
+    seen = {start}
+    q = deque([start])
+    while q:
+        u = q.popleft()
+        for di, dj in NEIGHBOURS:
+            v = (u[0] + di, u[1] + dj)
+            if v in grid.free and v not in seen:
+                seen.add(v)
+                q.append(v)
+    return sorted(seen)
+
+
+def lattice_start(layout: SceneLayout, move_step: float, seed: int) -> tuple[float, float, float]:
+    """The start pose (x, y, yaw) of a ``lattice`` episode with ``seed`` (see the module docstring)."""
+    grid = NavGrid(layout, (*layout.robot_position, layout.robot_yaw), move_step)
+    cells = reachable_cells(grid)
+    rng = np.random.default_rng([int(seed) & 0xFFFFFFFF, LATTICE_STREAM])
+    x, y = grid.world(cells[int(rng.integers(len(cells)))])
+    yaw = layout.robot_yaw + int(rng.integers(4)) * math.pi / 2
+    yaw = math.atan2(math.sin(yaw), math.cos(yaw))
+    return x, y, yaw
+
+
+__all__ = ["LATTICE_STREAM", "START_MODES", "lattice_start", "reachable_cells"]
