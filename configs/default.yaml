@@ -19,5 +19,5 @@ policy:
   optimizer: adam        # one SGD step at lr 0.001 barely moves an MLP in this short a run
   steps: 20              # gradient steps per update, so 3 epochs are enough to learn something
 eval:
-  test_episodes: 1       # one test episode per task per test point: the cheapest R and A matrices
-  every_cycle: false     # test after each task of the first pass and at the end only
+  test_episodes: 12      # per cell: a 95% Wilson interval no wider than +-0.25 (12: +-0.246; 10 would give +-0.263)
+  every_cycle: false     # rows: after each task of the first and the last pass, and after every pass (eval.pass_rows)

@@ -153,7 +153,7 @@ def test_shipped_presets():
     assert (smoke.eval.test_episodes, smoke.policy.steps, smoke.wandb) == (1, 2, "disabled")
     default = load_preset(DEFAULT)
     validate(default)
-    assert default.epochs == 10 and default.eval.test_episodes == 1
+    assert default.epochs == 10 and default.eval.test_episodes == 12  # per-cell Wilson half-width <= 0.25
 
 
 # ----------------------------------------------------------------------------- CLI
@@ -383,4 +383,4 @@ def test_hash_is_stable_across_sources(tmp_path):
     assert config_hash(from_yaml) == config_hash(from_py)
     assert config_hash(from_cli) == config_hash(dataclasses.replace(load_preset(DEFAULT), policy=from_py.policy))
     # pinned: a change to the hash's recipe splits the leaderboard's averages, so it must be deliberate
-    assert config_hash(Config()) == "5db8fc4bd0e7"  # eval.start joined the config (the test protocol)
+    assert config_hash(Config()) == "5ce2860aa244"  # eval.start, pass_rows, side_rows joined the config (the test protocol)

@@ -57,15 +57,18 @@ def test_random_actor_is_seeded_as_the_random_method_was_and_survives_a_checkpoi
     assert [a.sample(valid) for _ in range(5)] == [b.sample(valid) for _ in range(5)]
 
 
-def test_cycle_matrices_chain_the_passes():
-    from llftc_bench.protocol.results import PolicyResults, cycle_matrices
+def test_pass_matrices_chain_the_passes():
+    from llftc_bench.protocol.results import PolicyResults, pass_matrices
 
     # T = 2, 3 passes; pass 1 = rows 0..2, pass 2 starts from pass 1's last row, pass 3 from pass 2's
     m = {"success": [[0, 0], [1, 0], [1, 1]], "actions": [[9, 9], [5, 9], [5, 4]],
          "c1.1": {"success": [0, 1], "actions": [9, 4]}, "c1.2": {"success": [1, 1], "actions": [3, 3]},
          "c2.1": {"success": [1, 0], "actions": [2, 9]}, "c2.2": {"success": [1, 1], "actions": [2, 2]}}
-    out = cycle_matrices({"pi_theta": PolicyResults.from_json(m)}, 2, 3)["pi_theta"]
-    assert out["success"] == [[[0, 0], [1, 0], [1, 1]], [[1, 1], [0, 1], [1, 1]], [[1, 1], [1, 0], [1, 1]]]
-    assert out["actions"][2] == [[3, 3], [2, 9], [2, 2]]
+    out = pass_matrices(PolicyResults.from_json(m), 2, 3)
+    assert [out[e][0] for e in range(3)] == [[[0, 0], [1, 0], [1, 1]], [[1, 1], [0, 1], [1, 1]],
+                                             [[1, 1], [1, 0], [1, 1]]]
+    assert out[2][1] == [[3, 3], [2, 9], [2, 2]]
+    del m["c1.1"]  # eval.pass_rows: pass 2 has its end row only; passes 1 and 3 stay whole
+    assert sorted(pass_matrices(PolicyResults.from_json(m), 2, 3)) == [0, 2]
     single = PolicyResults.from_json({"success": [[0]], "actions": [[1]]})
-    assert cycle_matrices({"p": single}, 1, 3) == {}  # not tested every pass
+    assert pass_matrices(single, 1, 3) == {}  # not tested

@@ -335,3 +335,61 @@ def test_pi_theta_columns_come_from_metrics_by_policy(tmp_path):
     assert rows["gem"].stats["theta_acc"].mean == pytest.approx(0.3)
     assert (rows["gem"].stats["theta_bwt"].low, rows["gem"].stats["theta_bwt"].high) == pytest.approx((-0.5, -0.25))
     assert rows["pi_only"].stats["theta_acc"].n_defined == 0
+
+
+# ----------------------------------------------------------------------------- per-episode (schema 2)
+
+
+def with_episodes(method, seed, R, llftc_last=1.0, pi_first=(True, False), E=2):
+    """A sequential 2-task result whose pi_theta episodes give the cell means of ``R``
+    (rows 0..2, all E episodes of a cell alike), llftc tested in the last row, pi in row 0."""
+    res = make_result(method=method, protocol="sequential", seed=seed, config_hash=method[:12].ljust(12, "x"),
+                      task_order=["kitchen", "living"])
+    res["schema"] = 2
+    res["config"] = {"method": method, "epochs": 1, "run_name": f"{method}-{seed}"}
+    res["metrics_by_policy"] = {"pi_theta": {"acc": 0.0, "pass": 1}}
+    eps = []
+    for row in range(3):
+        for j in range(2):
+            for i in range(E):
+                base = {"task": j, "scene": "s", "phase": "test", "after_task": str(row), "seed": 1000 + 10 * j + i,
+                        "actions": 5}
+                eps.append({**base, "policy": "pi_theta", "success": bool(R[row][j])})
+                if row == 2:
+                    eps.append({**base, "policy": "llftc", "success": bool(llftc_last)})
+                if row == 0:
+                    eps.append({**base, "policy": "pi", "success": pi_first[i]})
+    res["episodes"] = eps
+    return res
+
+
+def test_pi_theta_columns_paired_differences_and_aggregates_from_episodes(tmp_path):
+    gem_R = [[0, 0], [1, 1], [1, 1]]  # ACC 1, BWT 0, plasticity 1, forgetting 0, FWT 1
+    ft_R = [[0, 0], [1, 0], [0, 1]]  # ACC 0.5, BWT -1, plasticity 1, forgetting 1, FWT 0
+    for s in (0, 1):
+        put(tmp_path, with_episodes("gem", s, gem_R))
+        put(tmp_path, with_episodes("finetune", s, ft_R))
+        put(tmp_path, with_episodes("ewc", s, ft_R))  # finetune's outcomes: not told apart
+    rows = {r.method: r for r in aggregate(collect([tmp_path]))}
+    g, f, e = rows["gem"], rows["finetune"], rows["ewc"]
+    assert g.episodes == 2 and len(g.seeds) == 2
+    got = {k: (g.theta[k].value, g.theta[k].low, g.theta[k].high) for k in g.theta}
+    # every episode of a cell alike: resampling changes nothing, the intervals are the points
+    assert got == {"acc": pytest.approx((1, 1, 1)), "bwt": pytest.approx((0, 0, 0)),
+                   "plasticity": pytest.approx((1, 1, 1)), "forgetting": pytest.approx((0, 0, 0)),
+                   "fwt": pytest.approx((1, 1, 1))}
+    assert (f.theta["acc"].value, f.theta["bwt"].value, f.theta["forgetting"].value) == pytest.approx((0.5, -1, 1))
+    acc, bwt = g.vs_finetune["acc"], g.vs_finetune["bwt"]
+    assert (acc.value, acc.low, acc.high, bwt.value) == pytest.approx((0.5, 0.5, 0.5, 1.0))
+    assert acc.distinguishable and acc.seeds == 2 and acc.episodes == 2
+    assert not e.vs_finetune["acc"].distinguishable and e.vs_finetune["acc"].value == pytest.approx(0.0)
+    assert f.vs_finetune == {"acc": None, "bwt": None}
+    # LLfTC (all succeed in the last row) - pi (episode 0 succeeds, 1 fails) = 1 - 0.5
+    assert g.combined.value == pytest.approx(0.5) and g.combined.low <= 0.5 <= g.combined.high
+    # IQM of the per-seed ACC (1, 1); P(gem > finetune) on the final row: task 0 1 vs 0 -> 1, task 1 tie -> 0.5
+    assert g.agg.iqm_acc == pytest.approx(1.0) and g.agg.p_improvement == pytest.approx(0.75)
+    _, readme = write(list(rows.values()), tmp_path / "out")
+    table = {r["method"]: r for r in _readme_table(readme.read_text())}
+    assert table["gem"]["ACC - finetune"] == "0.50 [0.50, 0.50]"
+    assert table["ewc"]["ACC - finetune"] == "0.00 [0.00, 0.00] ≈"
+    assert table["gem"]["test episodes per cell"] == "2" and table["gem"]["pi_theta ACC"] == "1.00 [1.00, 1.00]"

@@ -166,6 +166,7 @@ def test_all_metrics_keys_and_values():
         == (
             "acc",
             "bwt",
+            "plasticity",
             "fwt",
             "forgetting",
             "mean_actions",
@@ -175,6 +176,7 @@ def test_all_metrics_keys_and_values():
     )
     assert m["acc"] == approx(2.2 / 3)
     assert m["bwt"] == approx(-0.25)
+    assert m["plasticity"] == approx((0.8 + 0.9 + 1.0) / 3)  # the diagonal R[1,1], R[2,2], R[3,3]
     assert m["fwt"] == approx(0.575)
     assert m["forgetting"] == approx(0.275)
     assert m["mean_actions"] == approx([80, 50, 20])
@@ -310,7 +312,8 @@ def test_cycle_metrics_per_cycle():
     assert out[0]["fwt"] == approx(0.575) and out[0]["forgetting"] == approx(0.275)
     assert out[1]["acc"] == approx(2.8 / 3) and out[1]["bwt"] == approx(-0.05)
     assert out[1]["fwt"] == approx(0.0) and out[1]["forgetting"] == approx(0.05)
-    assert set(out[0]) == {"cycle", "acc", "bwt", "fwt", "forgetting"}
+    assert set(out[0]) == {"cycle", "acc", "bwt", "plasticity", "fwt", "forgetting"}
+    assert out[1]["plasticity"] == approx((0.9 + 1.0 + 1.0) / 3)  # cycle 2's diagonal
 
 
 def test_cycle_metrics_with_actions():

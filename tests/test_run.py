@@ -23,7 +23,8 @@ import torch
 from conftest import UNSTABLE, stable  # noqa: F401  (shared by the run and trainer tests)
 
 REPO = Path(__file__).resolve().parents[1]
-#: a small run that learns: 22 steps (row 0: 6 tests; epoch 1: 2 x (train + 4 tests); epoch 2: 2 trains; final: 4 tests)
+#: a small run that learns: 20 steps (row 0: 6 tests; epoch 1: 2 x (train + 2 pi_theta tests); epoch 2 (the
+#: last pass, eval.pass_rows): train + 2 pi_theta tests, train + 2 pi_theta + 2 llftc tests)
 SMOKE2 = ["--config", "configs/smoke.yaml", "--epochs", "2", "--env.max-actions", "80", "--wandb", "disabled"]
 
 
@@ -79,7 +80,7 @@ def test_reference_run_learns(reference):
     """The comparisons below cover learning state: training episodes completed, filled the
     buffer and took gradient steps."""
     a = reference[0]
-    assert a["status"] == "finished" and a["progress"] == {"steps_done": 22, "steps_total": 22}
+    assert a["status"] == "finished" and a["progress"] == {"steps_done": 20, "steps_total": 20}
     train = [e for e in a["episodes"] if e["phase"] == "train"]
     assert len(train) == 4 and sum(e["success"] for e in train) >= 2
     assert train[-1]["buffer_size"] > 0 and all(e["loss"] is not None for e in train[1:])
@@ -98,7 +99,7 @@ def test_sigkill_then_resume_equals_uninterrupted(reference):
     proc.send_signal(signal.SIGKILL)
     proc.communicate(timeout=60)
     killed = json.loads((run_dir / "results.json").read_text())
-    assert killed["status"] == "running" and done <= killed["progress"]["steps_done"] < 22
+    assert killed["status"] == "running" and done <= killed["progress"]["steps_done"] < 20
     res = cli("--resume", str(run_dir))
     assert res.returncode == 0, res.stderr
     assert "Traceback" not in res.stderr
@@ -122,7 +123,7 @@ def test_sigterm_stops_cleanly_then_resume_equals_uninterrupted(reference):
     assert f"python -m llftc_bench.run --resume {run_dir}" in err
     ckpt = torch.load(run_dir / "checkpoint.pt", weights_only=False)
     stopped = json.loads((run_dir / "results.json").read_text())
-    assert ckpt["cursor"] == stopped["progress"]["steps_done"] == len(stopped["episodes"]) < 22
+    assert ckpt["cursor"] == stopped["progress"]["steps_done"] == len(stopped["episodes"]) < 20
     res = cli("--resume", str(run_dir))
     assert res.returncode == 0, res.stderr
     assert stable(json.loads((run_dir / "results.json").read_text())) == stable(a)

@@ -69,7 +69,7 @@ def test_stop_after_then_resume_equals_uninterrupted(tmp_path):
 def test_request_stop_stops_after_the_step_with_a_checkpoint(tmp_path):
     parts = make(tmp_path / "run", "--checkpoint-every", "5")
     parts.trainer.request_stop("SIGTERM")
-    with pytest.raises(RunInterrupted, match=r"stopped after step 1 of 22 \(SIGTERM\)"):
+    with pytest.raises(RunInterrupted, match=r"stopped after step 1 of 20 \(SIGTERM\)"):
         parts.trainer.run()
     close(parts.envs)
     # a checkpoint is written at the stop even between two regular checkpoints
@@ -87,7 +87,7 @@ def test_nonfinite_loss_stops_with_a_message_and_keeps_the_last_checkpoint(tmp_p
     err = capsys.readouterr().err
     assert rc == run.EXIT_NONFINITE
     assert "Traceback" not in err
-    assert "error: non-finite training loss, method 'gem', step 7 of 22 (train episode, task 0 = kitchen" in err
+    assert "error: non-finite training loss, method 'gem', step 7 of 20 (train episode, task 0 = kitchen" in err
     assert "method 'gem', task 0, step 0: loss is nan" in err  # the method's own message
     (run_dir,) = tmp_path.iterdir()
     assert f"the last good checkpoint, {run_dir / 'checkpoint.pt'}, holds the 6 steps before it" in err
@@ -188,10 +188,11 @@ def test_run_logs_matrices_summary_config_and_episodes(tmp_path, monkeypatch, ca
             rows = read_csv(run_dir / "matrices" / f"{policy}_{what}.csv")
             assert rows[0] == ["row", "kitchen", "living"]
             assert [r[0] for r in rows[1:]] == ["before training", "after kitchen", "after living",
-                                                "after all training"]
+                                                "epoch 2 after kitchen", "epoch 2 after living"]
             m = res["policies"][policy]
-            want = [*m[what], m["final"][what]]
-            assert [[float(c) for c in r[1:]] for r in rows[1:]] == want
+            want = [*m[what], m["c1.1"][what], m["c1.2"][what]]  # eval.pass_rows: the whole last pass
+            assert [[float(c) if c not in ("", "None", "nan") else None for c in r[1:]] for r in rows[1:]] == \
+                [[None if v is None else float(v) for v in r] for r in want]
     summary = json.loads((run_dir / "summary.json").read_text())
     assert summary["acc"] == res["metrics"]["acc"] and summary["status"] == "finished"
     assert summary["pi_theta/acc"] == res["metrics_by_policy"]["pi_theta"]["acc"]

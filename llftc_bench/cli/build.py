@@ -121,12 +121,13 @@ def build(cfg: Config, run_dir: Path, on_episode: Callable | None = None) -> Run
     meta = RunMeta(run=run_dir.name, method=cfg.method, protocol=cfg.protocol, seed=cfg.seed,
                    task_order=[s.scene for s in slots], tasks=list(cfg.tasks), config=recorded_config(cfg),
                    config_hash=config_hash(cfg), git_commit=git_commit(), versions=versions())
-    videos = TestVideos(slots, run_dir / "videos", (plan.main,), cfg.eval.test_episodes) if cfg.video else None
+    filmed = ("llftc",) if "llftc" in plan.policies else (plan.main,)  # the combined test: 2 rows, not every row
+    videos = TestVideos(slots, run_dir / "videos", filmed, cfg.eval.test_episodes) if cfg.video else None
     trainer = Trainer(slots=slots, method=method, plan=plan, buffer=buffer, make_pi=INITIAL_POLICIES[cfg.policy.initial],
                       feature_set=cfg.policy.features, protocol=cfg.protocol, epochs=cfg.epochs,
                       max_actions=e.max_actions, seed=cfg.seed, test_episodes=cfg.eval.test_episodes,
                       test_seed_offset=cfg.eval.seed_offset, every_cycle=cfg.eval.every_cycle,
-                      test_start=cfg.eval.start,
+                      test_start=cfg.eval.start, pass_rows=cfg.eval.pass_rows, side_rows=cfg.eval.side_rows,
                       checkpoint_every=cfg.checkpoint_every, on_episode=on_episode, test_hook=videos)
     checkpoints = Checkpoints(trainer, run_dir, meta)
     trainer.on_checkpoint = checkpoints.save

@@ -42,12 +42,25 @@ from pathlib import Path
 
 import numpy as np
 
-from llftc_bench.evaluation.statistics import bootstrap_interval
+from llftc_bench.cli.episode_stats import (
+    Aggregates,
+    aggregates,
+    combined_difference,
+    episode_array,
+    paired_to,
+    theta_stats,
+)
+from llftc_bench.evaluation.statistics import Interval, bootstrap_interval
 from llftc_bench.protocol.results import RunResults, read_results
 
 __all__ = ["Row", "Stat", "METRICS", "collect", "aggregate", "write", "main", "DEFAULT_RUNS", "DEFAULT_OUT"]
 
 DEFAULT_RUNS = Path("leaderboards/runs")
+#: config keys that do not keep two rows from pairing (the method, and what does not change the numbers)
+UNPAIRED_KEYS = frozenset({"method", "run_name", "seed", "output", "wandb", "checkpoint_every", "video", "resume",
+                           "overwrite"})
+#: the method every other is compared with (paired differences, probability of improvement)
+BASELINE = "finetune"
 DEFAULT_OUT = Path("leaderboards")
 
 METRICS: tuple[tuple[str, str, int], ...] = (
@@ -57,9 +70,9 @@ METRICS: tuple[tuple[str, str, int], ...] = (
     ("forgetting", "forgetting", 2),
     ("mean_actions", "mean actions", 1),
     ("action_ratio_vs_pi", "action ratio vs pi", 2),
-    ("theta_acc", "pi_theta ACC", 2),
-    ("theta_bwt", "pi_theta BWT", 2),
-    ("theta_forgetting", "pi_theta forgetting", 2),
+    ("theta_acc", "pi_theta ACC (file metrics)", 2),
+    ("theta_bwt", "pi_theta BWT (file metrics)", 2),
+    ("theta_forgetting", "pi_theta forgetting (file metrics)", 2),
     ("wall_time_s", "wall time (s)", 1),
     ("peak_rss_mb", "peak memory (MB)", 0),
 )
@@ -100,10 +113,20 @@ class Row:
     stats: dict[str, Stat]
     runs: list[str] = field(default_factory=list)
     warnings: list[str] = field(default_factory=list)
+    #: pi_theta alone, from the per-episode records: two-level intervals (None: undefined)
+    theta: dict[str, Interval | None] = field(default_factory=dict)
+    episodes: int = 0  # test episodes per cell behind ``theta`` (0: no per-episode records)
+    vs_finetune: dict[str, Interval | None] = field(default_factory=dict)
+    combined: Interval | None = None  # the LLfTC combined test minus pi alone, last row's success
+    agg: Aggregates = field(default_factory=lambda: Aggregates(math.nan, math.nan))
+    pairing: str = ""  # how the row pairs with finetune (its seeds and config minus the method)
+    outcomes: np.ndarray | None = field(default=None, repr=False)
+    seed_keys: list[str] = field(default_factory=list, repr=False)
 
     @property
     def acc(self) -> float:
-        return self.stats["acc"].mean
+        t = self.theta.get("acc")
+        return t.value if t is not None else self.stats["acc"].mean
 
 
 # --------------------------------------------------------------------------- collect
@@ -235,6 +258,10 @@ def aggregate(results: Sequence[RunResults]) -> list[Row]:
                 f"{method}/{protocol}/{chash}: package versions differ between its {len(members)} results "
                 f"({'; '.join(sorted(versions))})"
             )
+        x = episode_array(members)
+        config = {k: v for k, v in members[0].meta.config.items() if k not in UNPAIRED_KEYS}
+        config["scenes"] = sorted(map(str, config.get("scenes") or []))  # a row holds every task order
+        config["tasks"] = sorted(map(str, config.get("tasks") or []))
         rows.append(
             Row(
                 method=method,
@@ -246,16 +273,58 @@ def aggregate(results: Sequence[RunResults]) -> list[Row]:
                 stats=stats,
                 runs=[path(r) for r in members],
                 warnings=warnings,
+                theta=theta_stats(x),
+                episodes=0 if x is None else int(x.shape[-1]),
+                combined=combined_difference(members),
+                pairing=json.dumps([protocol, commit, config], sort_keys=True),
+                outcomes=x,
+                seed_keys=[f"{r.meta.seed}/{order(r)}" for r in members],
             )
         )
+    for r in rows:  # paired to finetune of the same protocol, commit and config but the method
+        base = next((b for b in rows if b.method == BASELINE and b.pairing == r.pairing), None)
+        if base is None or r is base:
+            r.vs_finetune = {"acc": None, "bwt": None}
+            r.agg = aggregates(r.outcomes, None)
+        else:
+            r.vs_finetune = paired_to(r.outcomes, r.seed_keys, base.outcomes, base.seed_keys)
+            r.agg = aggregates(r.outcomes, base.outcomes)
     return sorted(rows, key=_sort_key)
 
 
 # --------------------------------------------------------------------------- write
 
-CSV_COLUMNS = ["method", "protocol", "config_hash", "git_commit", "seeds", "task_orders"] + [
+#: pi_theta alone from the per-episode records: (key, README header)
+THETA_COLUMNS = (("acc", "pi_theta ACC"), ("bwt", "pi_theta BWT"), ("plasticity", "pi_theta plasticity"),
+                 ("forgetting", "pi_theta forgetting"), ("fwt", "pi_theta FWT"))
+#: the paired columns: (key, README header)
+PAIRED_COLUMNS = (("acc_vs_finetune", "ACC - finetune"), ("bwt_vs_finetune", "BWT - finetune"),
+                  ("llftc_vs_pi", "LLfTC - pi (success)"))
+
+CSV_COLUMNS = ["method", "protocol", "config_hash", "git_commit", "seeds", "task_orders", "episodes_per_cell"] + [
+    f"theta_{key}_{part}" for key, _ in THETA_COLUMNS for part in ("mean", "low", "high")
+] + [f"{key}_{part}" for key, _ in PAIRED_COLUMNS for part in ("mean", "low", "high")] + [
+    "iqm_acc", "p_improvement_vs_finetune"] + [
     f"{key}_{part}" for key, _, _ in METRICS for part in ("mean", "low", "high")
 ]
+
+
+def _paired(r: Row) -> dict[str, Interval | None]:
+    return {"acc_vs_finetune": r.vs_finetune.get("acc"), "bwt_vs_finetune": r.vs_finetune.get("bwt"),
+            "llftc_vs_pi": r.combined}
+
+
+def _iv(iv: Interval | None, paired: bool = False) -> str:
+    if iv is None:
+        return "n/a"
+    s = f"{iv.value:.2f} [{iv.low:.2f}, {iv.high:.2f}]"
+    if paired and not iv.distinguishable:
+        s += " ≈"
+    return s
+
+
+def _iv_csv(iv: Interval | None) -> list[str]:
+    return ["", "", ""] if iv is None else [_csv_num(iv.value), _csv_num(iv.low), _csv_num(iv.high)]
 
 
 def _short(commit: str) -> str:
@@ -268,13 +337,18 @@ def _csv_num(v: float) -> str:
 
 def table_rows(rows: Sequence[Row]) -> tuple[list[str], list[list[str]]]:
     """The README table: header and formatted cells (also what goes to wandb)."""
-    header = ["method", "protocol", "config hash", "commit", "seeds (n)", "task orders (n distinct)"] + [
-        h for _, h, _ in METRICS
-    ]
+    header = ["method", "protocol", "config hash", "commit", "seeds (n)", "task orders (n distinct)",
+              "test episodes per cell"] + [h for _, h in THETA_COLUMNS] + [h for _, h in PAIRED_COLUMNS] + [
+        "IQM pi_theta ACC", "P(better than finetune)"] + [h for _, h, _ in METRICS]
     cells = []
     for r in rows:
+        fmt = lambda v: "n/a" if not math.isfinite(v) else f"{v:.2f}"  # noqa: E731
         cells.append(
-            [r.method, r.protocol, r.config_hash, _short(r.git_commit), str(len(r.seeds)), str(r.task_orders)]
+            [r.method, r.protocol, r.config_hash, _short(r.git_commit), str(len(r.seeds)), str(r.task_orders),
+             str(r.episodes) if r.episodes else "n/a"]
+            + [_iv(r.theta.get(k)) for k, _ in THETA_COLUMNS]
+            + [_iv(_paired(r)[k], paired=True) for k, _ in PAIRED_COLUMNS]
+            + [fmt(r.agg.iqm_acc), fmt(r.agg.p_improvement)]
             + [r.stats[k].format(d) for k, _, d in METRICS]
         )
     return header, cells
@@ -291,7 +365,10 @@ def write(rows: Sequence[Row], out_dir: Path | str, command: str | None = None) 
         w.writerow(CSV_COLUMNS)
         for r in rows:
             w.writerow(
-                [r.method, r.protocol, r.config_hash, r.git_commit, len(r.seeds), r.task_orders]
+                [r.method, r.protocol, r.config_hash, r.git_commit, len(r.seeds), r.task_orders, r.episodes]
+                + [v for k, _ in THETA_COLUMNS for v in _iv_csv(r.theta.get(k))]
+                + [v for k, _ in PAIRED_COLUMNS for v in _iv_csv(_paired(r)[k])]
+                + [_csv_num(r.agg.iqm_acc), _csv_num(r.agg.p_improvement)]
                 + [_csv_num(getattr(r.stats[k], part)) for k, _, _ in METRICS for part in ("mean", "low", "high")]
             )
     command = command or "python -m llftc_bench.leaderboard"
@@ -306,12 +383,23 @@ def write(rows: Sequence[Row], out_dir: Path | str, command: str | None = None) 
         "```",
         "",
         "One row per (method, protocol, config hash, git commit): runs of different configs or code are never "
-        "averaged together. Each metric: mean over seeds [90% percentile-bootstrap interval of the mean, "
-        "4000 resamples, seed 0]. ACC, BWT, FWT and forgetting are on the success matrix of the method's main "
-        "test policy (GEM paper definitions, `llftc_bench/evaluation/metrics.py`); mean actions is the mean over "
+        "averaged together. Main columns: pi_theta alone (the learned policy), ACC, BWT, plasticity (mean "
+        "R[j, j]), forgetting and FWT of its summary matrix (the last pass of the cyclic protocol when every "
+        "row of it was tested, else rows 0..T), each the mean over seeds [90% two-level bootstrap interval: "
+        "seeds resampled, then test episodes within seeds, 2000 resamples], on `seeds (n)` seeds with `test "
+        "episodes per cell` episodes each (result files of schema 1 have 1). `ACC - finetune`, `BWT - "
+        "finetune`: the paired difference to finetune of the same protocol, commit and config (same seeds "
+        "and test episodes), with its interval; `≈`: the interval holds 0, the two cannot be told apart. "
+        "`LLfTC - pi`: the LLfTC combined test (Eq. 4) minus pi alone, success of the last row, paired on "
+        "the same test seeds. IQM: rliable's interquartile mean of the per-seed pi_theta ACC; P(better "
+        "than finetune): rliable's probability of improvement on the per-seed, per-task final success. "
+        "The columns after those are the per-seed metrics of the file (seed-level bootstrap, 4000 "
+        "resamples, seed 0): ACC, BWT, FWT and forgetting are on the success matrix of the method's main "
+        "test policy (GEM paper definitions, `llftc_bench/evaluation/metrics.py`; schema 1: LLfTC's combined "
+        "test, rows 0..T); mean actions is the mean over "
         "tasks of the final row of the action matrix (failures count at max_actions); action ratio vs pi is "
         "mean actions over pi alone's (below 1: fewer actions). `n/a`: undefined in every seed; `(k/n seeds)`: "
-        "defined in k of n seeds only. Sorted by protocol, then ACC descending. Machine-readable numbers: "
+        "defined in k of n seeds only. Sorted by protocol, then pi_theta ACC descending. Machine-readable numbers: "
         "`results.csv`.",
         "",
         "| " + " | ".join(header) + " |",

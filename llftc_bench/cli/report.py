@@ -26,9 +26,18 @@ def tables(results: RunResults) -> str:
     fmt = lambda v: "n/a" if v is None or v != v else f"{v:.2f}"  # noqa: E731  (None or NaN: undefined)
     lines.append(f"completed {done} of {len(order)} after all training")
     for p, mp in results.metrics_by_policy.items():
-        lines.append(f"{p} over the first pass (rows 0..T): ACC {fmt(mp.get('acc'))}, BWT {fmt(mp.get('bwt'))}, "
-                     f"FWT {fmt(mp.get('fwt'))}, forgetting {fmt(mp.get('forgetting'))}, "
-                     f"action ratio vs pi {fmt(mp.get('action_ratio_vs_pi'))}")
+        where = (f"pass {mp['pass']} of the cyclic protocol" if results.meta.protocol == "cyclic" and "pass" in mp
+                 else "rows 0..T" if "pass" in mp else mp.get("rows", "the last row"))
+        keys = ("acc", "bwt", "plasticity", "fwt", "forgetting", "action_ratio_vs_pi") if "bwt" in mp else \
+            ("acc", "action_ratio_vs_pi")
+        lines.append(f"{p} ({where}): " + ", ".join(f"{k.replace('_', ' ')} {fmt(mp.get(k))}" for k in keys))
+    c = results.combined
+    if c:
+        lines.append(f"LLfTC combined test - pi alone, same {c['episodes']} test seeds per task (row {c['row']}): "
+                     f"success {c['success']['difference']:+.2f} [{c['success']['low']:+.2f}, "
+                     f"{c['success']['high']:+.2f}], actions {c['actions']['difference']:+.1f} "
+                     f"[{c['actions']['low']:+.1f}, {c['actions']['high']:+.1f}] (90% over episodes)")
+    lines += support(results)
     train = [e for e in results.episodes if e.phase == "train"]
     if train:
         lines += ["", "Table 3 (training, mean per episode)",
@@ -40,6 +49,28 @@ def tables(results: RunResults) -> str:
                              f"{sum(e.failed_actions for e in eps) / len(eps):>7.1f} "
                              f"{sum(e.actions for e in eps) / len(eps):>8.1f}")
     return "\n".join(lines)
+
+
+def support(results: RunResults) -> list[str]:
+    """What the run's size can and cannot support: the seeds, the episodes per cell and
+    their Wilson half-width, and which metrics have no data."""
+    from llftc_bench.evaluation.statistics import wilson_interval
+
+    n = results.test_episodes or 1
+    half = max((h - lo) / 2 for lo, h in (wilson_interval(k, n) for k in range(n + 1)))
+    lines = ["", f"What this run supports: 1 seed, {n} test episode(s) per cell (row, task, policy), "
+                 f"each from its own start pose on the reachable lattice."]
+    lines.append(f"- per cell: a 95% Wilson interval of half-width up to {half:.2f} (the widest over 0..{n} successes); "
+                 f"results.json policies.<p>.samples has every cell's n, successes and interval")
+    lines.append("- NOT: an interval over seeds (one seed); differences between methods need several seeds "
+                 "(python -m llftc_bench.compare, then the leaderboard's paired differences)")
+    if results.libero.get("undefined"):
+        lines.append(f"- NOT: LIBERO FWT/NBT/AUC ({results.libero['undefined']})")
+    elif results.libero:
+        lib = results.libero
+        lines.append(f"- LIBERO (checkpoints: {lib.get('checkpoints')}): FWT {lib['fwt']:.2f}, NBT {lib['nbt']:.2f}, "
+                     f"AUC {lib['auc']:.2f}")
+    return lines
 
 
 def matrix_rows(n_tasks: int, schedule: list[Step]) -> list[TestRow]:

@@ -93,9 +93,11 @@ METHOD_SECTIONS: dict[str, type] = {"gem": GEMConfig, "ewc": EWCConfig, "agem": 
 class EvalConfig:
     """When and how often the test episodes run (they fill the R and A matrices)."""
 
-    test_episodes: int = setting(1, "test episodes per task per test point")
+    test_episodes: int = setting(1, "test episodes per cell (row, task, policy); 12 gives a per-cell Wilson interval no wider than +-0.25")
     seed_offset: int = setting(100000, "test episode seeds are seed + seed_offset + i, apart from training seeds")
     every_cycle: bool = setting(False, "test after every task of every epoch; off = after each task of the first pass + the end")
+    pass_rows: bool = setting(True, "cyclic: test after each pass and after every task of the last pass (the summary metrics' pass)")
+    side_rows: str = setting("ends", "where the LLfTC combined test runs: ends (row 0 and the last row) or every (every row)")
     start: str = setting("lattice", "test episodes' start: lattice (anywhere on the reachable lattice, objects varied) or jitter (the training start)")
 
 

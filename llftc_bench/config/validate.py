@@ -24,13 +24,15 @@ def choices() -> dict[str, list[str]]:
     from llftc_bench.llftc.features import FEATURE_SETS
     from llftc_bench.llftc.initial_policy import INITIAL_POLICIES
     from llftc_bench.protocol.plan import method_names
+    from llftc_bench.protocol.schedule import SIDE_ROWS
     from llftc_bench.sim.grasp import GRASP_MODES
     from llftc_bench.sim.navigation import NAV_BACKENDS
 
     return {"method": method_names(), "protocol": list(PROTOCOLS), "wandb": list(WANDB_MODES),
             "env.navigation": list(NAV_BACKENDS), "env.grasp": list(GRASP_MODES),
             "policy.initial": list(INITIAL_POLICIES), "policy.features": list(FEATURE_SETS),
-            "policy.optimizer": list(OPTIMIZERS), "eval.start": list(START_MODES)}
+            "policy.optimizer": list(OPTIMIZERS), "eval.start": list(START_MODES),
+            "eval.side_rows": list(SIDE_ROWS)}
 
 
 def validate(config: Config) -> None:

@@ -34,6 +34,7 @@ from llftc_bench.evaluation.checks import _as_float_array, _check_A, _check_R, _
 __all__ = [
     "acc",
     "bwt",
+    "plasticity",
     "fwt",
     "forgetting",
     "mean_actions",
@@ -46,6 +47,7 @@ __all__ = [
 METRIC_KEYS = (
     "acc",
     "bwt",
+    "plasticity",
     "fwt",
     "forgetting",
     "mean_actions",
@@ -82,6 +84,17 @@ def bwt(R) -> float:
         return math.nan
     j = np.arange(T - 1)  # 0-based columns of tasks 1..T-1; task j+1 is learned at row j+1
     return float((R[T, j] - R[j + 1, j]).sum() / (T - 1))
+
+
+def plasticity(R) -> float:
+    """Plasticity: ``1/T sum_{j=1}^{T} R[j, j]``, the success on each task right after
+    training on it (the diagonal that :func:`bwt` subtracts). Next to BWT it tells a
+    method that forgets what it learned (high plasticity, negative BWT) from one that
+    never learned (low plasticity, BWT near 0). Defined for every ``T >= 1``.
+    """
+    R = _check_R(R)
+    T = R.shape[1]
+    return float(R[np.arange(1, T + 1), np.arange(T)].mean())
 
 
 def fwt(R) -> float:
@@ -181,7 +194,7 @@ def _to_python(v):
 def all_metrics(R, A, A_pi=None) -> dict:
     """Every matrix metric of one run, as plain Python floats (JSON-ready).
 
-    Keys (fixed, :data:`METRIC_KEYS`): ``acc``, ``bwt``, ``fwt``, ``forgetting`` (floats),
+    Keys (fixed, :data:`METRIC_KEYS`): ``acc``, ``bwt``, ``plasticity``, ``fwt``, ``forgetting`` (floats),
     ``mean_actions`` (list of T floats, one per task, the final row of ``A``),
     ``action_forgetting`` (float), ``action_ratio_vs_pi`` (float; ``nan`` when ``A_pi``
     is None). ``A_pi`` is pi alone's action matrix of the same shape as ``A`` (its final
@@ -204,6 +217,7 @@ def all_metrics(R, A, A_pi=None) -> dict:
     out = {
         "acc": acc(R),
         "bwt": bwt(R),
+        "plasticity": plasticity(R),
         "fwt": fwt(R),
         "forgetting": forgetting(R),
         "mean_actions": mean_actions(A),
@@ -221,8 +235,8 @@ def cycle_metrics(R_cycles: Sequence, A_cycles: Sequence | None = None, A_pi=Non
     final row of pass ``c-1`` when nothing happens between passes), row ``i`` after the
     pass's training on task ``i``. So FWT of a later pass measures transfer to a task
     from the other tasks of that pass on top of what earlier passes left.
-    Without ``A_cycles`` each dict has ``cycle`` (1-based), ``acc``, ``bwt``, ``fwt``,
-    ``forgetting``; with ``A_cycles`` (one action matrix per pass) it also has the
+    Without ``A_cycles`` each dict has ``cycle`` (1-based), ``acc``, ``bwt``, ``plasticity``,
+    ``fwt``, ``forgetting``; with ``A_cycles`` (one action matrix per pass) it also has the
     action keys of :func:`all_metrics`.
     """
     if isinstance(R_cycles, np.ndarray) and R_cycles.ndim == 2:
@@ -249,7 +263,8 @@ def cycle_metrics(R_cycles: Sequence, A_cycles: Sequence | None = None, A_pi=Non
                 f"the same T tasks. Fix: evaluate every task in every cycle."
             )
         if A_cycles is None:
-            d = {"acc": acc(R), "bwt": bwt(R), "fwt": fwt(R), "forgetting": forgetting(R)}
+            d = {"acc": acc(R), "bwt": bwt(R), "plasticity": plasticity(R), "fwt": fwt(R),
+                 "forgetting": forgetting(R)}
         else:
             d = all_metrics(R, _check_A(A_cycles[c], f"A_cycles[{c}]"), A_pi)
         out.append({"cycle": c + 1, **d})

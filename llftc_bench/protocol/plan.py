@@ -1,8 +1,9 @@
 """What a run tests and whether it learns: the table from a CLI method name to a test plan.
 
 A ``--method`` name is either a learning rule (a name in
-:data:`llftc_bench.methods.METHODS`: it trains pi_theta and is tested with the LLfTC
-lookahead, pi_theta alone and pi alone) or one of the :data:`BASELINES`, which have no
+:data:`llftc_bench.methods.METHODS`: it trains pi_theta and is tested with pi_theta alone,
+the primary subject, in every row, and with the LLfTC lookahead (Eq. 4) and pi alone
+where the paper's Table 2 needs them: row 0 and the last row) or one of the :data:`BASELINES`, which have no
 learning rule: ``pi_only`` tests pi alone (the paper's RRT column of Table 2, section 4.2)
 and ``random`` tests uniformly random valid actions (the customary chance floor). A run
 without a learning rule has no training episodes: its schedule is row 0 only.
@@ -41,7 +42,7 @@ class TestPlan:
 
 
 #: the plan of every learning rule
-LEARNING = TestPlan(learns=True, policies=("llftc", "pi_theta", "pi"))
+LEARNING = TestPlan(learns=True, policies=("pi_theta", "llftc", "pi"))
 #: the CLI method names without a learning rule, and what they test
 BASELINES: dict[str, TestPlan] = {
     "pi_only": TestPlan(learns=False, policies=("pi",)),

@@ -9,8 +9,8 @@ A run is a fixed list of *steps*, each one episode, worked off in order:
 
 A :class:`TestRow` is when a row is tested: before any training, after task k of pass e
 (pass 0 is the first; in the sequential protocol "after task k" is after all its
-epochs), or after all training (``final``: the cyclic protocol with epochs > 1 and no
-``every_cycle``). Its :attr:`TestRow.key` is the string the result file uses: ``"0"``,
+epochs), or after all training (``final``: the cyclic protocol with epochs > 1, no
+``every_cycle`` and no ``pass_rows``). Its :attr:`TestRow.key` is the string the result file uses: ``"0"``,
 ``"k"`` (first pass), ``"c<e>.<k>"`` (pass e > 0), ``"final"``.
 
 Protocols: ``cyclic`` (the paper: each of ``epochs`` passes visits every task in order,
@@ -24,6 +24,8 @@ from dataclasses import dataclass
 from llftc_bench.protocol.plan import FIXED_POLICIES, TestPlan
 
 PROTOCOLS = ("cyclic", "sequential")
+#: where the plan's learned policies other than the main one are tested: row 0 and the last row, or every row
+SIDE_ROWS = ("ends", "every")
 
 
 @dataclass(frozen=True)
@@ -108,40 +110,54 @@ Step = TrainStep | TestStep
 
 
 def build_schedule(n_tasks: int, protocol: str, epochs: int, plan: TestPlan, test_episodes: int,
-                   every_cycle: bool) -> list[Step]:
-    """The run's steps in order (see the module docstring). A policy of
-    :data:`~llftc_bench.protocol.plan.FIXED_POLICIES` is tested in row 0 only; a plan that
-    does not learn has row 0 only."""
+                   every_cycle: bool, pass_rows: bool = True, side_rows: str = "ends") -> list[Step]:
+    """The run's steps in order (see the module docstring).
+
+    Rows of the cyclic protocol after the first pass: every task of every pass
+    (``every_cycle``), else with ``pass_rows`` the row after each pass (``c<e>.T``: the
+    continual-evaluation curve) and every task of the last pass (so the summary metrics
+    come from the last pass), else ``final`` only. The main policy (``plan.main``) is
+    tested in every row; the plan's other learned policies (the LLfTC combined test) in
+    row 0 and the last row only (``side_rows="ends"``) or in every row (``"every"``); a
+    policy of :data:`~llftc_bench.protocol.plan.FIXED_POLICIES` in row 0 only. A plan that
+    does not learn has row 0 only.
+    """
     if protocol not in PROTOCOLS:
         raise ValueError(f"protocol={protocol!r}: expected one of {list(PROTOCOLS)}")
-    steps: list[Step] = []
-
-    def test_row(row: TestRow) -> None:
-        for j in range(n_tasks):
-            for p in plan.policies:
-                if p in FIXED_POLICIES and row != TestRow.before_training():
-                    continue  # not learned: tested once, repeated in every row
-                for i in range(test_episodes):
-                    steps.append(TestStep(row, j, p, i))
-
-    test_row(TestRow.before_training())
-    if not plan.learns:
-        return steps
-    if protocol == "cyclic":
+    if side_rows not in SIDE_ROWS:
+        raise ValueError(f"side_rows={side_rows!r}: expected one of {list(SIDE_ROWS)}")
+    order: list[TrainStep | TestRow] = [TestRow.before_training()]
+    if plan.learns and protocol == "cyclic":
         for e in range(epochs):
             for k in range(n_tasks):
-                steps.append(TrainStep(k, e, first=True, last=True))
+                order.append(TrainStep(k, e, first=True, last=True))
+                last_pass = e == epochs - 1
                 if e == 0:
-                    test_row(TestRow(after=k + 1))
-                elif every_cycle:
-                    test_row(TestRow(after=k + 1, pass_=e))
-        if epochs > 1 and not every_cycle:
-            test_row(TestRow.after_all_training())
-    else:
+                    order.append(TestRow(after=k + 1))
+                elif every_cycle or (pass_rows and (k == n_tasks - 1 or last_pass)):
+                    order.append(TestRow(after=k + 1, pass_=e))
+        if epochs > 1 and not every_cycle and not pass_rows:
+            order.append(TestRow.after_all_training())
+    elif plan.learns:
         for k in range(n_tasks):
             for e in range(epochs):
-                steps.append(TrainStep(k, e, first=e == 0, last=e == epochs - 1))
-            test_row(TestRow(after=k + 1))
+                order.append(TrainStep(k, e, first=e == 0, last=e == epochs - 1))
+            order.append(TestRow(after=k + 1))
+    rows = [r for r in order if isinstance(r, TestRow)]
+    ends = {rows[0], rows[-1]}
+    steps: list[Step] = []
+    for item in order:
+        if isinstance(item, TrainStep):
+            steps.append(item)
+            continue
+        for j in range(n_tasks):
+            for p in plan.policies:
+                if p in FIXED_POLICIES and item != TestRow.before_training():
+                    continue  # not learned: tested once, repeated in every row
+                if p != plan.main and side_rows == "ends" and item not in ends:
+                    continue
+                for i in range(test_episodes):
+                    steps.append(TestStep(item, j, p, i))
     return steps
 
 

@@ -93,7 +93,7 @@ class Trainer:
         buffer: the one shared replay buffer.
         make_pi: builds a fresh initial policy (pi) for an episode.
         feature_set: pi_theta's input features (``llftc.features``).
-        protocol, epochs, every_cycle: the schedule (``protocol.schedule``).
+        protocol, epochs, every_cycle, pass_rows, side_rows: the schedule (``protocol.schedule``).
         max_actions: actions per episode (paper: 200).
         seed: the run's seed (episode seeds derive from it; it seeds the random actor).
         test_episodes: test episodes per (row, task, policy); test_seed_offset: test
@@ -109,7 +109,7 @@ class Trainer:
     def __init__(self, *, slots: list[TaskSlot], method: Method | None, plan: TestPlan, buffer: SharedBuffer,
                  make_pi: Callable[[], object], feature_set: str, protocol: str, epochs: int, max_actions: int,
                  seed: int, test_episodes: int, test_seed_offset: int, every_cycle: bool, checkpoint_every: int = 1,
-                 test_start: str = "lattice",
+                 test_start: str = "lattice", pass_rows: bool = True, side_rows: str = "ends",
                  on_episode: Callable[[EpisodeRecord, int, int], None] | None = None,
                  on_checkpoint: Callable[[], None] | None = None,
                  test_hook: Callable[[TestStep], EpisodeHook | None] | None = None):
@@ -124,7 +124,8 @@ class Trainer:
         self.test_episodes, self.test_seed_offset, self.test_start = test_episodes, test_seed_offset, test_start
         self.checkpoint_every = checkpoint_every
         self.on_episode, self.on_checkpoint, self.test_hook = on_episode, on_checkpoint, test_hook
-        self.schedule: list[Step] = build_schedule(len(slots), protocol, epochs, plan, test_episodes, every_cycle)
+        self.schedule: list[Step] = build_schedule(len(slots), protocol, epochs, plan, test_episodes, every_cycle,
+                                                   pass_rows, side_rows)
         #: one random actor for the whole run: its generator runs on across test episodes
         self.random_actor = RandomActor(seed) if "random" in plan.policies else None
         self.cursor = 0
