@@ -1,11 +1,12 @@
 # The default run: `python -m llftc_bench.run --method gem` loads this preset when no
-# --config is given. It finishes in about 80 s on 2 CPU cores (measured: 79 s wall for
-# gem, seed 0); it departs from the
+# --config is given. With 12 test episodes per cell and rows per pass it runs 1370 episodes
+# (1140 pi_theta tests, 120 LLfTC, 60 pi, 50 training): estimated 8 min on 2 idle CPU cores
+# from the per-episode times of the earlier protocol (which took 79 s for 125 episodes);
 # paper (configs/paper.yaml) only where noted. Fields left out keep the dataclass defaults
 # of llftc_bench/config/ (schema.py, sections.py).
 method: gem              # the paper's method
 protocol: cyclic         # the paper's protocol: every epoch visits all five tasks in order
-epochs: 10               # the paper's 10 passes; the whole run takes about 80 s on 2 cores
+epochs: 10               # the paper's 10 passes
 scenes: [kitchen, kitchen_island, dining, living, studio]   # all five shipped scenes
 tasks: [pickup_apple, pickup_apple, pickup_apple, pickup_apple, pickup_apple]  # the paper's task
 wandb: offline           # log locally; `wandb sync` later, nothing leaves the machine by default
