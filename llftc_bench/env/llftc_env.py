@@ -5,7 +5,8 @@ Action (two keys, both categorical): ``action``, a verb of
 index into ``object_names`` (ignored by verbs that take none).
 
 Observation: the state keys of :mod:`~llftc_bench.sim.state`, plus ``subgoal`` (index of
-the sub-goal being worked on). After each step the env also writes ``reward``, ``done``,
+the sub-goal being worked on) and the action masks (:data:`ACTION_MASK`, :data:`OBJECT_MASK`,
+see :meth:`LLfTCEnv.action_masks`). After each step the env also writes ``reward``, ``done``,
 ``terminated``, ``truncated``, ``success`` (the whole goal task holds in the simulator),
 ``action_success`` (the action did what it names) and ``reason`` (why it failed, a string).
 
@@ -13,6 +14,27 @@ Episode end: the goal task completes (terminated, success), the policy says ``Do
 (terminated; success only if the task holds), or ``max_actions`` actions (truncated).
 Reward: +1 for each sub-goal completed, -0.01 per action (benchmark methods here learn
 from the optimality cost B, not from this reward; it is there for RL users).
+
+Action masks, the TorchRL way: ``action_mask`` (bool, ``(16,)``) says which verbs are valid
+now and ``object_mask`` (bool, ``(16, N)``) with which objects (every object for a verb that
+takes none: the object is ignored). Valid is what the policies treat as applicable: the
+movement verbs always; ``DropHandObject`` while something is held; an interaction verb on a
+*reachable* object that has the verb in the object catalog and whose state it would change
+(``applicable_verbs`` of the initial policy: Pickup with an empty gripper, Put of what is held
+onto another object, Open/Close by ``is_open``, ToggleOn/Off by ``is_on``); ``Done`` never (no
+policy of the benchmark takes it; the goal task ends the episode). A masked TorchRL policy reads
+them from the tensordict (e.g. ``MaskedCategorical`` with ``mask_key="action_mask"``), and
+:meth:`LLfTCEnv.rand_action` (what ``env.rollout(n)`` without a policy calls) samples a valid
+verb, then a valid object for it. The two action specs carry no ``mask=``: the pair mask cannot
+be written as two independent per-key masks, and a spec mask that changed every step would
+make a ``TransformedEnv``'s ``rand_action`` refuse to delegate to this env's (it compares the
+action specs of the base and the transformed env, masks included).
+
+Documented extras beyond ``EnvBase`` (the benchmark's actors use them): reach them with
+:func:`base_of` (``env.base_env`` through any ``TransformedEnv``): ``state``, ``subgoal``,
+``subgoal_index``, ``complete``, ``object_names``, ``object_verbs``, ``room_bounds``,
+``navgrid``, ``layout``, ``sim_env``, ``snapshot()``/``restore()`` (the lookahead of Eq. 4) and
+``step_action`` (one verb without TorchRL's bookkeeping).
 
 Determinism: ``set_seed(s)`` then ``reset()`` uses episode seeds s, s+1, ...; ``reset(seed=k)``
 uses k. The same seed and actions give the same trajectory (PhysX on the CPU is
@@ -27,6 +49,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import gymnasium as gym
+import numpy as np
 import torch
 from tensordict import TensorDict, TensorDictBase
 from torchrl.data import Bounded, Categorical, Composite, NonTensor, Unbounded
@@ -41,9 +64,15 @@ from llftc_bench.sim.executor import ActionExecutor, ActionResult, Snapshot
 from llftc_bench.sim.household import SCENE_IDS
 from llftc_bench.sim.layout import SCENE_DIR, load_layout
 from llftc_bench.sim.perception import Perception
-from llftc_bench.sim.vocabulary import NUM_ACTIONS, Action
+from llftc_bench.sim.vocabulary import MOVEMENT, NUM_ACTIONS, Action
 
 STEP_PENALTY = 0.01
+#: observation key: which verbs are valid now, bool ``(NUM_ACTIONS,)``
+ACTION_MASK = "action_mask"
+#: observation key: with which objects each verb is valid, bool ``(NUM_ACTIONS, N)``
+OBJECT_MASK = "object_mask"
+#: the verbs whose validity depends on an object's state flag: flag key -> (set verb, clear verb)
+_SWITCHED = ((S.IS_OPEN, Action.OpenObject, Action.CloseObject), (S.IS_ON, Action.ToggleObjectOn, Action.ToggleObjectOff))
 
 
 @dataclass
@@ -56,7 +85,7 @@ class EnvSnapshot:
     state: TensorDict
 
 
-__all__ = ["EnvSnapshot", "LLfTCEnv", "scene_objects"]  # scene_objects: from sim.catalog, kept importable here
+__all__ = ["ACTION_MASK", "OBJECT_MASK", "EnvSnapshot", "LLfTCEnv", "base_of", "scene_objects"]  # scene_objects: from sim.catalog, kept importable here
 
 
 class LLfTCEnv(EnvBase):
@@ -93,7 +122,9 @@ class LLfTCEnv(EnvBase):
         shipped = Path(self.layout.source).resolve() == SCENE_DIR / f"{self.layout.name}.yaml"
         env_id = SCENE_IDS.get(self.layout.name) if shipped else None
         kwargs = dict(obs_mode="state", control_mode="discrete", sim_backend="cpu",
-                      render_backend="cpu" if render else "none", render_mode="rgb_array" if render else None)
+                      render_backend="cpu" if render else "none", render_mode="rgb_array" if render else None,
+                      goal=[{"object": g.object, "status": g.status.value, "receptacle": g.receptacle}
+                            for g in self.goal.subgoals])  # the scene's evaluate() reports the same goal
         if env_id is None:
             self.gym_env = gym.make("LLfTC-Household-v0", layout=self.layout, **kwargs)
         else:
@@ -110,7 +141,19 @@ class LLfTCEnv(EnvBase):
         self.steps = 0
         self._navgrid: NavGrid | None = None
         self.state = self.perception.read()
+        # which verbs each object has in the object catalog, (NUM_ACTIONS, N)
+        self._capable_np = np.zeros((NUM_ACTIONS, len(self.object_names)), dtype=bool)
+        for i, name in enumerate(self.object_names):
+            for verb in self.object_verbs.get(name, ()):
+                self._capable_np[int(verb), i] = True
+        self._movement_pairs = np.zeros_like(self._capable_np)  # movement verbs: valid with any object
+        self._movement_pairs[[int(v) for v in MOVEMENT]] = True
         self._make_specs()
+
+    @property
+    def base_env(self) -> LLfTCEnv:
+        """This env: the end of a ``TransformedEnv``'s ``base_env`` chain (see :func:`base_of`)."""
+        return self
 
     @property
     def scene(self):
@@ -129,6 +172,7 @@ class LLfTCEnv(EnvBase):
             S.VISIBLE: b(n), S.REACHABLE: b(n), S.HELD: b(n), S.IS_OPEN: b(n), S.IS_ON: b(n),
             S.OBJECT_POS: Unbounded(shape=(n, 3), dtype=torch.float32),
             "subgoal": Bounded(0, len(self.goal.subgoals), shape=(1,), dtype=torch.int64),
+            ACTION_MASK: b(NUM_ACTIONS), OBJECT_MASK: b(NUM_ACTIONS, n),
             "success": b(1), "action_success": b(1),
             "reason": NonTensor(shape=(), example_data=""),
         })
@@ -160,9 +204,43 @@ class LLfTCEnv(EnvBase):
             done += 1
         return done
 
+    # ------------------------------------------------------------------ action masks
+    def action_masks(self) -> tuple[torch.Tensor, torch.Tensor]:
+        """``(action_mask, object_mask)`` of the current state (see the module docstring)."""
+        st = self.state  # numpy on these few small arrays: a few microseconds a step
+        pairs = self._movement_pairs.copy()
+        held = st[S.HELD].numpy()
+        reach = st[S.REACHABLE].numpy() & self._capable_np
+        if held.any():
+            pairs[int(Action.DropHandObject)] = True
+            pairs[int(Action.PutObject)] = reach[int(Action.PutObject)] & ~held
+        else:
+            pairs[int(Action.PickupObject)] = reach[int(Action.PickupObject)]
+        for flag, set_verb, clear_verb in _SWITCHED:
+            on = st[flag].numpy()
+            pairs[int(set_verb)] = reach[int(set_verb)] & ~on
+            pairs[int(clear_verb)] = reach[int(clear_verb)] & on
+        pairs = torch.from_numpy(pairs)
+        return pairs.any(-1), pairs
+
+    def rand_action(self, tensordict: TensorDictBase | None = None) -> TensorDictBase:
+        """A uniformly random valid verb, then a uniformly random valid object for it, from the
+        masks in ``tensordict`` (or of the current state); torch's global generator, as TorchRL's."""
+        if tensordict is not None and OBJECT_MASK in tensordict.keys():
+            pairs = tensordict[OBJECT_MASK]
+        else:
+            pairs = self.action_masks()[1]
+        verb = torch.multinomial(pairs.any(-1).float(), 1)[0]
+        obj = torch.multinomial(pairs[verb].float(), 1)[0]
+        action = TensorDict({"action": verb, "object": obj})
+        if tensordict is None:
+            return action
+        return tensordict.update(action)
+
     # ------------------------------------------------------------------ TorchRL API
     def _observation(self, result: ActionResult | None) -> TensorDict:
         td = self.state.clone()
+        td[ACTION_MASK], td[OBJECT_MASK] = self.action_masks()
         td["subgoal"] = torch.tensor([self.subgoal_index], dtype=torch.int64)
         td["success"] = torch.tensor([self.complete])
         td["action_success"] = torch.tensor([True if result is None else result.success])
@@ -252,3 +330,16 @@ class LLfTCEnv(EnvBase):
     def close(self, *, raise_if_closed: bool = True) -> None:
         self.gym_env.close()
         super().close(raise_if_closed=raise_if_closed)
+
+
+def base_of(env: EnvBase) -> LLfTCEnv:
+    """The :class:`LLfTCEnv` under ``env``: ``env`` itself, or the end of its ``base_env``
+    chain (a ``TransformedEnv``, nested or not). The benchmark's actors reach the documented
+    extras (module docstring) through it; ``TypeError`` when ``env`` wraps no LLfTCEnv."""
+    seen = env
+    while getattr(seen, "base_env", seen) is not seen:
+        seen = seen.base_env
+    if not hasattr(seen, "action_masks") or not hasattr(seen, "snapshot"):
+        raise TypeError(f"{type(env).__name__} wraps {type(seen).__name__}, not an LLfTCEnv; build the env with "
+                        "llftc_bench.env.LLfTCEnv(scene, goal) and wrap that")
+    return seen
