@@ -28,11 +28,14 @@ from tensordict import TensorDict
 
 from llftc_bench.env.llftc_env import LLfTCEnv
 from llftc_bench.env.tasks import SubGoal
-from llftc_bench.llftc.features import features
 from llftc_bench.llftc.initial_policy import applicable_verbs
 from llftc_bench.llftc.optimality import optimality
+from llftc_bench.llftc.policy_module import pi_theta_policy
 from llftc_bench.llftc.policy_net import PolicyNet
 from llftc_bench.sim.vocabulary import NUM_ACTIONS, TAKES_OBJECT, Action
+
+#: the key of the greedy actor's verb mask in the tensordict it gives pi_theta's policy
+VALID = "valid_verbs"
 
 
 @dataclass
@@ -87,10 +90,16 @@ class PiActor(ExploreActor):
 
 
 class GreedyActor:
-    """Test with pi_theta alone: the highest-logit verb that has not failed in this state."""
+    """Test with pi_theta alone: the highest-logit verb that has not failed in this state.
+
+    It runs pi_theta as the TorchRL policy of :func:`~llftc_bench.llftc.policy_module.pi_theta_policy`
+    with its own mask (:data:`VALID`: every verb but ``Done`` and those that failed since the
+    last success) and applies the verb to :func:`object_for`'s object.
+    """
 
     def __init__(self, net: PolicyNet, feature_set: str):
         self.net, self.feature_set = net, feature_set
+        self.policy = pi_theta_policy(net, feature_set, mask_key=VALID, object_mask_key=None)
         self.failed: set[int] = set()
 
     def reset(self, env: LLfTCEnv) -> None:
@@ -105,8 +114,10 @@ class GreedyActor:
         if not valid.any():
             self.failed = set()
             valid = torch.ones(NUM_ACTIONS, dtype=torch.bool)
+        td = env.state.copy()
+        td.set(VALID, valid)
         with torch.no_grad():
-            verb = Action(self.net.greedy(features(env.state, self.feature_set), valid))
+            verb = Action(int(self.policy(td)["action"]))
         self.failed.add(int(verb))
         return Proposal(verb, object_for(verb, env), "pi_theta")
 
