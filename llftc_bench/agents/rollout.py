@@ -6,6 +6,16 @@ and failed ones are also counted apart (the paper's Table 3 "fails"). With ``kee
 the executed (state, action, B) pairs come back as :class:`Pair` records;
 :func:`erase_loops` keeps those of the episode's loop-free path (what the trainer adds to
 the shared buffer).
+
+The env may be an :class:`~llftc_bench.env.llftc_env.LLfTCEnv` or any ``EnvBase`` that
+wraps one (a ``TransformedEnv``): every action of pi, pi_theta and the random actor goes
+through TorchRL's ``env.step`` with a TensorDict action (``action``, ``object``); the actors
+read the documented extras of the LLfTCEnv under it (:func:`~llftc_bench.env.llftc_env.base_of`).
+The lookahead of Eq. 4 simulates its candidates on that base env (snapshot, step, restore)
+and leaves it in the chosen candidate's state, so its executed action is not a TorchRL step.
+``fast=True`` executes with ``LLfTCEnv.step_action`` instead of ``env.step`` (the same
+simulation, without building the step's TensorDicts); ``benchmarks/torchrl_path.py``
+measures both.
 """
 from __future__ import annotations
 
@@ -20,7 +30,7 @@ from tensordict import TensorDict
 
 from llftc_bench.agents.actors import cost
 from llftc_bench.agents.lookahead import LLfTCActor
-from llftc_bench.env.llftc_env import LLfTCEnv
+from llftc_bench.env.llftc_env import LLfTCEnv, base_of
 from llftc_bench.llftc.buffer import ACTION, B_KEY, EPISODE, EPOCH, FEATURES, OBJECT, TASK
 from llftc_bench.llftc.features import features
 
@@ -96,9 +106,18 @@ def erase_loops(pairs: Sequence[Pair]) -> list[Pair]:
     return path
 
 
-def run_episode(env: LLfTCEnv, actor, seed: int, max_actions: int, feature_set: str,
+def _torchrl_step(env, td: TensorDict, verb: int, obj: int) -> TensorDict:
+    """One ``env.step`` with the action (verb, object); returns the next step's input (its
+    ``"next"``). A verb without an object gets object 0 (the env ignores it; -1 is outside
+    the object spec)."""
+    td.set("action", torch.tensor(int(verb), dtype=torch.int64))
+    td.set("object", torch.tensor(max(int(obj), 0), dtype=torch.int64))
+    return env.step(td).get("next")
+
+
+def run_episode(env, actor, seed: int, max_actions: int, feature_set: str,
                 keep_pairs: bool = False,
-                on_step: Callable[[LLfTCEnv, int], str | None] | None = None) -> EpisodeResult:
+                on_step: Callable[[LLfTCEnv, int], str | None] | None = None, fast: bool = False) -> EpisodeResult:
     """Reset ``env`` with ``seed`` and act until the goal task holds or ``max_actions``.
 
     ``keep_pairs`` records the executed (state, action, B) pairs; a pair whose action
@@ -109,40 +128,49 @@ def run_episode(env: LLfTCEnv, actor, seed: int, max_actions: int, feature_set: 
 
     ``on_step(env, actions)`` is called after the reset (``actions`` = 0) and after every
     executed action; a non-empty string it returns ends the episode at once as a failure
-    with that string as its reason (the trainer's simulator-fault check; video frames).
+    with that string as its reason (the trainer's simulator-fault check; video frames). It
+    gets the LLfTCEnv under ``env``.
     """
     t0 = time.perf_counter()
-    env.reset(seed=seed)
-    actor.reset(env)
-    stop = on_step(env, 0) if on_step is not None else None
+    base = base_of(env)
+    td = env.reset(seed=seed)
+    actor.reset(base)
+    stop = on_step(base, 0) if on_step is not None else None
     chosen: Counter[str] = Counter()
     pairs: list[Pair] = []
     actions = failed = 0
     last_success = True
     reason = ""
-    while not stop and not env.complete and actions < max_actions:
-        before, goal = env.state, env.subgoal
+    while not stop and not base.complete and actions < max_actions:
+        before, goal = base.state, base.subgoal
         if isinstance(actor, LLfTCActor):
-            choice, by = actor.choose(env, last_success)
-            prop, result, b = choice.proposal, choice.result, choice.B
+            choice, by = actor.choose(base, last_success)
+            prop, success, why, b = choice.proposal, choice.result.success, choice.result.reason, choice.B
         else:
-            prop = actor.propose(env, last_success)
-            result, completed = env.step_action(prop.verb, prop.obj)
-            b = cost(before, env, goal, prop.verb, prop.obj, result.success, completed > 0) if keep_pairs else 0.0
+            prop = actor.propose(base, last_success)
+            if fast:
+                result, completed = base.step_action(prop.verb, prop.obj)
+                success, why = result.success, result.reason
+            else:
+                reached = base.subgoal_index
+                td = _torchrl_step(env, td, prop.verb, prop.obj)
+                success, why = bool(td["action_success"]), td["reason"]
+                completed = base.subgoal_index - reached
+            b = cost(before, base, goal, prop.verb, prop.obj, success, completed > 0) if keep_pairs else 0.0
             if completed:
                 b = -math.inf  # the buffer keeps a (sub-)goal-completing pair first: see run_episode
             by = prop.by
         chosen[by] += 1
         actions += 1
-        last_success = result.success
-        if not result.success:
+        last_success = success
+        if not success:
             failed += 1
-            reason = result.reason
+            reason = why
         elif keep_pairs:
             pairs.append(Pair(features(before, feature_set), int(prop.verb), int(prop.obj), float(b), pose_key(before)))
         if on_step is not None:
-            stop = on_step(env, actions)
-    done = env.complete and not stop
+            stop = on_step(base, actions)
+    done = base.complete and not stop
     return EpisodeResult(done, actions, failed, dict(chosen), time.perf_counter() - t0, pairs,
                          "" if done else stop or
                          f"no completion in {max_actions} actions (last failure: {reason or 'none'})")

@@ -9,6 +9,7 @@ the policy section's optimizer settings and its own config section, see
 from __future__ import annotations
 
 import dataclasses
+import functools
 import platform
 import random
 import subprocess
@@ -68,6 +69,10 @@ def method_kwargs(cfg: Config) -> dict[str, Any]:
     return dict(lr=p.lr, steps=p.steps, batch_size=p.batch_size, seed=cfg.seed, optimizer=p.optimizer, **hyper)
 
 
+def _wrapped(wrap_env: Callable, factory: Callable):
+    return wrap_env(factory())
+
+
 @dataclass
 class RunParts:
     """What :func:`build` makes: the trainer, its checkpoints, the results' fixed part and
@@ -79,8 +84,15 @@ class RunParts:
     envs: list
 
 
-def build(cfg: Config, run_dir: Path, on_episode: Callable | None = None) -> RunParts:
-    """Every object of a run, from its config."""
+def build(cfg: Config, run_dir: Path, on_episode: Callable | None = None,
+          wrap_env: Callable | None = None) -> RunParts:
+    """Every object of a run, from its config.
+
+    ``wrap_env`` (optional) wraps each task's :class:`~llftc_bench.env.llftc_env.LLfTCEnv`
+    into another TorchRL env, e.g. ``lambda env: TransformedEnv(env, StepCounter())``: the
+    trainer gets env factories and uses only the EnvBase API plus the LLfTCEnv extras it
+    reaches with :func:`~llftc_bench.env.llftc_env.base_of`.
+    """
     import numpy as np
     import torch
 
@@ -102,16 +114,17 @@ def build(cfg: Config, run_dir: Path, on_episode: Callable | None = None) -> Run
     torch.manual_seed(cfg.seed)
     torch.set_num_threads(1)  # one process per run; sweeps run processes in parallel
     e = cfg.env
-    envs: dict[tuple[str, str], LLfTCEnv] = {}
+    factories: dict[tuple[str, str], Callable] = {}  # one env factory per distinct scene and task
     slots = []
     for scene, task in zip(cfg.scenes, cfg.tasks, strict=True):
-        if (scene, task) not in envs:
-            envs[(scene, task)] = LLfTCEnv(
-                scene, task, navigation=e.navigation, grasp=e.grasp, max_actions=e.max_actions, seed=cfg.seed,
-                move_step=e.move_step, rotate_degrees=e.rotate_degrees, look_degrees=e.look_degrees,
+        if (scene, task) not in factories:
+            factory = functools.partial(
+                LLfTCEnv, scene, task, navigation=e.navigation, grasp=e.grasp, max_actions=e.max_actions,
+                seed=cfg.seed, move_step=e.move_step, rotate_degrees=e.rotate_degrees, look_degrees=e.look_degrees,
                 visibility_distance=e.visibility_distance, interaction_distance=e.interaction_distance,
                 render=cfg.video)
-        slots.append(TaskSlot(Path(scene).stem, task, envs[(scene, task)]))
+            factories[(scene, task)] = factory if wrap_env is None else functools.partial(_wrapped, wrap_env, factory)
+        slots.append(TaskSlot(Path(scene).stem, task, factories[(scene, task)]))
     dim = feature_dim(cfg.policy.features)
     plan = plan_for(cfg.method)
     method = None
@@ -121,12 +134,13 @@ def build(cfg: Config, run_dir: Path, on_episode: Callable | None = None) -> Run
     meta = RunMeta(run=run_dir.name, method=cfg.method, protocol=cfg.protocol, seed=cfg.seed,
                    task_order=[s.scene for s in slots], tasks=list(cfg.tasks), config=recorded_config(cfg),
                    config_hash=config_hash(cfg), git_commit=git_commit(), versions=versions())
-    videos = TestVideos(slots, run_dir / "videos", (plan.main,), cfg.eval.test_episodes) if cfg.video else None
     trainer = Trainer(slots=slots, method=method, plan=plan, buffer=buffer, make_pi=INITIAL_POLICIES[cfg.policy.initial],
                       feature_set=cfg.policy.features, protocol=cfg.protocol, epochs=cfg.epochs,
                       max_actions=e.max_actions, seed=cfg.seed, test_episodes=cfg.eval.test_episodes,
                       test_seed_offset=cfg.eval.seed_offset, every_cycle=cfg.eval.every_cycle,
-                      checkpoint_every=cfg.checkpoint_every, on_episode=on_episode, test_hook=videos)
+                      checkpoint_every=cfg.checkpoint_every, on_episode=on_episode)
+    if cfg.video:
+        trainer.test_hook = TestVideos(slots, run_dir / "videos", (plan.main,), cfg.eval.test_episodes)
     checkpoints = Checkpoints(trainer, run_dir, meta)
     trainer.on_checkpoint = checkpoints.save
-    return RunParts(trainer, checkpoints, meta, list(envs.values()))
+    return RunParts(trainer, checkpoints, meta, trainer.envs)

@@ -21,8 +21,9 @@ import os
 from pathlib import Path
 
 import numpy as np
+from torchrl.envs import EnvBase
 
-from llftc_bench.env.llftc_env import LLfTCEnv
+from llftc_bench.env.llftc_env import LLfTCEnv, base_of
 from llftc_bench.protocol.schedule import TestStep
 from llftc_bench.protocol.trainer import TaskSlot
 
@@ -33,8 +34,9 @@ HEAD_SENSOR = "fetch_head"
 class HeadCamera:
     """RGB frames (H, W, 3) uint8 from ``env``'s head camera."""
 
-    def __init__(self, env: LLfTCEnv):
-        sensors = getattr(env.scene, "_sensors", {})  # ManiSkill keeps its sensors there
+    def __init__(self, env: EnvBase):
+        env = base_of(env)  # an LLfTCEnv, or a TransformedEnv around one
+        sensors = env.sim_env.scene.sensors  # ManiSkill's public sensor table (uid -> sensor)
         if HEAD_SENSOR not in sensors:
             raise ValueError(f"the env of scene {env.layout.name!r} has no {HEAD_SENSOR!r} camera "
                              f"(sensors: {sorted(sensors)}); build it with LLfTCEnv(..., render=True)")
@@ -42,7 +44,7 @@ class HeadCamera:
         self.sensor = sensors[HEAD_SENSOR]
 
     def frame(self) -> np.ndarray:
-        self.env.scene.scene.update_render()  # copy the PhysX poses into the renderer
+        self.env.sim_env.scene.update_render()  # copy the PhysX poses into the renderer
         self.sensor.capture()
         return self.sensor.get_obs(rgb=True)["rgb"][0].cpu().numpy()
 

@@ -39,6 +39,7 @@ from dataclasses import dataclass
 from typing import Any, Protocol
 
 import numpy as np
+from torchrl.envs import EnvBase
 
 from llftc_bench.agents.actors import ExploreActor, GreedyActor, PiActor, RandomActor
 from llftc_bench.agents.lookahead import LLfTCActor
@@ -61,13 +62,20 @@ class RunInterrupted(Exception):
     (``stop_after`` or :meth:`Trainer.request_stop`)."""
 
 
-@dataclass(frozen=True)
+@dataclass
 class TaskSlot:
-    """Task k of the sequence: its scene name and environment."""
+    """Task k of the sequence: its scene name, goal task and environment factory.
+
+    ``make_env`` returns a TorchRL ``EnvBase``: an :class:`LLfTCEnv` or anything wrapping
+    one (a ``TransformedEnv``; the trainer reaches the LLfTCEnv's extras with
+    :func:`~llftc_bench.env.llftc_env.base_of`). The :class:`Trainer` calls each distinct
+    factory once and puts the env in ``env`` (slots that share a factory share the env).
+    """
 
     scene: str
     task: str
-    env: LLfTCEnv
+    make_env: Callable[[], EnvBase]
+    env: EnvBase | None = None
 
 
 class EpisodeHook(Protocol):
@@ -83,7 +91,7 @@ class Trainer:
     """Runs a schedule of train and test episodes for one run on a task sequence.
 
     Args:
-        slots: the task sequence (scene + env per task).
+        slots: the task sequence (scene + env factory per task).
         method: the learning rule (owns pi_theta and its optimizer); None for a plan that
             does not learn.
         plan: whether the run learns and which policies it tests (``protocol.plan``).
@@ -113,6 +121,14 @@ class Trainer:
         if plan.learns and method is None:
             raise ValueError("a plan that learns needs a method (a learning rule); pass one, or a plan without learning")
         self.slots, self.method, self.plan, self.buffer = slots, method, plan, buffer
+        built: dict[int, EnvBase] = {}
+        for slot in slots:  # one env per distinct factory
+            if slot.env is None:
+                if id(slot.make_env) not in built:
+                    built[id(slot.make_env)] = slot.make_env()
+                slot.env = built[id(slot.make_env)]
+        #: the distinct envs of the run (close them when done)
+        self.envs: list[EnvBase] = list({id(s.env): s.env for s in slots}.values())
         self.make_pi, self.feature_set = make_pi, feature_set
         self.protocol, self.epochs, self.max_actions, self.seed = protocol, epochs, max_actions, seed
         self.test_episodes, self.test_seed_offset = test_episodes, test_seed_offset
