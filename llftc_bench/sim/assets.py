@@ -115,9 +115,8 @@ def build_pickable(sapien_scene, kind: PickableKind, name: str):
     if kind.shape == "sphere":
         obj = actors.build_sphere(sapien_scene, radius=SPHERE_R, color=list(kind.color), name=name,
                                   initial_pose=sapien.Pose(p=[0, 0, 5]))
-        for b in obj._bodies:  # no rolling friction in PhysX: damp the sphere or it rolls away
-            b.angular_damping = 2.0
-            b.linear_damping = 0.5
+        obj.angular_damping = 2.0  # no rolling friction in PhysX: damp the sphere or it rolls away
+        obj.linear_damping = 0.5  # (ManiSkill's Actor setters: every body of the struct)
         return obj
     return actors.build_cylinder(sapien_scene, radius=CYLINDER_R, half_length=CYLINDER_HALF_H,
                                  color=list(kind.color), name=name, initial_pose=sapien.Pose(p=[1, 0, 5]))

@@ -10,6 +10,19 @@ in :mod:`.catalog` (``HouseholdScene.objects``). It runs with
 The five shipped scenes are subclasses registered as ``LLfTC-<Scene>-v0``; any scene
 file runs as ``gym.make("LLfTC-Household-v0", layout="path/to/scene.yaml")``.
 
+ManiSkill's task API: the scene is given its goal task (``goal=``: a goal-task name such as
+``"pickup_apple"``, a JSON path, or the JSON's decoded list of sub-goals; default the scene
+file's ``task``); :meth:`HouseholdScene.evaluate` reports ``success`` (every sub-goal reached,
+in order, as :class:`~llftc_bench.env.llftc_env.LLfTCEnv` counts them), ``fail`` (a pickable
+object of the goal task lies on the floor before success: dropped, nothing can reach it
+again),
+``goal_progress`` (sub-goals reached) and ``light_on``, so gymnasium's ``info["success"]``
+works. The dense reward is ``goal_progress`` (normalised: divided by the number of
+sub-goals). ``max_episode_steps`` is :data:`~llftc_bench.sim.registration.MAX_EPISODE_STEPS`
+= 200, the paper's verb budget: one episode step is one verb of the vocabulary, executed by
+:class:`~llftc_bench.sim.verbs.VerbWrapper` (ManiSkill's own ``step`` drives the robot's
+joints for one control step and is not how the benchmark acts).
+
 What is randomised by the episode seed: the robot's start position (uniform within
 +- ``jitter.position`` metres on x and y) and heading (+- ``jitter.yaw``), and each
 pickable object's place on its support (+- ``jitter.position`` on both axes).
@@ -37,7 +50,7 @@ from llftc_bench.sim.assets import DOOR_OPEN_ABOVE, FRIDGE_SHELF, HANDLE_IN_DOOR
 from llftc_bench.sim.catalog import FRIDGE, LIGHT_SWITCH, PICKABLE_KINDS, SceneObjects, scene_objects
 from llftc_bench.sim.fetch import ARM_TUCK, LLfTCFetch
 from llftc_bench.sim.layout import SceneLayout, load_layout
-from llftc_bench.sim.registration import release
+from llftc_bench.sim.registration import MAX_EPISODE_STEPS, release
 
 #: collision group-2 bit shared by the robot and a held object, so they ignore each other
 HOLD_BIT = 28
@@ -55,7 +68,7 @@ class HouseholdScene(BaseEnv):
     layout_name: str | None = None  # set by the registered subclasses
 
     def __init__(self, *args, layout: str | SceneLayout | None = None, robot_uids="llftc_fetch",
-                 camera_size: int = 128, **kwargs):
+                 camera_size: int = 128, goal: str | list | None = None, **kwargs):
         layout = layout if layout is not None else self.layout_name
         if layout is None:
             raise ValueError("LLfTC-Household-v0 needs layout=<scene name or .yaml path>, "
@@ -72,6 +85,9 @@ class HouseholdScene(BaseEnv):
         self.light_on = False
         self.held: str | None = None
         self.held_magic = True
+        #: the goal task's sub-goals as (object, status, receptacle), what evaluate() checks
+        self.goal = goal_predicates(goal if goal is not None else lay.default_goal, self.object_names)
+        self.goal_progress = 0
         super().__init__(*args, robot_uids=robot_uids, **kwargs)
 
     # ------------------------------------------------------------------ configs
@@ -201,6 +217,7 @@ class HouseholdScene(BaseEnv):
         rng = self._episode_rng
         lay = self.layout
         j = lay.jitter_position
+        self.goal_progress = 0
         self.release_held()
         for name, place in lay.objects.items():
             obj = self.pickables[name]
@@ -264,27 +281,76 @@ class HouseholdScene(BaseEnv):
         self.held = None
 
     # ------------------------------------------------------------------ ManiSkill task API
+    def subgoal_holds(self, obj: str, status: str, receptacle: str | None = None) -> bool:
+        """Whether sub-goal (``obj`` reaches ``status``, onto ``receptacle`` for Put) holds now
+        (the predicates of :func:`llftc_bench.env.goals.subgoal_done`, read off the scene)."""
+        if status == "PickUp":
+            return self.held == obj
+        if status == "Put":
+            return self.held != obj and self.on_receptacle(obj, receptacle)
+        if status in ("Open", "Close"):
+            return self.is_open(obj) == (status == "Open")
+        return self.is_on(obj) == (status == "ToggleOn")
+
     def evaluate(self):
-        return dict(light_on=torch.tensor([self.light_on]))
+        """``success``, ``fail``, ``goal_progress`` and ``light_on`` (module docstring);
+        advances ``goal_progress`` past every sub-goal that now holds, in order."""
+        while self.goal_progress < len(self.goal) and self.subgoal_holds(*self.goal[self.goal_progress]):
+            self.goal_progress += 1
+        dropped = any(status in ("PickUp", "Put") and self.held != obj
+                      and float(self.pickables[obj].pose.p[0, 2]) < self.object_half_height(obj) + 0.03
+                      for obj, status, _ in self.goal)
+        success = self.goal_progress == len(self.goal)
+        return dict(success=torch.tensor([success]), fail=torch.tensor([dropped and not success]),
+                    goal_progress=torch.tensor([self.goal_progress]), light_on=torch.tensor([self.light_on]))
 
     def _get_obs_extra(self, info: dict):
         return dict(fridge_qpos=self.fridge.qpos, light_on=torch.tensor([[float(self.light_on)]]))
 
     def compute_dense_reward(self, obs, action, info):
-        return torch.zeros(1)
+        return info["goal_progress"].to(torch.float32)
 
     def compute_normalized_dense_reward(self, obs, action, info):
-        return self.compute_dense_reward(obs, action, info)
+        return self.compute_dense_reward(obs, action, info) / len(self.goal)
+
+
+def goal_predicates(goal: str | list | dict, names: tuple[str, ...]) -> tuple[tuple[str, str, str | None], ...]:
+    """A goal task as ``(object, status, receptacle)`` triples: ``goal`` is a goal-task name
+    (``configs/tasks/<name>.json``), a ``.json`` path, or the file's decoded content (one
+    sub-goal, a list of them, or ``{"subgoals": [...]}``). Full validation against the object
+    catalog is :func:`llftc_bench.env.goals.validate_goal`'s; here only the names are checked."""
+    import json
+    from pathlib import Path
+
+    from llftc_bench.resources import CONFIG_DIR
+
+    if isinstance(goal, str | Path):
+        path = Path(goal) if str(goal).endswith(".json") else CONFIG_DIR / "tasks" / f"{goal}.json"
+        if not path.is_file():
+            raise ValueError(f"goal={goal!r}: no goal-task file {path}; name one of configs/tasks/*.json")
+        goal = json.loads(path.read_text())
+    subs = goal["subgoals"] if isinstance(goal, dict) and "subgoals" in goal else goal
+    subs = [subs] if isinstance(subs, dict) else list(subs)
+    out = []
+    for g in subs:
+        obj, status, rec = g["object"], g["status"], g.get("receptacle")
+        for name in (obj, rec):
+            if name is not None and name not in names:
+                raise ValueError(f"goal={goal!r}: the scene has no object {name!r}; it has {list(names)}")
+        out.append((obj, status, rec))
+    if not out:
+        raise ValueError(f"goal={goal!r}: expected at least one sub-goal")
+    return tuple(out)
 
 
 def _scene_class(env_id: str, layout_name: str, doc: str) -> type[HouseholdScene]:
     cls = type(f"{layout_name.title().replace('_', '')}Scene", (HouseholdScene,),
                {"layout_name": layout_name, "__doc__": doc, "__module__": __name__})
-    return register_env(env_id, max_episode_steps=100_000)(cls)
+    return register_env(env_id, max_episode_steps=MAX_EPISODE_STEPS)(cls)
 
 
 release()  # the placeholders of `import llftc_bench` give way to ManiSkill's registrations
-register_env("LLfTC-Household-v0", max_episode_steps=100_000)(HouseholdScene)
+register_env("LLfTC-Household-v0", max_episode_steps=MAX_EPISODE_STEPS)(HouseholdScene)
 
 _SHEET = """Task sheet: {what}
 

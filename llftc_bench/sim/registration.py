@@ -30,8 +30,9 @@ SCENE_IDS = {"kitchen": "LLfTC-Kitchen-v0", "kitchen_island": "LLfTC-KitchenIsla
              "dining": "LLfTC-Dining-v0", "living": "LLfTC-Living-v0", "studio": "LLfTC-Studio-v0"}
 #: any scene file: ``gymnasium.make(HOUSEHOLD_ID, layout="path/to/scene.yaml")``
 HOUSEHOLD_ID = "LLfTC-Household-v0"
-#: the ``max_episode_steps`` household registers every scene with
-MAX_EPISODE_STEPS = 100_000
+#: the ``max_episode_steps`` household registers every scene with: the paper's budget of 200
+#: actions per episode (one episode step is one verb, see ``llftc_bench.sim.verbs.VerbWrapper``)
+MAX_EPISODE_STEPS = 200
 
 _placeholders: dict[str, gymnasium.envs.registration.EnvSpec] = {}
 

@@ -1,0 +1,107 @@
+"""The household scenes as ManiSkill tasks: success/fail, the verb budget, verb episodes
+through gymnasium and ManiSkill's RecordEpisode (real scenes, CPU PhysX)."""
+from __future__ import annotations
+
+import json
+
+import gymnasium as gym
+import h5py
+import numpy as np
+import pytest
+from mani_skill.utils.wrappers.record import RecordEpisode
+
+import llftc_bench  # noqa: F401  (registers the scenes)
+from llftc_bench.env.llftc_env import LLfTCEnv
+from llftc_bench.env.planner import plan_task
+from llftc_bench.sim.household import goal_predicates
+from llftc_bench.sim.verbs import VerbWrapper
+from llftc_bench.sim.vocabulary import NUM_ACTIONS, Action
+
+MAKE = dict(obs_mode="state", control_mode="discrete", sim_backend="cpu", render_backend="none")
+
+
+@pytest.fixture(scope="module")
+def living_plan():
+    """The oracle planner's pickup plan for the living room, episode seed 0 (physical navigation)."""
+    env = LLfTCEnv("living", "pickup_apple", seed=0)
+    env.reset(seed=0)
+    plan = plan_task(env)
+    assert env.complete
+    env.close()
+    return plan
+
+
+def test_registered_with_the_verb_budget():
+    assert gym.spec("LLfTC-Kitchen-v0").max_episode_steps == 200
+    env = VerbWrapper(gym.make("LLfTC-Kitchen-v0", **MAKE))
+    assert env.max_episode_steps == 200
+    assert tuple(env.action_space.nvec) == (NUM_ACTIONS, len(env.unwrapped.object_names))
+    env.close()
+
+
+def test_verb_episode_reports_success_at_the_end(living_plan):
+    env = VerbWrapper(gym.make("LLfTC-Living-v0", **MAKE))
+    obs, info = env.reset(seed=0)
+    assert not bool(info["success"]) and not bool(info["fail"])
+    rewards, successes = [], []
+    for verb, obj in living_plan:
+        obs, reward, terminated, truncated, info = env.step((int(verb), max(obj, 0)))
+        assert bool(info["action_success"]), (verb, info["reason"])
+        rewards.append(float(reward[0]))
+        successes.append(bool(info["success"]))
+    assert successes == [False] * (len(living_plan) - 1) + [True]
+    assert rewards == [0.0] * (len(living_plan) - 1) + [1.0]  # dense reward: sub-goals reached
+    assert bool(terminated) and not bool(truncated) and int(info["elapsed_steps"]) == len(living_plan)
+    env.close()
+
+
+def test_dropping_the_goal_object_is_a_fail(living_plan):
+    scene_env = gym.make("LLfTC-Living-v0", **MAKE)
+    scene = scene_env.unwrapped
+    # a goal that picking the apple up does not reach: Put it on another receptacle than its own
+    table = next(r for r in scene.receptacle_names if r != scene.layout.objects["apple"].support)
+    scene_env.close()
+    env = VerbWrapper(gym.make("LLfTC-Living-v0", goal=[{"object": "apple", "status": "Put", "receptacle": table}],
+                               **MAKE))
+    env.reset(seed=0)
+    for verb, obj in living_plan:  # ends holding the apple: Put is not done
+        _, _, terminated, _, info = env.step((int(verb), max(obj, 0)))
+    assert not bool(info["success"]) and not bool(info["fail"]) and not bool(terminated)
+    env.step((int(Action.DropHandObject), 0))  # from about 1.1 m: it lands during the next verbs
+    fails = []
+    for verb in (Action.LookUp, Action.LookDown, Action.LookUp):
+        _, _, terminated, _, info = env.step((int(verb), 0))
+        fails.append(bool(info["fail"]))
+        if fails[-1]:
+            break
+    assert fails[-1] and not bool(info["success"]) and bool(terminated), fails
+    assert float(env.unwrapped.pickables["apple"].pose.p[0, 2]) < 0.1  # on the floor
+    env.close()
+
+
+def test_record_episode_records_one_step_per_verb(tmp_path, living_plan):
+    env = RecordEpisode(VerbWrapper(gym.make("LLfTC-Living-v0", **MAKE)), str(tmp_path), save_video=False,
+                        trajectory_name="verbs", record_env_state=False)
+    env.reset(seed=0)
+    for verb, obj in living_plan:
+        env.step(np.array([int(verb), max(obj, 0)]))
+    env.close()
+    meta = json.loads((tmp_path / "verbs.json").read_text())
+    assert [e["elapsed_steps"] for e in meta["episodes"]] == [len(living_plan)]
+    assert meta["episodes"][0]["success"] is True
+    with h5py.File(tmp_path / "verbs.h5") as f:
+        traj = f["traj_0"]
+        actions = traj["actions"][()]
+        assert actions.shape == (len(living_plan), 2)
+        assert [tuple(a) for a in actions] == [(int(v), max(o, 0)) for v, o in living_plan]
+        assert traj["success"][()].tolist() == [False] * (len(living_plan) - 1) + [True]
+
+
+def test_goal_kwarg_names_are_checked():
+    names = ("apple", "mug", "fridge", "light_switch", "dining_table")
+    assert goal_predicates("fridge_apple_to_table", names) == (
+        ("fridge", "Open", None), ("apple", "PickUp", None), ("apple", "Put", "dining_table"))
+    with pytest.raises(ValueError, match="no object 'banana'"):
+        goal_predicates({"object": "banana", "status": "PickUp"}, names)
+    with pytest.raises(ValueError, match="no goal-task file"):
+        goal_predicates("no_such_task", names)
