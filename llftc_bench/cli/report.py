@@ -65,3 +65,35 @@ def log_results(logger, results: RunResults, rows: list[TestRow]) -> None:
         summary.update({f"{policy}/{k}": v for k, v in metrics.items()})
     summary.update({f"method_stats/{k}": v for k, v in results.method_stats.items()})
     logger.log_summary(json_safe(summary))
+
+
+def wandb_identity(cfg, config_hash: str) -> dict:
+    """The wandb project, entity, group (the config hash: replicates and task orders of one
+    config together) and tags (method, protocol, ``o<task order id>``) of a run."""
+    from llftc_bench.config import order_id
+
+    return dict(project=cfg.wandb_project, entity=cfg.wandb_entity, group=config_hash,
+                tags=(cfg.method, cfg.protocol, f"o{order_id(cfg)}"))
+
+
+def log_media(logger, run_dir) -> None:
+    """After a run, to wandb (nothing when it is off): the run's plots (``plots/*.png``, drawn
+    by :mod:`llftc_bench.cli.plot` when matplotlib is installed) and its test videos
+    (``videos/*``, written with ``--video``)."""
+    from pathlib import Path
+
+    if not logger.wandb_active:
+        return
+    run_dir = Path(run_dir)
+    images = {}
+    try:
+        from llftc_bench.cli.plot import load_results, plot_actions_over_training, plot_success_matrix
+    except ImportError:  # matplotlib is an extra
+        pass
+    else:
+        res = load_results(run_dir)
+        (run_dir / "plots").mkdir(parents=True, exist_ok=True)
+        for name, draw in (("success_matrix", plot_success_matrix), ("actions_over_training", plot_actions_over_training)):
+            images[f"plots/{name}"] = draw(res, run_dir / "plots" / f"{name}.png")
+    videos = {f"videos/{p.stem}": p for p in sorted((run_dir / "videos").glob("*")) if p.suffix in (".mp4", ".gif")}
+    logger.log_media(images, videos)

@@ -128,7 +128,7 @@ def _main(argv: list[str]) -> int:
 
     from tqdm import tqdm
 
-    from llftc_bench.cli.report import log_results, matrix_rows, tables
+    from llftc_bench.cli.report import log_media, log_results, matrix_rows, tables, wandb_identity
     from llftc_bench.methods import NonFiniteLossError
     from llftc_bench.outputs.loggers import RunLogger
     from llftc_bench.outputs.run_folder import trim_scalars
@@ -164,7 +164,8 @@ def _main(argv: list[str]) -> int:
                 return 0
             trim_scalars(run_dir, trainer.cursor)
         logger = RunLogger(run_dir.parent, run_dir.name, {**meta.config, "config_hash": meta.config_hash,
-                                                           "git_commit": meta.git_commit}, wandb_mode=cfg.wandb)
+                                                           "git_commit": meta.git_commit}, wandb_mode=cfg.wandb,
+                           **wandb_identity(cfg, meta.config_hash))
         bar.n = trainer.cursor
         resume_cmd = f"python -m llftc_bench.run --resume {run_dir}"
 
@@ -205,6 +206,7 @@ def _main(argv: list[str]) -> int:
             return EXIT_NONFINITE
         results = ckpt.results()
         log_results(logger, results, matrix_rows(len(trainer.slots), trainer.schedule))
+        log_media(logger, run_dir)
     finally:
         for sig, h in handlers.items():
             signal.signal(sig, h)

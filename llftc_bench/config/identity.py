@@ -10,7 +10,8 @@ from llftc_bench.config.schema import Config, all_leaves
 def config_hash(config: Config) -> str:
     """12 hex characters identifying everything that can change a run's numbers.
 
-    Left out (``results=False`` fields): seed, output, run_name, wandb, checkpoint_every,
+    Left out (``results=False`` fields): seed, output, run_name, wandb, wandb_project,
+    wandb_entity, checkpoint_every,
     video, resume, overwrite; and the ORDER of the (scene, task) sequence: the same tasks
     in another order hash alike, so the leaderboard averages a method over seeds and task
     orders and counts both (:func:`order_id` tells the orders apart). Runs with one hash are

@@ -23,6 +23,7 @@ from __future__ import annotations
 import json
 import math
 import os
+import secrets
 import sys
 from collections.abc import Mapping, Sequence
 from pathlib import Path
@@ -30,7 +31,10 @@ from typing import Any
 
 from torchrl.record.loggers import CSVLogger
 
-__all__ = ["RunLogger", "WANDB_MODES"]
+__all__ = ["RunLogger", "WANDB_ID_FILE", "WANDB_MODES"]
+
+WANDB_ID_FILE = "wandb_id"
+"""The file of a run folder that holds its wandb run id (see :class:`RunLogger`)."""
 
 WANDB_MODES = ("disabled", "offline", "online")
 """Accepted values of ``wandb_mode``."""
@@ -97,8 +101,15 @@ class RunLogger:
         run_name: the run's name; the run directory is ``out_dir / run_name``.
         config: the run's configuration (nested dict), logged at construction.
         wandb_mode: ``"disabled"``, ``"offline"`` (default) or ``"online"``.
-        project: the wandb project.
+        project: the wandb project (``--wandb-project``).
+        entity: the wandb entity (user or team, ``--wandb-entity``); None: wandb's default.
+        group: the wandb group (the CLI passes the config hash: replicates group together).
+        tags: wandb tags (the CLI passes method, protocol and ``o<task order id>``).
         init_timeout: seconds ``wandb.init`` may take before the run goes on without wandb.
+
+    The wandb run id is kept in ``<run dir>/wandb_id`` (:data:`WANDB_ID_FILE`): the first
+    logger of a run folder draws one and writes it, a later one (a resumed run) reads it and
+    passes it with ``resume="allow"``, so a resumed run continues the same wandb run.
     """
 
     def __init__(
@@ -109,6 +120,9 @@ class RunLogger:
         wandb_mode: str = "offline",
         project: str = "llftc_bench",
         *,
+        entity: str | None = None,
+        group: str | None = None,
+        tags: Sequence[str] = (),
         init_timeout: float = 30.0,
     ) -> None:
         if wandb_mode not in WANDB_MODES:
@@ -133,7 +147,8 @@ class RunLogger:
         self._wandb = None  # torchrl WandbLogger, None when off
         self._wandb_module = None
         if wandb_mode != "disabled":
-            self._start_wandb(project, config, init_timeout)
+            self._start_wandb(project, config, init_timeout,
+                              dict(entity=entity, group=group, tags=[str(t) for t in tags] or None))
         self.log_config(config)
 
     # ------------------------------------------------------------------ wandb plumbing
@@ -161,7 +176,17 @@ class RunLogger:
             except Exception:  # noqa: BLE001 - already reporting a wandb failure
                 pass
 
-    def _start_wandb(self, project: str, config: dict, init_timeout: float) -> None:
+    def wandb_id(self) -> str:
+        """This run folder's wandb run id: read from :data:`WANDB_ID_FILE`, or drawn and written there."""
+        path = self.run_dir / WANDB_ID_FILE
+        if path.is_file() and path.read_text().strip():
+            return path.read_text().strip()
+        run_id = secrets.token_hex(6)  # 12 lowercase hex characters: a valid wandb run id
+        self.run_dir.mkdir(parents=True, exist_ok=True)
+        path.write_text(run_id + "\n")
+        return run_id
+
+    def _start_wandb(self, project: str, config: dict, init_timeout: float, extra: dict) -> None:
         try:
             import wandb  # noqa: F401 - imported here only: "disabled" never imports it
             from torchrl.record.loggers import WandbLogger
@@ -175,6 +200,7 @@ class RunLogger:
             settings = wandb.Settings(init_timeout=float(init_timeout), console="off", disable_git=True)
             self._wandb = WandbLogger(
                 exp_name=self.run_name,
+                id=self.wandb_id(),  # torchrl passes resume="allow": the same id continues the run
                 offline=self.wandb_mode == "offline",
                 save_dir=save_dir,
                 project=project,
@@ -183,6 +209,7 @@ class RunLogger:
                 config=_json_safe(config),
                 # results.json records the versions that matter; the full package list is noise.
                 log_env_packages=False,
+                **{k: v for k, v in extra.items() if v is not None},
             )
         except BaseException as err:  # noqa: BLE001 - wandb must never stop a run
             if isinstance(err, KeyboardInterrupt):
@@ -288,6 +315,18 @@ class RunLogger:
         ]
         rows = [[c if not (isinstance(c, float) and not math.isfinite(c)) else None for c in r] for r in rows]
         return self.log_table(name, ["row", *[str(c) for c in col_labels]], rows)
+
+    def log_media(self, images: Mapping[str, Path] = {}, videos: Mapping[str, Path] = {}) -> None:  # noqa: B006
+        """Image files (``wandb.Image``) and video files (``wandb.Video``: mp4 or gif) under
+        their names, to wandb only (the files stay where they are). Nothing when wandb is off."""
+        def send(wb) -> None:
+            w = self._wandb_module
+            payload = {n: w.Image(str(p)) for n, p in images.items()}
+            payload.update({n: w.Video(str(p), format=Path(p).suffix.lstrip(".")) for n, p in videos.items()})
+            if payload:
+                wb.experiment.log(payload)
+
+        self._to_wandb("wandb media log failed", send)
 
     def log_summary(self, metrics: Mapping[str, Any]) -> None:
         """Final numbers of the run: wandb run summary; CSV ``summary.json`` (merged with
