@@ -17,11 +17,12 @@ import numpy as np
 import torch
 
 from llftc_bench.agents.actors import GreedyActor, PiActor, RandomActor
-from llftc_bench.agents.rollout import run_episode
+from llftc_bench.agents.rollout import _torchrl_step, run_episode
 from llftc_bench.env.llftc_env import LLfTCEnv
 from llftc_bench.llftc.features import feature_dim
 from llftc_bench.llftc.initial_policy import INITIAL_POLICIES
 from llftc_bench.llftc.policy_net import PolicyNet
+from llftc_bench.sim.vocabulary import Action
 
 FEATURES = "default"
 
@@ -51,7 +52,7 @@ def main() -> None:
         actions = {True: 0, False: 0}
         for ep in range(args.episodes):
             outcome = {}
-            for fast in (False, True):
+            for fast in ((False, True) if ep % 2 == 0 else (True, False)):  # alternate which path goes first
                 t0 = time.perf_counter()
                 res = run_episode(env, actor(policy, ep, net), 100 + ep, args.max_actions, FEATURES, fast=fast)
                 spent[fast] += time.perf_counter() - t0
@@ -61,6 +62,20 @@ def main() -> None:
                 raise SystemExit(f"{policy} episode {ep}: the paths differ: torchrl {outcome[False]}, fast {outcome[True]}")
         slow, quick = (1000 * spent[f] / max(actions[f], 1) for f in (False, True))
         print(f"{policy:<10}{slow:>19.2f}{quick:>16.2f}{slow / quick:>8.3f}")
+    # the bookkeeping alone: a verb the executor refuses at once (Pickup of the fridge, never
+    # pickable), so nearly all of the time is the path's own
+    td = env.reset(seed=0)
+    n = 500
+    t0 = time.perf_counter()
+    for _ in range(n):
+        env.step_action(Action.PickupObject, env.object_names.index("fridge"))
+    fast = (time.perf_counter() - t0) / n
+    t0 = time.perf_counter()
+    for _ in range(n):
+        td = _torchrl_step(env, td, Action.PickupObject, env.object_names.index("fridge"))
+    slow = (time.perf_counter() - t0) / n
+    print(f"a refused verb: torchrl {1000 * slow:.3f} ms, fast {1000 * fast:.3f} ms: the TorchRL path adds "
+          f"{1000 * (slow - fast):.3f} ms per action")
     env.close()
 
 
