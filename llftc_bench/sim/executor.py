@@ -31,6 +31,7 @@ from llftc_bench.sim.grasp import GRASP_BACKENDS, GRASP_MODES, GraspBackend
 from llftc_bench.sim.household import HouseholdScene
 from llftc_bench.sim.navigation import NAV_BACKENDS, NAVIGATION_BACKENDS, NavigationBackend
 from llftc_bench.sim.perception import Perception
+from llftc_bench.sim.physx_state import PhysxState, State
 from llftc_bench.sim.vocabulary import TAKES_OBJECT, Action
 
 __all__ = ["GRASP_MODES", "NAV_BACKENDS", "ActionExecutor", "ActionResult", "Snapshot"]
@@ -43,7 +44,7 @@ MOVES = {Action.MoveAhead: 0.0, Action.MoveBack: math.pi, Action.MoveLeft: math.
 class Snapshot:
     """Everything needed to put the scene and the executor back exactly as they were."""
 
-    sim: dict
+    sim: State  # the scene's dynamic state (PhysxState.capture: what ManiSkill's get_state_dict holds)
     light_on: bool
     held: str | None
     held_magic: bool
@@ -77,6 +78,7 @@ class ActionExecutor(FetchDrive):
                              f"look_degrees={look_degrees} (0, 90]: a value is out of range")
         super().__init__(sim_env, perception.robot_entities)
         self.perception = perception
+        self.physx_state = PhysxState(sim_env.scene)
         self.move_step, self.rotate = move_step, math.radians(rotate_degrees)
         self.look = math.radians(look_degrees)
         self._backends: dict[str, NavigationBackend | GraspBackend] = {}
@@ -121,7 +123,7 @@ class ActionExecutor(FetchDrive):
 
     def snapshot(self) -> Snapshot:
         sim = self.sim_env
-        return Snapshot(sim.get_state_dict(), sim.light_on, sim.held, sim.held_magic, self.nominal,
+        return Snapshot(self.physx_state.capture(), sim.light_on, sim.held, sim.held_magic, self.nominal,
                         self.arm_target.copy(), self.body_target.copy(), self.grip, self.door_target)
 
     def restore(self, snap: Snapshot) -> None:
@@ -132,7 +134,7 @@ class ActionExecutor(FetchDrive):
             sim.release_held()
             if snap.held is not None:
                 sim.hold(snap.held, magic=snap.held_magic)
-        sim.set_state_dict(snap.sim)
+        self.physx_state.apply(snap.sim)
         sim.light_on = snap.light_on
         self.nominal = snap.nominal
         self.arm_target, self.body_target = snap.arm_target.copy(), snap.body_target.copy()

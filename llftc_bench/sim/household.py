@@ -127,6 +127,14 @@ class HouseholdScene(BaseEnv):
         self.entity_names[LIGHT_SWITCH] = {self.light_switch._objs[0].name}
         for n, f in self.furniture.items():
             self.entity_names[n] = {f._objs[0].name}
+        # the SAPIEN objects behind ManiSkill's wrappers, read and set directly on the hot
+        # path (the wrappers build batched torch tensors for every pose)
+        self._pickable_entities = {n: o._objs[0] for n, o in self.pickables.items()}
+        self._switch_entity = self.light_switch._objs[0]
+        self._fridge_px = self.fridge._objs[0]
+        self._door_link_px = self.fridge_door_link._objs[0]
+        self._door_joint_px = self.fridge_door._objs[0]
+        self._tcp_px = self.agent.tcp._objs[0]
 
     # ------------------------------------------------------------------ geometry
     def support_height(self, support: str) -> float:
@@ -156,17 +164,17 @@ class HouseholdScene(BaseEnv):
     def reference_point(self, name: str) -> np.ndarray:
         """An object's reference point (the ``object_pos`` state key): a pickable object's
         centre, the fridge's handle, the switch's plate, a piece of furniture's top centre."""
-        if name in self.pickables:
-            return self.pickables[name].pose.p[0].numpy().astype(np.float64)
+        if name in self._pickable_entities:
+            return self._pickable_entities[name].pose.p.astype(np.float64)
         if name == FRIDGE:
-            return np.asarray((self.fridge_door_link.pose.sp * HANDLE_IN_DOOR).p, dtype=np.float64)
+            return np.asarray((self._door_link_px.entity_pose * HANDLE_IN_DOOR).p, dtype=np.float64)
         if name == LIGHT_SWITCH:
-            return self.light_switch.pose.p[0].numpy().astype(np.float64)
+            return self._switch_entity.pose.p.astype(np.float64)
         return self.support_point(name)
 
     def on_receptacle(self, obj: str, receptacle: str) -> bool:
         """Whether ``obj`` rests on ``receptacle``'s top (within its footprint, at its height)."""
-        p = self.pickables[obj].pose.p[0].numpy()
+        p = self._pickable_entities[obj].pose.p
         c, h, yaw = self.support_frame(receptacle)
         local = rot2(yaw).T @ (p[:2] - c)
         z_ok = abs(p[2] - self.support_height(receptacle) - self.object_half_height(obj)) < 0.03
@@ -176,7 +184,7 @@ class HouseholdScene(BaseEnv):
     @property
     def door_angle(self) -> float:
         """The fridge door's angle (rad, 0 = closed)."""
-        return float(self.fridge.qpos[0, 0])
+        return float(self._fridge_px.qpos[0])
 
     def is_open(self, name: str) -> bool:
         """Whether openable object ``name`` is open (False for anything not openable)."""
@@ -188,13 +196,13 @@ class HouseholdScene(BaseEnv):
 
     def set_door_angle(self, angle: float) -> None:
         """Put the door of the openable object at ``angle`` (rad), at rest."""
-        self.fridge.set_qpos(torch.tensor([[angle]]))
-        self.fridge.set_qvel(torch.zeros(1, 1))
+        self._fridge_px.qpos = np.array([angle], dtype=np.float32)
+        self._fridge_px.qvel = np.zeros(1, dtype=np.float32)
 
     def hold_door(self, angle: float) -> None:
         """A stiff position drive holds the door at ``angle`` (where the last Open/Close left it)."""
-        self.fridge_door.set_drive_properties(stiffness=200.0, damping=40.0, force_limit=200.0)
-        self.fridge_door.set_drive_target(torch.tensor([[angle]]))
+        self._door_joint_px.set_drive_properties(200.0, 40.0, 200.0, "force")
+        self._door_joint_px.drive_target = np.array([angle], dtype=np.float32)
 
     # ------------------------------------------------------------------ episodes
     def _initialize_episode(self, env_idx: torch.Tensor, options: dict):
@@ -238,9 +246,9 @@ class HouseholdScene(BaseEnv):
         """Put a magically held object at the gripper (call after the robot moved)."""
         if self.held is None or not self.held_magic:
             return
-        tcp = self.agent.tcp.pose.sp
-        obj = self.pickables[self.held]
-        obj.set_pose(sapien.Pose(np.asarray((tcp * sapien.Pose([0.02, 0, 0])).p), self.upright(self.held)))
+        tcp = self._tcp_px.entity_pose
+        self._pickable_entities[self.held].pose = sapien.Pose(np.asarray((tcp * sapien.Pose([0.02, 0, 0])).p),
+                                                             self.upright(self.held))
 
     def place_held(self, pose: sapien.Pose) -> None:
         """Put the held object at ``pose``, at rest (the executor carries a friction-held

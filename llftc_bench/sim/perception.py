@@ -16,13 +16,20 @@ import torch
 from tensordict import TensorDict
 
 from llftc_bench.sim import state as S
+from llftc_bench.sim.assets import DOOR_OPEN_ABOVE
 from llftc_bench.sim.household import HouseholdScene
 
 TILT_QIDX = 6  # head_tilt_joint in Fetch's active joint order
 
 
 class Perception:
-    """Reads a :class:`HouseholdScene` into state TensorDicts (keys in :mod:`.state`)."""
+    """Reads a :class:`HouseholdScene` into state TensorDicts (keys in :mod:`.state`).
+
+    Poses come from SAPIEN's PhysX components directly (not ManiSkill's batched torch
+    wrappers), and :meth:`read` works out the camera pose, the robot pose and each object's
+    point once per state; the arithmetic is the single-object tests' (:meth:`visible`,
+    :meth:`reachable`), so both give the same answers to the last bit.
+    """
 
     def __init__(self, scene: HouseholdScene, visibility_distance: float = 1.5,
                  interaction_distance: float = 1.0, hfov_deg: float = 90.0, vfov_deg: float = 70.0):
@@ -36,12 +43,22 @@ class Perception:
         self.half_vfov = np.deg2rad(vfov_deg) / 2
         robot = scene.agent.robot
         self.robot_entities = {lk._objs[0].entity.name for lk in robot.links}
-        self._camera_link = scene.agent.head_camera_link
-        self._shoulder = robot.links_map["shoulder_pan_link"]
+        self._art = robot._objs[0]  # the PhysX articulation
+        self._camera = scene.agent.head_camera_link._objs[0]  # PhysX link components
+        self._shoulder = robot.links_map["shoulder_pan_link"]._objs[0]
+        self._px = scene.scene.px
+        # each piece of furniture's top: centre, rotation, the clip box of nearest_point, height
+        self._tops = {}
+        for name in scene.furniture_names:
+            c, h, yaw = scene.support_frame(name)
+            R = np.array([[np.cos(yaw), -np.sin(yaw)], [np.sin(yaw), np.cos(yaw)]])
+            self._tops[name] = (c, R, -h + 0.08, np.maximum(h - 0.08, -h + 0.08), scene.support_height(name))
+        self._names = scene.object_names
+        self._furniture_points = {n: scene.reference_point(n) for n in scene.furniture_names}
 
     # ------------------------------------------------------------------ geometry
     def base_pose(self) -> tuple[float, float, float]:
-        q = self.scene.agent.robot.get_qpos()[0, :3].numpy()
+        q = self._art.qpos
         return float(q[0]), float(q[1]), float(q[2])
 
     def object_point(self, name: str) -> np.ndarray:
@@ -51,35 +68,44 @@ class Perception:
     def nearest_point(self, name: str) -> np.ndarray:
         """For furniture, the point of its top closest to the robot (8 cm inside the edge);
         for everything else its reference point."""
-        sc = self.scene
-        if name in sc.furniture_names:
-            c, h, yaw = sc.support_frame(name)
-            x, y, _ = self.base_pose()
-            R = np.array([[np.cos(yaw), -np.sin(yaw)], [np.sin(yaw), np.cos(yaw)]])
-            local = np.clip(R.T @ (np.array([x, y]) - c), -h + 0.08, np.maximum(h - 0.08, -h + 0.08))
-            return sc.support_point(name, local)
-        return self.object_point(name)
+        x, y, _ = self.base_pose()
+        return self._nearest(name, x, y)
+
+    def _nearest(self, name: str, x: float, y: float) -> np.ndarray:
+        top = self._tops.get(name)
+        if top is None:
+            return self.object_point(name)
+        c, R, lo, hi, height = top
+        local = np.clip(R.T @ (np.array([x, y]) - c), lo, hi)
+        xy = c + R @ np.asarray(local, dtype=float)  # HouseholdScene.support_point's arithmetic
+        return np.array([xy[0], xy[1], height])
 
     # ------------------------------------------------------------------ tests
-    def visible(self, name: str) -> bool:
+    def _skip(self) -> set[str]:
+        """Entities a ray passes through: the robot's links and a held object."""
         sc = self.scene
-        cam = self._camera_link.pose.sp  # SAPIEN camera convention: x forward, y left, z up
-        p = self.nearest_point(name)
-        pc = np.asarray((cam.inv() * sapien.Pose(p)).p)
+        return self.robot_entities | sc.entity_names[sc.held] if sc.held is not None else self.robot_entities
+
+    def visible(self, name: str) -> bool:
+        x, y, _ = self.base_pose()
+        cam = self._camera.entity_pose  # SAPIEN camera convention: x forward, y left, z up
+        return self._visible(name, self._nearest(name, x, y), cam.inv(), np.asarray(cam.p, dtype=np.float32),
+                             self._skip())
+
+    def _visible(self, name: str, p: np.ndarray, cam_inv: sapien.Pose, origin: np.ndarray, skip: set[str]) -> bool:
+        """Whether point ``p`` of object ``name`` is in view of the camera (``cam_inv``: its
+        inverse pose, ``origin``: its position) and not occluded."""
+        pc = np.asarray((cam_inv * sapien.Pose(p)).p)
         dist = float(np.linalg.norm(pc))
         if pc[0] <= 0.05 or dist > self.vis_dist:
             return False
         if abs(np.arctan2(pc[1], pc[0])) > self.half_hfov or abs(np.arctan2(pc[2], pc[0])) > self.half_vfov:
             return False
-        origin = np.asarray(cam.p, dtype=np.float32)
         d = ((p - origin) / dist).astype(np.float32)
-        targets = sc.entity_names[name]
-        skip = set(self.robot_entities)
-        if sc.held is not None:
-            skip |= sc.entity_names[sc.held]
+        targets = self.scene.entity_names[name]
         remaining = dist + 0.05
         for _ in range(8):
-            hit = sc.scene.px.raycast(origin, d, remaining)
+            hit = self._px.raycast(origin, d, remaining)
             if hit is None:
                 return False
             en = hit.component.entity.name
@@ -95,29 +121,36 @@ class Perception:
     def reachable(self, name: str, visible: bool | None = None) -> bool:
         if visible is False or (visible is None and not self.visible(name)):
             return False
-        p = self.nearest_point(name)
-        sh = self._shoulder.pose.p[0].numpy()
+        return self._reachable(self.nearest_point(name), self._shoulder.entity_pose.p)
+
+    def _reachable(self, p: np.ndarray, sh: np.ndarray) -> bool:
         return bool(np.linalg.norm(p[:2] - sh[:2]) < self.reach_dist and 0.2 < p[2] < 1.5)
 
     # ------------------------------------------------------------------ the state
     def read(self) -> TensorDict:
         """The state TensorDict of the current simulator state."""
         sc = self.scene
-        names = sc.object_names
-        x, y, yaw = self.base_pose()
-        cam_z = float(self._camera_link.pose.p[0, 2])
-        vis = [self.visible(n) for n in names]
-        reach = [self.reachable(n, v) for n, v in zip(names, vis, strict=True)]
-        pos = np.stack([self.object_point(n) for n in names])
-        tilt = float(sc.agent.robot.get_qpos()[0, TILT_QIDX])
+        names = self._names
+        q = self._art.qpos
+        x, y, yaw = float(q[0]), float(q[1]), float(q[2])
+        cam = self._camera.entity_pose
+        cam_inv, origin, skip = cam.inv(), np.asarray(cam.p, dtype=np.float32), self._skip()
+        sh = self._shoulder.entity_pose.p
+        points = [self._nearest(n, x, y) for n in names]
+        vis = [self._visible(n, p, cam_inv, origin, skip) for n, p in zip(names, points, strict=True)]
+        reach = [v and self._reachable(p, sh) for v, p in zip(vis, points, strict=True)]
+        furniture = self._furniture_points
+        pos = np.stack([furniture[n] if n in furniture else p for n, p in zip(names, points, strict=True)])
+        door_open = sc.door_angle > DOOR_OPEN_ABOVE
+        objects = sc.objects
         return TensorDict({
-            S.AGENT_POS: torch.tensor([x, y, cam_z], dtype=torch.float32),
+            S.AGENT_POS: torch.tensor([x, y, float(cam.p[2])], dtype=torch.float32),
             S.HEADING: torch.tensor([np.arctan2(np.sin(yaw), np.cos(yaw))], dtype=torch.float32),
-            S.HEAD_TILT: torch.tensor([tilt], dtype=torch.float32),
+            S.HEAD_TILT: torch.tensor([float(q[TILT_QIDX])], dtype=torch.float32),
             S.VISIBLE: torch.tensor(vis, dtype=torch.bool),
             S.REACHABLE: torch.tensor(reach, dtype=torch.bool),
             S.OBJECT_POS: torch.as_tensor(pos, dtype=torch.float32),
             S.HELD: torch.tensor([n == sc.held for n in names], dtype=torch.bool),
-            S.IS_OPEN: torch.tensor([sc.is_open(n) for n in names], dtype=torch.bool),
-            S.IS_ON: torch.tensor([sc.is_on(n) for n in names], dtype=torch.bool),
+            S.IS_OPEN: torch.tensor([door_open and n in objects.openable for n in names], dtype=torch.bool),
+            S.IS_ON: torch.tensor([sc.light_on and n in objects.toggleable for n in names], dtype=torch.bool),
         }, batch_size=[])
