@@ -81,6 +81,27 @@ def test_diff_is_symmetric_and_non_negative_on_random_states():
         assert diff(a, a) == 0.0
 
 
+def test_movement_B_is_bit_for_bit_eq2_from_diff_and_goal_state():
+    """optimality's movement case skips building the goal state; it must give exactly what
+    Eq. 2 computed from diff and goal_state gives (the test rows rank candidates by it)."""
+    g = torch.Generator().manual_seed(1)
+    for k in range(300):
+        vis = lambda: tuple(torch.nonzero(torch.rand(4, generator=g) < 0.5).flatten().tolist())  # noqa: E731
+        pos = torch.randn(4, 3, generator=g)
+        s = make_state(agent=tuple(torch.randn(3, generator=g).tolist()), visible=vis(), object_pos=pos.tolist())
+        moved = pos + (torch.rand(4, 3, generator=g) < 0.3) * torch.randn(4, 3, generator=g) * 0.1
+        s2 = make_state(agent=tuple(torch.randn(3, generator=g).tolist()), visible=vis(), object_pos=moved.tolist())
+        if k % 10 == 0:  # the agent on the target: the floored denominator
+            s = make_state(agent=tuple(pos[APPLE].tolist()), visible=vis(), object_pos=pos.tolist())
+        for goal in (PICK_APPLE, PUT_APPLE):
+            gs = goal_state(s, goal, NAMES)
+            i = NAMES.index(goal.target)
+            d = max(float(torch.linalg.vector_norm(s[S.AGENT_POS].double() - s[S.OBJECT_POS][i].double())),
+                    MIN_GOAL_DISTANCE)
+            ref = (diff(s2, gs) - diff(s, gs)) / d
+            assert optimality(s, Action.MoveAhead, s2, goal, NAMES, completes_goal=False) == ref
+
+
 def test_diff_rejects_states_of_different_scenes():
     s = make_state()
     other = s.clone()

@@ -23,12 +23,13 @@ from llftc_bench.sim.executor import ActionResult
 
 @dataclass
 class Candidate:
-    """A simulated candidate: its outcome and the simulator state after it."""
+    """A simulated candidate: its outcome and the simulator state after it (saved only
+    while it is the best so far: no other candidate is ever restored)."""
 
     proposal: Proposal
     result: ActionResult
     completed: int
-    after: EnvSnapshot
+    after: EnvSnapshot | None
     B: float
 
     @property
@@ -66,8 +67,9 @@ class LLfTCActor:
             env.restore(root)
             result, completed = env.step_action(c.verb, c.obj)
             b = cost(before, env, goal, c.verb, c.obj, result.success, completed > 0)
-            choice = Candidate(c, result, completed, env.snapshot(), b)
+            choice = Candidate(c, result, completed, None, b)
             if best is None or choice.rank < best.rank:
+                choice.after = env.snapshot()
                 best = choice
             if not cands and best.B == math.inf and retries < self.pi_retries:
                 retries += 1

@@ -48,7 +48,10 @@ STEP_PENALTY = 0.01
 
 @dataclass
 class EnvSnapshot:
-    """A saved simulator + episode state (for simulating candidate actions, Eq. 4)."""
+    """A saved simulator + episode state (for simulating candidate actions, Eq. 4).
+
+    ``state`` is the env's state TensorDict itself, not a copy: states are never changed in
+    place (:mod:`~llftc_bench.sim.state`), every action reads a new one."""
 
     executor: Snapshot
     subgoal: int
@@ -212,11 +215,11 @@ class LLfTCEnv(EnvBase):
 
     # ------------------------------------------------------------------ simulation from a saved state
     def snapshot(self) -> EnvSnapshot:
-        return EnvSnapshot(self.executor.snapshot(), self.subgoal_index, self.steps, self.state.clone())
+        return EnvSnapshot(self.executor.snapshot(), self.subgoal_index, self.steps, self.state)
 
     def restore(self, snap: EnvSnapshot) -> None:
         self.executor.restore(snap.executor)
-        self.subgoal_index, self.steps, self.state = snap.subgoal, snap.steps, snap.state.clone()
+        self.subgoal_index, self.steps, self.state = snap.subgoal, snap.steps, snap.state
 
     # ------------------------------------------------------------------ robot and backends
     @property

@@ -41,11 +41,19 @@ class NavGrid:
         self.bounds = layout.bounds
         L = max(layout.room) / self.step + 2
         n = int(math.ceil(L))
-        self.free: set[Cell] = {(i, j) for i in range(-n, n + 1) for j in range(-n, n + 1)
-                                if self.is_free(*self.world((i, j)))}
+        # every lattice point's world position at once: world()'s arithmetic, element by element
+        ij = np.array([(i, j) for i in range(-n, n + 1) for j in range(-n, n + 1)])
+        xy = (self.origin + (ij[:, :1] * self.step) * self.axes[0] + (ij[:, 1:] * self.step) * self.axes[1]).tolist()
+        self._world: dict[Cell, tuple[float, float]] = {(int(i), int(j)): (p[0], p[1])
+                                                        for (i, j), p in zip(ij.tolist(), xy, strict=True)}
+        free = self._free_mask(np.array(xy))
+        self.free: set[Cell] = {c for c, ok in zip(self._world, free.tolist(), strict=True) if ok}
         self.blocked_edges: set[tuple[Cell, Cell]] = set()
 
     def world(self, cell: Cell) -> tuple[float, float]:
+        known = self._world.get(cell)
+        if known is not None:
+            return known
         p = self.origin + cell[0] * self.step * self.axes[0] + cell[1] * self.step * self.axes[1]
         return float(p[0]), float(p[1])
 
@@ -65,6 +73,19 @@ class NavGrid:
             if abs(lx) <= h[0] + r and abs(ly) <= h[1] + r:
                 return False
         return True
+
+    def _free_mask(self, xy: np.ndarray) -> np.ndarray:
+        """:meth:`is_free` of many points (rows of ``xy``) at once, with its arithmetic."""
+        x, y = xy[:, 0], xy[:, 1]
+        x0, y0, x1, y1 = self.bounds
+        r = self.r
+        ok = (x0 + r <= x) & (x <= x1 - r) & (y0 + r <= y) & (y <= y1 - r)
+        for c, h, yaw in self.boxes:
+            cy, sy = math.cos(yaw), math.sin(yaw)
+            dx, dy = x - c[0], y - c[1]
+            lx, ly = cy * dx + sy * dy, -sy * dx + cy * dy
+            ok &= ~((np.abs(lx) <= h[0] + r) & (np.abs(ly) <= h[1] + r))
+        return ok
 
     def block(self, a: Cell, b: Cell) -> None:
         """A move from ``a`` to ``b`` was blocked in the simulator: never plan it again."""

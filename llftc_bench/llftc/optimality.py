@@ -12,7 +12,7 @@ import torch
 from tensordict import TensorDictBase
 
 from llftc_bench.env.tasks import SubGoal
-from llftc_bench.llftc.diff import diff
+from llftc_bench.llftc.diff import VISIBLE_WEIGHT
 from llftc_bench.sim import state as S
 from llftc_bench.sim.vocabulary import IRREVERSIBLE, MOVEMENT, TAKES_OBJECT, Action
 
@@ -114,12 +114,7 @@ def optimality(state: TensorDictBase, verb: Action, next_state: TensorDictBase, 
     if verb in IRREVERSIBLE:
         return 0.0 if completes_goal else math.inf
     if verb in MOVEMENT:
-        goal = goal_state(state, subgoal, object_names)
-        i = _target_index(subgoal, object_names)
-        p = state[S.AGENT_POS].to(torch.float64)
-        o = state[S.OBJECT_POS][i].to(torch.float64)
-        distance = max(float(torch.linalg.vector_norm(p - o)), MIN_GOAL_DISTANCE)
-        return (diff(next_state, goal) - diff(state, goal)) / distance
+        return _movement_cost(state, next_state, _target_index(subgoal, object_names))
     if verb in TAKES_OBJECT:
         n = state[S.REACHABLE].shape[-1]
         if not 0 <= obj_index < n:
@@ -128,3 +123,25 @@ def optimality(state: TensorDictBase, verb: Action, next_state: TensorDictBase, 
                 f"action's object as an index into object_names (0..{n - 1})")
         return 0.0 if bool(state[S.REACHABLE][obj_index]) else math.inf
     raise ValueError(f"optimality: verb {verb.name} is in no case of Eq. 2 (movement, interaction, irreversible)")
+
+
+def _movement_cost(state: TensorDictBase, next_state: TensorDictBase, i: int) -> float:
+    """Case 3 of :func:`optimality`, ``(diff(s', g) - diff(s, g)) / max(|p_s - o_goal|, MIN_GOAL_DISTANCE)``
+    with ``g = goal_state(...)`` of target ``i``, without building ``g``: the same torch
+    operations on the same float64 values as :func:`diff` (so the same bits; tested), minus
+    the copies. ``diff(s, g)`` has no object term (``g`` copies ``s``'s positions: a sum of
+    zeros) and its position term is the distance of the denominator."""
+    o = state[S.OBJECT_POS].to(torch.float64)
+    oi = o[i]
+    distance = float(torch.linalg.vector_norm(state[S.AGENT_POS].to(torch.float64) - oi))
+    seen = state[S.VISIBLE].bool()
+    before = distance + VISIBLE_WEIGHT * (0 if bool(seen[i]) else 1)  # diff(s, g)
+    goal_seen = seen.clone()
+    goal_seen[i] = True
+    v1 = next_state[S.VISIBLE].bool()
+    agent_term = torch.linalg.vector_norm(next_state[S.AGENT_POS].to(torch.float64) - oi)
+    visible_term = VISIBLE_WEIGHT * (v1 ^ goal_seen).sum()
+    common = v1 & goal_seen
+    object_term = torch.linalg.vector_norm(next_state[S.OBJECT_POS].to(torch.float64)[common] - o[common], dim=-1).sum()
+    after = float(agent_term + visible_term + object_term)  # diff(s', g)
+    return (after - before) / max(distance, MIN_GOAL_DISTANCE)

@@ -6,7 +6,7 @@ episode then ends as a failure with the fault as its ``reason``; the run goes on
 """
 from __future__ import annotations
 
-import torch
+import numpy as np
 
 from llftc_bench.env.llftc_env import LLfTCEnv
 from llftc_bench.sim import state as S
@@ -20,15 +20,15 @@ FLOOR_MARGIN = 0.05
 def simulator_fault(env: LLfTCEnv) -> str | None:
     """Why ``env``'s current state is physically impossible, or None when it is fine.
 
-    Reads only the state TensorDict (``env.state``, already read after each action), so it
-    costs microseconds: a non-finite robot pose or object position ("diverged"), the robot
+    Reads only the state TensorDict (``env.state``, already read after each action), as numpy
+    views, so it costs microseconds: a non-finite robot pose or object position ("diverged"), the robot
     base or a pickable object more than :data:`ROOM_MARGIN` outside the floor ("left the
     room"), a pickable object's centre more than :data:`FLOOR_MARGIN` below the floor ("fell
     through the floor").
     """
     st = env.state
-    base = torch.cat([st[S.AGENT_POS].reshape(-1), st[S.HEADING].reshape(-1)])
-    if not bool(torch.isfinite(base).all()):
+    base = np.concatenate([st[S.AGENT_POS].numpy().reshape(-1), st[S.HEADING].numpy().reshape(-1)])
+    if not np.isfinite(base).all():
         return f"simulator fault: the robot state diverged (agent_pos, heading = {base.tolist()})"
     x0, y0, x1, y1 = env.room_bounds
     m = ROOM_MARGIN
@@ -36,11 +36,11 @@ def simulator_fault(env: LLfTCEnv) -> str | None:
     if not (x0 - m <= x <= x1 + m and y0 - m <= y <= y1 + m):
         return (f"simulator fault: the robot base left the room: at ({x:.2f}, {y:.2f}), the floor spans "
                 f"({x0:.2f}, {y0:.2f}) to ({x1:.2f}, {y1:.2f})")
-    pos = st[S.OBJECT_POS]
-    bad = ~torch.isfinite(pos).all(dim=-1)
-    if bool(bad.any()):
-        name = env.object_names[int(torch.nonzero(bad)[0])]
-        return f"simulator fault: the state of {name!r} diverged (position {pos[int(torch.nonzero(bad)[0])].tolist()})"
+    pos = st[S.OBJECT_POS].numpy()
+    bad = ~np.isfinite(pos).all(axis=-1)
+    if bad.any():
+        i = int(np.flatnonzero(bad)[0])
+        return f"simulator fault: the state of {env.object_names[i]!r} diverged (position {pos[i].tolist()})"
     for i, name in enumerate(env.layout.objects):  # pickables come first in object_names
         px, py, pz = (float(v) for v in pos[i])
         if pz < -FLOOR_MARGIN:

@@ -20,6 +20,7 @@ from llftc_bench.sim.assets import DOOR_OPEN_ABOVE
 from llftc_bench.sim.household import HouseholdScene
 
 TILT_QIDX = 6  # head_tilt_joint in Fetch's active joint order
+_CACHE_MAX = 20_000  # entries of Perception's nearest-point cache (a few MB at most)
 
 
 class Perception:
@@ -55,6 +56,12 @@ class Perception:
             self._tops[name] = (c, R, -h + 0.08, np.maximum(h - 0.08, -h + 0.08), scene.support_height(name))
         self._names = scene.object_names
         self._furniture_points = {n: scene.reference_point(n) for n in scene.furniture_names}
+        #: (furniture, x, y) -> its nearest top point from base position (x, y): the lattice's
+        #: positions repeat, so most reads find it here (cleared when it grows past _CACHE_MAX)
+        self._nearest_cache: dict[tuple[str, float, float], np.ndarray] = {}
+        #: squared distance beyond which a point is out of view whatever float32 rounding does
+        #: (the exact test's error is below 1e-5 m; the margin is 1 mm)
+        self._far2 = (self.vis_dist + 1e-3) ** 2
 
     # ------------------------------------------------------------------ geometry
     def base_pose(self) -> tuple[float, float, float]:
@@ -75,10 +82,18 @@ class Perception:
         top = self._tops.get(name)
         if top is None:
             return self.object_point(name)
+        key = (name, x, y)
+        hit = self._nearest_cache.get(key)
+        if hit is not None:
+            return hit.copy()
         c, R, lo, hi, height = top
         local = np.clip(R.T @ (np.array([x, y]) - c), lo, hi)
         xy = c + R @ np.asarray(local, dtype=float)  # HouseholdScene.support_point's arithmetic
-        return np.array([xy[0], xy[1], height])
+        out = np.array([xy[0], xy[1], height])
+        if len(self._nearest_cache) >= _CACHE_MAX:
+            self._nearest_cache.clear()
+        self._nearest_cache[key] = out
+        return out.copy()
 
     # ------------------------------------------------------------------ tests
     def _skip(self) -> set[str]:
@@ -95,8 +110,12 @@ class Perception:
     def _visible(self, name: str, p: np.ndarray, cam_inv: sapien.Pose, origin: np.ndarray, skip: set[str]) -> bool:
         """Whether point ``p`` of object ``name`` is in view of the camera (``cam_inv``: its
         inverse pose, ``origin``: its position) and not occluded."""
+        ox, oy, oz = origin.tolist()
+        px, py, pz = p.tolist()
+        if (px - ox) ** 2 + (py - oy) ** 2 + (pz - oz) ** 2 > self._far2:
+            return False  # out of range: the exact test below says so too, for more
         pc = np.asarray((cam_inv * sapien.Pose(p)).p)
-        dist = float(np.linalg.norm(pc))
+        dist = float(np.sqrt(pc.dot(pc)))  # np.linalg.norm's arithmetic
         if pc[0] <= 0.05 or dist > self.vis_dist:
             return False
         if abs(np.arctan2(pc[1], pc[0])) > self.half_hfov or abs(np.arctan2(pc[2], pc[0])) > self.half_vfov:
@@ -140,17 +159,21 @@ class Perception:
         vis = [self._visible(n, p, cam_inv, origin, skip) for n, p in zip(names, points, strict=True)]
         reach = [v and self._reachable(p, sh) for v, p in zip(vis, points, strict=True)]
         furniture = self._furniture_points
-        pos = np.stack([furniture[n] if n in furniture else p for n, p in zip(names, points, strict=True)])
+        pos = np.array([furniture[n] if n in furniture else p for n, p in zip(names, points, strict=True)])
         door_open = sc.door_angle > DOOR_OPEN_ABOVE
         objects = sc.objects
-        return TensorDict({
-            S.AGENT_POS: torch.tensor([x, y, float(cam.p[2])], dtype=torch.float32),
-            S.HEADING: torch.tensor([np.arctan2(np.sin(yaw), np.cos(yaw))], dtype=torch.float32),
-            S.HEAD_TILT: torch.tensor([float(q[TILT_QIDX])], dtype=torch.float32),
-            S.VISIBLE: torch.tensor(vis, dtype=torch.bool),
-            S.REACHABLE: torch.tensor(reach, dtype=torch.bool),
-            S.OBJECT_POS: torch.as_tensor(pos, dtype=torch.float32),
-            S.HELD: torch.tensor([n == sc.held for n in names], dtype=torch.bool),
-            S.IS_OPEN: torch.tensor([door_open and n in objects.openable for n in names], dtype=torch.bool),
-            S.IS_ON: torch.tensor([sc.light_on and n in objects.toggleable for n in names], dtype=torch.bool),
-        }, batch_size=[])
+        # one float and one bool array, the keys are views of their rows (each key its own
+        # elements); _new_unsafe: these keys and shapes are what the state is, nothing to check
+        f = np.array([x, y, float(cam.p[2]), np.arctan2(np.sin(yaw), np.cos(yaw)), float(q[TILT_QIDX])],
+                     dtype=np.float32)
+        flags = np.array([vis, reach, [n == sc.held for n in names],
+                          [door_open and n in objects.openable for n in names],
+                          [sc.light_on and n in objects.toggleable for n in names]], dtype=bool)
+        return TensorDict._new_unsafe({
+            S.AGENT_POS: torch.from_numpy(f[:3]), S.HEADING: torch.from_numpy(f[3:4]),
+            S.HEAD_TILT: torch.from_numpy(f[4:5]),
+            S.VISIBLE: torch.from_numpy(flags[0]), S.REACHABLE: torch.from_numpy(flags[1]),
+            S.OBJECT_POS: torch.from_numpy(pos.astype(np.float32)),
+            S.HELD: torch.from_numpy(flags[2]), S.IS_OPEN: torch.from_numpy(flags[3]),
+            S.IS_ON: torch.from_numpy(flags[4]),
+        }, batch_size=torch.Size([]))

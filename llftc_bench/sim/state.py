@@ -25,6 +25,12 @@ key                       shape       dtype  meaning
 ``is_on``                 (N,)        bool   toggleable objects that are on
 ========================  ==========  =====  ===============================================
 
+A state is never changed in place: code that needs a different one builds a new one (as
+:func:`~llftc_bench.llftc.optimality.goal_state` does from a clone). The env's snapshots
+and the test-time lookahead hold states without copying them, and
+:meth:`~llftc_bench.sim.perception.Perception.read` returns keys that are views of two
+shared arrays.
+
 Reachable is a subset of visible, as in the paper ("the reachable objects will always be
 a subset of visible objects").
 """
