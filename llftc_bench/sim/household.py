@@ -36,6 +36,7 @@ from llftc_bench.sim import assets
 from llftc_bench.sim.assets import DOOR_OPEN_ABOVE, FRIDGE_SHELF, HANDLE_IN_DOOR, WALL_H, WALL_T, rot2
 from llftc_bench.sim.catalog import FRIDGE, LIGHT_SWITCH, PICKABLE_KINDS, SceneObjects, scene_objects
 from llftc_bench.sim.fetch import ARM_TUCK, LLfTCFetch
+from llftc_bench.sim.headless import cpu_scene_without_renderer, without_render_materials
 from llftc_bench.sim.layout import SceneLayout, load_layout
 from llftc_bench.sim.registration import release
 
@@ -72,7 +73,8 @@ class HouseholdScene(BaseEnv):
         self.light_on = False
         self.held: str | None = None
         self.held_magic = True
-        super().__init__(*args, robot_uids=robot_uids, **kwargs)
+        with cpu_scene_without_renderer():  # no sapien.Device("cpu"), no Vulkan (.headless)
+            super().__init__(*args, robot_uids=robot_uids, **kwargs)
 
     # ------------------------------------------------------------------ configs
     @property
@@ -92,9 +94,14 @@ class HouseholdScene(BaseEnv):
 
     # ------------------------------------------------------------------ building
     def _load_agent(self, options: dict):
-        super()._load_agent(options, sapien.Pose())
+        with without_render_materials(not self.scene.can_render()):  # no renderer, no Vulkan (.headless)
+            super()._load_agent(options, sapien.Pose())
 
     def _load_scene(self, options: dict):
+        with without_render_materials(not self.scene.can_render()):
+            self._build_room()
+
+    def _build_room(self) -> None:
         lay = self.layout
         self.ground = build_ground(self.scene, floor_width=20)
         self.ground.set_collision_group_bit(group=2, bit_idx=FETCH_WHEELS_COLLISION_BIT, bit=1)
