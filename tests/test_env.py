@@ -2,6 +2,9 @@
 from __future__ import annotations
 
 import math
+import subprocess
+import sys
+import textwrap
 
 import gymnasium as gym
 import numpy as np
@@ -249,6 +252,57 @@ def test_snapshot_restore_is_exact(env_cache):
     assert first == second
     assert torch.allclose(env.state["agent_pos"], s1["agent_pos"], atol=1e-5)
     assert math.isclose(env.executor.nominal[0], snap.executor.nominal[0] + 0.0, abs_tol=1.0)
+
+
+def test_physx_state_is_maniskills_state_dict_bit_for_bit(env_cache):
+    """PhysxState reads what ManiSkill's get_state_dict reads and writes what its
+    set_state_dict writes, with the magically held apple (kinematic) and the door open."""
+    env = env_cache("dining", "teleport", task="open_fridge")
+    env.reset(seed=3)
+    for verb, obj in plan_task(env):
+        env.step_action(verb, obj)
+    sim = env.sim_env
+    ps = env.executor.physx_state
+    ref = sim.get_state_dict()
+    mine = ps.capture()
+    ref_rows = [v[0].numpy() for v in ref["actors"].values()] + [v[0].numpy() for v in ref["articulations"].values()]
+    my_rows = [np.concatenate(a) for a in (*mine[0], *mine[1])]
+    assert [r.dtype for r in my_rows] == [np.float32] * len(ref_rows)
+    assert all(np.array_equal(a, b) for a, b in zip(ref_rows, my_rows, strict=True))
+
+    def physics() -> np.ndarray:
+        rows = [np.concatenate([e.pose.p, e.pose.q]) for e in sim.scene.sub_scenes[0].entities]
+        rows += [art._objs[0].qpos for art in (sim.agent.robot, sim.fridge)]
+        rows += [art._objs[0].qvel for art in (sim.agent.robot, sim.fridge)]
+        return np.concatenate(rows)
+
+    env.step_action(Action.MoveBack)
+    sim.set_state_dict(ref)
+    by_maniskill = physics()
+    env.step_action(Action.MoveBack)
+    ps.apply(mine)
+    assert np.array_equal(physics(), by_maniskill)
+
+
+def test_a_scene_without_renderer_starts_no_vulkan():
+    """Neither the simulation device nor the visuals' materials start SAPIEN's renderer
+    (its software Vulkan driver maps LLVM: about 130 MB); the patched names are back after.
+    In a fresh process: another test here may have rendered (videos)."""
+    code = textwrap.dedent("""
+        import sapien, sapien.wrapper.urdf_loader as urdf_loader
+        import mani_skill.envs.sapien_env as sapien_env
+        from mani_skill.envs.utils.system.backend import parse_sim_and_render_backend
+        from llftc_bench.env.llftc_env import LLfTCEnv
+        env = LLfTCEnv("kitchen", navigation="teleport", seed=0)
+        maps = open("/proc/self/maps").read()
+        assert "libLLVM" not in maps and "libvulkan_lvp" not in maps, "a renderer was started"
+        assert urdf_loader.RenderMaterial is sapien.pysapien.render.RenderMaterial
+        assert sapien.render.RenderMaterial is sapien.pysapien.render.RenderMaterial
+        assert sapien_env.parse_sim_and_render_backend is parse_sim_and_render_backend
+        print("ok")
+    """)
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=300)
+    assert out.returncode == 0 and out.stdout.strip().endswith("ok"), out.stderr[-2000:]
 
 
 def test_using_switches_backends_and_restores_them_also_on_error(env_cache):
