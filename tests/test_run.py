@@ -120,7 +120,7 @@ def test_sigterm_stops_cleanly_then_resume_equals_uninterrupted(reference):
     assert proc.returncode == 128 + signal.SIGTERM, err
     assert "Traceback" not in err
     assert f"python -m llftc_bench.run --resume {run_dir}" in err
-    ckpt = torch.load(run_dir / "checkpoint.pt", weights_only=False)
+    ckpt = torch.load(run_dir / "checkpoint.pt", weights_only=True)
     stopped = json.loads((run_dir / "results.json").read_text())
     assert ckpt["cursor"] == stopped["progress"]["steps_done"] == len(stopped["episodes"]) < 22
     res = cli("--resume", str(run_dir))

@@ -54,7 +54,7 @@ def test_stop_after_then_resume_equals_uninterrupted(tmp_path):
     with pytest.raises(RunInterrupted):
         parts.trainer.run(stop_after=FIRST_TRAIN + 3)  # past the first training episode: net, buffer, optimizer
     close(parts.envs)
-    assert torch.load(parts.checkpoints.path, weights_only=False)["cursor"] == FIRST_TRAIN + 3
+    assert torch.load(parts.checkpoints.path, weights_only=True)["cursor"] == FIRST_TRAIN + 3
 
     parts = make(tmp_path / "b" / "run")
     parts.checkpoints.resume()
@@ -73,7 +73,7 @@ def test_request_stop_stops_after_the_step_with_a_checkpoint(tmp_path):
         parts.trainer.run()
     close(parts.envs)
     # a checkpoint is written at the stop even between two regular checkpoints
-    assert torch.load(parts.checkpoints.path, weights_only=False)["cursor"] == 1
+    assert torch.load(parts.checkpoints.path, weights_only=True)["cursor"] == 1
     assert json.loads((tmp_path / "run" / "results.json").read_text())["progress"]["steps_done"] == 1
 
 
@@ -91,7 +91,7 @@ def test_nonfinite_loss_stops_with_a_message_and_keeps_the_last_checkpoint(tmp_p
     assert "method 'gem', task 0, step 0: loss is nan" in err  # the method's own message
     (run_dir,) = tmp_path.iterdir()
     assert f"the last good checkpoint, {run_dir / 'checkpoint.pt'}, holds the 6 steps before it" in err
-    ckpt = torch.load(run_dir / "checkpoint.pt", weights_only=False)
+    ckpt = torch.load(run_dir / "checkpoint.pt", weights_only=True)
     assert ckpt["cursor"] == FIRST_TRAIN and len(ckpt["episodes"]) == FIRST_TRAIN
     assert all(e["phase"] == "test" for e in ckpt["episodes"])
     assert json.loads((run_dir / "results.json").read_text())["progress"]["steps_done"] == FIRST_TRAIN

@@ -17,13 +17,24 @@ summary, the config), and prints the paper's Tables 2 and 3 for the run
 - ``--video``: the main test policy's episodes as MP4s from the head camera in
   ``runs/<run>/videos/`` (CPU rendering; off by default, then no camera is built).
 
-Exit status: 0 done; 2 bad input (config values, scene or goal-task files, the resume
-folder), reported before the first episode, every problem at once; 3 a NaN/inf loss or
-gradient stopped training (the last good checkpoint is kept); 128 + the signal number
-(130 Ctrl-C, 143 SIGTERM) when stopped by a signal.
+- A run folder is written by one process at a time: a run holds an exclusive lock on
+  ``<run folder>/run.lock`` (:mod:`llftc_bench.outputs.lock`; released by the kernel even
+  when the run is SIGKILLed); a second run or resume into a held folder is refused.
+- ``--resume`` trusts nothing in the folder: ``results.json`` is read as JSON and its
+  config validated like a preset; ``checkpoint.pt`` is loaded with
+  ``torch.load(weights_only=True)`` and checked (:func:`~llftc_bench.outputs.checkpoint.read_checkpoint`);
+  a crafted, truncated or foreign file is refused before anything is written.
+
+Exit status: 0 done; 2 bad input (config values, scene or goal-task files, the output
+path, the resume folder and its files, a folder in use by another live run), reported
+before the first episode, every problem at once; 3 a NaN/inf loss or gradient stopped
+training (the last good checkpoint is kept); 4 a write to the run folder failed (full
+disk, I/O error, read-only filesystem): the previous checkpoint is kept, resume once the
+disk has room; 128 + the signal number (130 Ctrl-C, 143 SIGTERM) when stopped by a signal.
 """
 from __future__ import annotations
 
+import errno
 import signal
 import sys
 from pathlib import Path
@@ -33,8 +44,11 @@ from llftc_bench.config import Config, ConfigError, config_hash, parse_cli
 
 EXIT_USAGE = 2
 EXIT_NONFINITE = 3
+EXIT_WRITE_FAILED = 4
+#: errors of a write that failed for want of room or a working disk (exit status 4)
+WRITE_ERRNOS = (errno.ENOSPC, errno.EDQUOT, errno.EFBIG, errno.EIO, errno.EROFS)
 
-__all__ = ["EXIT_NONFINITE", "EXIT_USAGE", "RunParts", "UsageError", "build", "check_resume", "main", "run_name"]
+__all__ = ["EXIT_NONFINITE", "EXIT_USAGE", "EXIT_WRITE_FAILED", "RunParts", "UsageError", "build", "check_resume", "main", "run_name"]
 
 
 class UsageError(Exception):
@@ -90,11 +104,13 @@ def main(argv: list[str] | None = None) -> int:
         return 128 + signal.SIGINT
 
 
-def _run_dir(argv: list[str]) -> tuple[Config, Path, object]:
-    """The config, the run folder and (resuming) the stored results; UsageError on bad input."""
-    from llftc_bench.outputs.run_folder import RunFolderError, clear_run, existing_run, read_for_resume
+def _prepare(argv: list[str]) -> tuple[Config, Path, object, dict | None]:
+    """The config, the run folder, (resuming) the stored results and the checkpoint's state;
+    UsageError on bad input. Reads only: nothing in any folder is written."""
+    from llftc_bench.outputs.checkpoint import CheckpointError, read_checkpoint
+    from llftc_bench.outputs.run_folder import RunFolderError, existing_run, read_for_resume
 
-    stored = base = None
+    stored = base = state = None
     resume = _resume_arg(argv)
     if resume is not None and Path(resume).is_dir():  # not a folder: parse_cli reports it with the rest
         try:
@@ -111,19 +127,61 @@ def _run_dir(argv: list[str]) -> tuple[Config, Path, object]:
     if cfg.resume:
         run_dir = Path(cfg.resume)
         check_resume(stored, base, cfg, run_dir)
+        try:
+            state = read_checkpoint(run_dir / "checkpoint.pt", stored.meta.config_hash)
+        except CheckpointError as e:
+            raise UsageError(f"cannot resume {run_dir}: {e}") from None
     else:
         run_dir = Path(cfg.output) / run_name(cfg)
+        if run_dir.exists() and not run_dir.is_dir():
+            raise UsageError(f"{run_dir} is a file, not a run folder; pass another --output or --run-name")
         status = existing_run(run_dir)
         if status is not None and not cfg.overwrite:
             raise UsageError(f"{run_dir} already holds a {status} run; pass --overwrite to replace it"
                              + (f", or --resume {run_dir} to continue it" if status != "finished" else ""))
-        if cfg.overwrite:
-            clear_run(run_dir)
-    return cfg, run_dir.resolve(), stored
+    return cfg, run_dir.resolve(), stored, state
+
+
+def _lock(run_dir: Path):
+    """The run folder's lock, held (the folder made when missing); UsageError when busy."""
+    from llftc_bench.outputs.lock import FolderBusy, RunLock
+
+    try:
+        run_dir.mkdir(parents=True, exist_ok=True)
+        lock = RunLock(run_dir)
+        lock.acquire()
+    except FolderBusy as e:
+        raise UsageError(str(e)) from None
+    except OSError as e:
+        raise UsageError(f"cannot use the run folder {run_dir}: {e.strerror or e}"
+                         f"{': ' + str(e.filename) if e.filename else ''}. Fix: pass an --output you can write "
+                         "to") from None
+    return lock
+
+
+def _write_failed(e: OSError) -> bool:
+    from llftc_bench.outputs.checkpoint import CheckpointWriteError
+
+    return isinstance(e, CheckpointWriteError) or e.errno in WRITE_ERRNOS
 
 
 def _main(argv: list[str]) -> int:
-    cfg, run_dir, _ = _run_dir(argv)
+    _, run_dir, _, _ = _prepare(argv)  # bad input is refused before the folder is touched
+    lock = _lock(run_dir)
+    try:
+        return _locked(argv, lock)
+    finally:
+        lock.release()
+
+
+def _locked(argv: list[str], lock) -> int:
+    """The run, its folder's lock held: the checks again (the folder may have changed while
+    it was not locked), then the trainer."""
+    from llftc_bench.outputs.run_folder import clear_run, existing_run
+
+    cfg, run_dir, _, state = _prepare(argv)
+    if not cfg.resume and (cfg.overwrite or existing_run(run_dir) is None):
+        clear_run(run_dir)  # --overwrite, or what a run killed before its first checkpoint left
     results_path = run_dir / "results.json"
 
     from tqdm import tqdm
@@ -153,8 +211,8 @@ def _main(argv: list[str]) -> int:
     try:
         if cfg.resume:
             try:
-                ckpt.resume()
-            except (FileNotFoundError, ValueError, KeyError) as e:
+                ckpt.resume(state)
+            except ValueError as e:
                 raise UsageError(f"cannot resume {run_dir}: {e}") from None
             if trainer.finished:
                 bar.close()
@@ -162,7 +220,10 @@ def _main(argv: list[str]) -> int:
                       "to run it again)", file=sys.stderr)
                 print(tables(ckpt.results()))
                 return 0
+            lock.claim()
             trim_scalars(run_dir, trainer.cursor)
+        else:
+            lock.claim()
         logger = RunLogger(run_dir.parent, run_dir.name, {**meta.config, "config_hash": meta.config_hash,
                                                            "git_commit": meta.git_commit}, wandb_mode=cfg.wandb)
         bar.n = trainer.cursor
@@ -203,6 +264,18 @@ def _main(argv: list[str]) -> int:
                   "weight, then start a new run (resuming repeats the same step with the same numbers)",
                   file=sys.stderr)
             return EXIT_NONFINITE
+        except OSError as e:
+            if not _write_failed(e):
+                raise
+            bar.close()
+            kept = (f"the last checkpoint, {ckpt.path}, holds {ckpt.saved_cursor} of {len(trainer.schedule)} "
+                    f"steps and is intact. Free space (or fix the disk), then resume with:\n  {resume_cmd}"
+                    if ckpt.saved_cursor else "no checkpoint had been written yet: free space, then start the "
+                    "run again with --overwrite")
+            print(f"\nerror: a write to the run folder failed at step {trainer.cursor} of {len(trainer.schedule)}: "
+                  f"{e.strerror or e}{' (' + str(e.filename) + ')' if e.filename else ''}. The run stopped; {kept}",
+                  file=sys.stderr)
+            return EXIT_WRITE_FAILED
         results = ckpt.results()
         log_results(logger, results, matrix_rows(len(trainer.slots), trainer.schedule))
     finally:
@@ -211,7 +284,12 @@ def _main(argv: list[str]) -> int:
         for env in parts.envs:
             env.close()
         if logger is not None:
-            logger.close()
+            try:
+                logger.close()
+            except OSError as e:  # a full disk: the logs' last lines are lost, the checkpoint is not
+                if not _write_failed(e):
+                    raise
+                print(f"warning: closing the logs failed: {e}", file=sys.stderr)
     bar.close()
     print(tables(results))
     times = ckpt.times

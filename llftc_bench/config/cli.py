@@ -22,6 +22,7 @@ def build_parser() -> argparse.ArgumentParser:
     preset = load_preset(DEFAULT_PRESET)
     parser = argparse.ArgumentParser(
         prog="python -m llftc_bench.run", allow_abbrev=False,
+        usage="python -m llftc_bench.run [--config YAML] [--method NAME] [FLAG VALUE ...]; --help lists every flag",
         description="Lifelong learning of mobile-robot task completion (LLfTC): train and test one method. "
                     "Flags override the preset given by --config; the defaults shown are those of "
                     f"{DEFAULT_PRESET.relative_to(CONFIG_DIR.parent)}, the preset used without --config.")

@@ -17,6 +17,16 @@ from llftc_bench.config.schema import Config, all_leaves
 from llftc_bench.config.sections import OPTIMIZERS, PAPER_SCENES, PROTOCOLS, WANDB_MODES
 
 
+def not_a_folder(path: str | Path) -> Path | None:
+    """The first of ``path`` and its parents that exists and is not a folder (then
+    ``path`` cannot be made a folder), or None."""
+    p = Path(path)
+    for q in (p, *p.parents):
+        if q.exists() or q.is_symlink():
+            return None if q.is_dir() else q
+    return None
+
+
 def choices() -> dict[str, list[str]]:
     """The allowed names per field, from the registries that own them (imported lazily:
     ``llftc_bench.sim.executor`` imports SAPIEN, the others torch)."""
@@ -107,6 +117,9 @@ def validate(config: Config) -> None:
     at_least("eval.seed_offset", 1, " (0 would reuse the training seeds)")
     if not config.output:
         bad("output", "expected a directory path, e.g. runs")
+    elif config.resume is None and (blocker := not_a_folder(config.output)) is not None:
+        bad("output", f"{blocker} is a file, not a folder: expected the folder that holds run folders "
+                      "(created when missing), e.g. runs. Fix: pass another --output")
     if config.run_name is not None and (not config.run_name or "/" in config.run_name or config.run_name in (".", "..")):
         bad("run_name", "expected a directory name without '/', or none for a generated one")
     if config.resume is not None and not Path(config.resume).is_dir():

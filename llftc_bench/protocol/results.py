@@ -276,9 +276,14 @@ def read_status(run_dir: Path) -> str | None:
         return "unreadable"
 
 
+def results_text(results: RunResults) -> str:
+    """The text of ``results``' file (what :func:`write_results` writes)."""
+    return json.dumps(results.to_json(), indent=1)
+
+
 def write_results(path: Path, results: RunResults) -> None:
     """Write ``results`` to ``path`` atomically (a temporary file, then a rename)."""
-    text = json.dumps(results.to_json(), indent=1)
+    text = results_text(results)
     tmp = path.with_name(path.name + ".tmp")
     tmp.write_text(text)
     os.replace(tmp, path)
@@ -370,4 +375,4 @@ def assemble(trainer: Trainer, meta: RunMeta) -> RunResults:
 
 __all__ = ["EpisodeRecord", "PolicyResults", "READABLE_SCHEMAS", "ResultsError", "RunMeta", "RunResults", "SCHEMA",
            "assemble", "cycle_matrices", "json_safe", "policy_results", "read_results", "read_status",
-           "write_results"]
+           "results_text", "write_results"]
