@@ -58,6 +58,7 @@ from typing import Any
 
 from llftc_bench.cli.launchers import RUN_MEMORY, LocalLauncher, RayLauncher, execute, import_ray, log_tail
 from llftc_bench.cli.sweep import Order, RunSpec, Sweep, SweepError, expand, load_sweep
+from llftc_bench.config.validate import not_a_folder
 from llftc_bench.protocol.results import read_status
 
 __all__ = [
@@ -221,6 +222,13 @@ def main(argv: Sequence[str] | None = None) -> int:
         print(f"llftc_bench.compare: error: {e}", file=sys.stderr)
         return 2
     output = args.output.resolve()
+    blocker = not_a_folder(output)
+    if blocker is not None or not_a_folder(args.leaderboard_out) is not None:
+        which, path = ("--output", blocker) if blocker is not None else ("--leaderboard-out",
+                                                                          not_a_folder(args.leaderboard_out))
+        print(f"llftc_bench.compare: error: {which}: {path} is a file, not a folder; expected a folder "
+              "(created when missing). Fix: pass another path", file=sys.stderr)
+        return 2
     jobs = [plan(r, output) for r in runs]
     todo = [j for j in jobs if j.action != "skip"]
     counts = {a: sum(j.action == a for j in jobs) for a in ("skip", "fresh", "resume", "restart")}

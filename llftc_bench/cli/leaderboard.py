@@ -42,6 +42,7 @@ from pathlib import Path
 
 import numpy as np
 
+from llftc_bench.config.validate import not_a_folder
 from llftc_bench.evaluation.intervals import bootstrap_interval
 from llftc_bench.protocol.results import RunResults, read_results
 
@@ -368,8 +369,19 @@ def main(argv: Sequence[str] | None = None) -> int:
     argv = list(sys.argv[1:] if argv is None else argv)
     args = _parser().parse_args(argv)
     runs = args.runs or [DEFAULT_RUNS]
+    for flag, path in (("--out", args.out), ("--log-dir", args.log_dir)):
+        blocker = not_a_folder(path)
+        if blocker is not None and (flag == "--out" or args.wandb != "disabled"):
+            print(f"llftc_bench.leaderboard: error: {flag} {path}: {blocker} is a file, not a folder; expected a "
+                  "folder (created when missing). Fix: pass another path", file=sys.stderr)
+            return 2
     try:
         rows = aggregate(collect(runs))
+    except (TypeError, KeyError, IndexError, AttributeError) as err:  # a result file of odd values
+        print(f"llftc_bench.leaderboard: error: a result file under {' '.join(map(str, runs))} holds values of "
+              f"the wrong type ({type(err).__name__}: {err}); expected result files of llftc_bench.run. Fix: "
+              "remove or re-run it", file=sys.stderr)
+        return 2
     except (FileNotFoundError, ValueError) as err:
         print(f"llftc_bench.leaderboard: error: {err}", file=sys.stderr)
         return 2

@@ -38,6 +38,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402 - after choosing the backend
 import numpy as np  # noqa: E402
 
+from llftc_bench.config.validate import not_a_folder  # noqa: E402
 from llftc_bench.protocol.results import RunResults, read_results  # noqa: E402
 
 __all__ = [
@@ -270,23 +271,33 @@ def main(argv: Sequence[str] | None = None) -> int:
     try:
         res = load_results(args.run)
         out = args.out or (args.run if args.run.is_dir() else args.run.parent) / "plots"
-        out.mkdir(parents=True, exist_ok=True)
-        written = [
-            plot_success_matrix(res, out / "success_matrix.png"),
-            plot_actions_over_training(res, out / "actions_over_training.png"),
-        ]
+        blocker = not_a_folder(out)
+        if blocker is not None:
+            raise NotADirectoryError(f"--out {out}: {blocker} is a file, not a folder; expected a folder for the "
+                                     "PNGs (created when missing). Fix: pass another --out")
         lb = args.leaderboard or DEFAULT_LEADERBOARD
         if lb.is_file():
-            written.append(plot_leaderboard(lb, out / "leaderboard.png"))
+            _read_leaderboard(lb)  # a malformed leaderboard is refused before anything is written
         elif args.leaderboard is not None:
             raise FileNotFoundError(
                 f"--leaderboard {lb} does not exist; expected the CSV written by python -m llftc_bench.leaderboard. "
                 f"Fix: generate it first, or leave --leaderboard out."
             )
+        out.mkdir(parents=True, exist_ok=True)
+        written = [
+            plot_success_matrix(res, out / "success_matrix.png"),
+            plot_actions_over_training(res, out / "actions_over_training.png"),
+        ]
+        if lb.is_file():
+            written.append(plot_leaderboard(lb, out / "leaderboard.png"))
         else:
             print(f"no leaderboard CSV at {lb}: leaderboard.png skipped")
-    except (FileNotFoundError, ValueError) as err:
+    except (FileNotFoundError, NotADirectoryError, ValueError, UnicodeDecodeError) as err:
         print(f"llftc_bench.plot: error: {err}", file=sys.stderr)
+        return 2
+    except (TypeError, KeyError, IndexError, AttributeError) as err:  # a result file of odd values
+        print(f"llftc_bench.plot: error: {args.run}: holds values of the wrong type ({type(err).__name__}: {err}); "
+              "expected a result file of llftc_bench.run. Fix: re-run it", file=sys.stderr)
         return 2
     for w in written:
         print(f"wrote {w}")

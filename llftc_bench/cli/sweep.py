@@ -105,6 +105,9 @@ def load_sweep(path: str | Path) -> Sweep:
         raise SweepError([f"sweep file {str(path)!r}: no such file; shipped sweeps: {shipped}"]) from None
     except yaml.YAMLError as e:
         raise SweepError([f"sweep file {path}: not valid YAML: {e}"]) from None
+    except (OSError, UnicodeDecodeError, RecursionError) as e:  # a folder, unreadable, binary
+        raise SweepError([f"sweep file {path}: cannot be read ({type(e).__name__}: {e}); expected a YAML "
+                          "sweep file, e.g. baselines/smoke.yaml"]) from None
     where = f"{path}: "
     if not isinstance(raw, dict):
         raise SweepError([f"{where}expected a mapping with keys {list(SWEEP_KEYS)}, got {type(raw).__name__}"])

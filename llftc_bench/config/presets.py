@@ -28,4 +28,7 @@ def load_preset(path: str | Path) -> Config:
         raise ConfigError([f"preset {str(path)!r}: no such file; shipped presets: {shipped}"]) from None
     except yaml.YAMLError as e:
         raise ConfigError([f"preset {p}: not valid YAML: {e}"]) from None
+    except (OSError, UnicodeDecodeError, RecursionError) as e:  # a folder, unreadable, binary
+        raise ConfigError([f"preset {p}: cannot be read ({type(e).__name__}: {e}); expected a YAML preset, "
+                           "e.g. configs/smoke.yaml"]) from None
     return Config.from_dict({} if raw is None else raw, source=str(path))

@@ -156,6 +156,9 @@ def load_goal(path: str | Path) -> GoalTask:
         raise GoalError(f"goal-task file {path} does not exist; shipped tasks: {shipped}") from None
     except json.JSONDecodeError as e:
         raise GoalError(f"{path}: not valid JSON ({e.msg} at line {e.lineno}, column {e.colno})") from None
+    except (OSError, UnicodeDecodeError, RecursionError) as e:  # a folder, unreadable, binary, too deep
+        raise GoalError(f"{path}: cannot be read as a goal-task file ({type(e).__name__}: {e}); expected a "
+                        "JSON goal task, e.g. configs/tasks/pickup_apple.json") from None
     try:
         return parse_goal(raw, path.stem)
     except GoalError as e:

@@ -233,8 +233,9 @@ class RunResults:
                 metrics=dict(d.get("metrics") or {}), metrics_by_policy=dict(d.get("metrics_by_policy") or {}),
                 cycle_metrics=dict(d.get("cycle_metrics") or {}), wall_time_s=d.get("wall_time_s"),
                 peak_rss_mb=d.get("peak_rss_mb"), method_stats=dict(d.get("method_stats") or {}))
-        except (TypeError, ValueError, KeyError, AttributeError) as e:
-            raise ResultsError(f"{source}: not a result file of llftc_bench.run ({type(e).__name__}: {e})") from None
+        except (TypeError, ValueError, KeyError, AttributeError, RecursionError) as e:
+            raise ResultsError(f"{source}: not a result file of llftc_bench.run ({type(e).__name__}: "
+                               f"{str(e)[:200]})") from None
 
 
 def read_results(path: Path | str) -> RunResults:
@@ -258,6 +259,8 @@ def read_results(path: Path | str) -> RunResults:
     except (json.JSONDecodeError, UnicodeDecodeError) as e:
         raise ResultsError(f"{path} is not valid JSON ({e}). Fix: re-run or remove this result file, or wait "
                            "until the trainer has written it") from None
+    except RecursionError:
+        raise ResultsError(f"{path} nests too deep to be a result file. Fix: re-run or remove it") from None
     results = RunResults.from_json(raw, source=str(path))
     results.path = path
     return results
@@ -272,7 +275,7 @@ def read_status(run_dir: Path) -> str | None:
     try:
         raw = json.loads(path.read_text())
         return str(raw["status"]) if isinstance(raw, dict) and "status" in raw else "unreadable"
-    except (OSError, ValueError):
+    except (OSError, ValueError, RecursionError):
         return "unreadable"
 
 

@@ -248,6 +248,9 @@ def load_layout(name_or_path: str | Path) -> SceneLayout:
         raw = yaml.safe_load(p.read_text())
     except yaml.YAMLError as e:
         raise LayoutError(f"{p}: not valid YAML: {e}") from None
+    except (OSError, UnicodeDecodeError, RecursionError) as e:  # a folder, unreadable, binary
+        raise LayoutError(f"{p}: cannot be read as a scene file ({type(e).__name__}: {e}); expected a YAML "
+                          "scene layout, e.g. configs/scenes/kitchen.yaml") from None
     return parse_layout(raw, str(p))
 
 
