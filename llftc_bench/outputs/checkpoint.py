@@ -175,6 +175,7 @@ class Checkpoints:
             torch.save(state, tmp_ckpt)
             tmp_res.write_text(text)
             os.replace(tmp_ckpt, self.path)
+            self.saved_cursor = self.trainer.cursor  # (results.json may now lag one checkpoint: resume reads both)
             os.replace(tmp_res, self.results_path)
         except OSError as e:
             for tmp in (tmp_ckpt, tmp_res):
