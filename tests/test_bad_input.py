@@ -4,10 +4,15 @@ Each case runs the real CLI in a subprocess and must end with a short message on
 (no traceback, at most :data:`MAX_LINES` lines), a non-zero exit status, the fragments the
 case lists, and -- for the cases aimed at a finished run -- that run's folder byte for
 byte as it was. The cases only validate (nothing trains), so they run side by side.
+Files that would run code if loaded unsafely (YAML ``!!python/object/apply`` tags in a
+preset, a scene file and a sweep file) are refused without running it: the file their
+payload would create never appears. Bad checkpoints and the run-folder lock are in
+``tests/test_safety.py``.
 """
 from __future__ import annotations
 
 import hashlib
+import json
 import os
 import subprocess
 import sys
@@ -19,6 +24,8 @@ REPO = Path(__file__).resolve().parents[1]
 SMOKE = ["--config", "configs/smoke.yaml", "--wandb", "disabled"]
 #: a refusal is short: the message and a hint, not a page
 MAX_LINES = 12
+#: refused commands run at once
+PARALLEL = 6
 
 
 def _popen(module: str, *args: str) -> subprocess.Popen:
@@ -54,6 +61,24 @@ def work(tmp_path_factory):
         "preset: configs/nope.yaml\nmethods: [gem]\nseeds: [0]\nprotocols: [cyclic]\n"
         "orders: {default: {scenes: [kitchen, living]}}\n")
     (tmp / "bad.csv").write_text("this,is\nnot,a leaderboard\n")
+    marker = tmp / "pwned"
+    payload = f'!!python/object/apply:os.system ["touch {marker}"]'
+    (tmp / "evil_preset.yaml").write_text(f"method: {payload}\n")
+    (tmp / "evil_scene.yaml").write_text(f"name: {payload}\n")
+    (tmp / "evil_sweep.yaml").write_text(f"preset: {payload}\nmethods: [gem]\n")
+    (tmp / "folder_scene.yaml").mkdir()
+    (tmp / "binary.json").write_bytes(b"\xff\xfe\x00\x01")
+    (tmp / "deep.json").write_text("[" * 100_000 + "]" * 100_000)
+    (tmp / "lb_deep" / "x").mkdir(parents=True)
+    (tmp / "lb_deep" / "x" / "results.json").write_text("[" * 100_000 + "]" * 100_000)
+    (tmp / "lb_types" / "x").mkdir(parents=True)
+    (tmp / "lb_types" / "x" / "results.json").write_text(json.dumps(
+        {"method": "gem", "protocol": "cyclic", "config_hash": "abc", "seed": 0, "status": "finished",
+         "metrics": {"acc": "high"}}))
+    (tmp / "foreign_config").mkdir()
+    (tmp / "foreign_config" / "results.json").write_text(json.dumps(
+        {"method": "gem", "protocol": "cyclic", "config_hash": "abc", "seed": 0, "status": "running",
+         "config": {"method": "gem", "epochz": 3}}))
     (tmp / "lb_runs" / "x").mkdir(parents=True)
     (tmp / "lb_runs" / "x" / "results.json").write_text("{\"status\": \"finished\", ")
     runs = tmp / "runs"
@@ -95,6 +120,21 @@ CASES = [
      ["A resume folder from another config cannot continue"]),
     ("fresh run over a finished one", "run", [*SMOKE, "--output", "{run}/..", "--run-name", "done"],
      ["already holds a finished run; pass --overwrite"]),
+    ("preset runs code if unsafely loaded", "run", ["--config", "{tmp}/evil_preset.yaml"],
+     ["{tmp}/evil_preset.yaml", "not valid YAML"]),
+    ("scene file runs code if unsafely loaded", "run", [*SMOKE, "--scenes", "{tmp}/evil_scene.yaml,living"],
+     ["{tmp}/evil_scene.yaml", "not valid YAML"]),
+    ("scene file is a folder", "run", [*SMOKE, "--scenes", "{tmp}/folder_scene.yaml,living"],
+     ["{tmp}/folder_scene.yaml", "cannot be read as a scene file"]),
+    ("task file is binary", "run", [*SMOKE, "--tasks", "{tmp}/binary.json,pickup_apple"],
+     ["{tmp}/binary.json", "cannot be read as a goal-task file"]),
+    ("task file nests too deep", "run", [*SMOKE, "--tasks", "{tmp}/deep.json,pickup_apple"],
+     ["{tmp}/deep.json", "cannot be read as a goal-task file"]),
+    ("output under a file", "run", [*SMOKE, "--output", "{tmp}/a_file/runs"], ["{tmp}/a_file is a file, not a folder"]),
+    ("output cannot be made", "run", [*SMOKE, "--output", "/proc/llftc_bench_runs"],
+     ["cannot use the run folder", "/proc/llftc_bench_runs"]),
+    ("resume a result file of a foreign config", "run", ["--resume", "{tmp}/foreign_config"],
+     ["cannot resume {tmp}/foreign_config", "epochz"]),
     # --- compare
     ("sweep file missing", "compare", ["{tmp}/nope.yaml"], ["{tmp}/nope.yaml"]),
     ("sweep not YAML", "compare", ["{tmp}/sweep_broken.yaml"], ["{tmp}/sweep_broken.yaml"]),
@@ -103,12 +143,20 @@ CASES = [
     ("sweep preset missing", "compare", ["{tmp}/sweep_preset.yaml", "--output", "{tmp}/sw"], ["configs/nope.yaml"]),
     ("zero workers", "compare", ["baselines/smoke.yaml", "--workers", "0", "--output", "{tmp}/sw"],
      ["--workers 0"]),
+    ("sweep runs code if unsafely loaded", "compare", ["{tmp}/evil_sweep.yaml"],
+     ["{tmp}/evil_sweep.yaml", "not valid YAML"]),
+    ("sweep leaderboard out is a file", "compare",
+     ["baselines/smoke.yaml", "--output", "{tmp}/sw", "--leaderboard-out", "{tmp}/a_file"], ["{tmp}/a_file"]),
     ("sweep output is a file", "compare", ["baselines/smoke.yaml", "--output", "{tmp}/a_file"], ["{tmp}/a_file"]),
     # --- leaderboard
     ("leaderboard runs folder missing", "leaderboard", ["--runs", "{tmp}/nowhere", "--out", "{tmp}/lb"],
      ["{tmp}/nowhere"]),
     ("leaderboard corrupt result file", "leaderboard", ["--runs", "{tmp}/lb_runs", "--out", "{tmp}/lb"],
      ["{tmp}/lb_runs/x/results.json"]),
+    ("leaderboard result file nests too deep", "leaderboard", ["--runs", "{tmp}/lb_deep", "--out", "{tmp}/lb"],
+     ["{tmp}/lb_deep/x/results.json", "nests too deep"]),
+    ("leaderboard metric not a number", "leaderboard", ["--runs", "{tmp}/lb_types", "--out", "{tmp}/lb"],
+     ["{tmp}/lb_types/x/results.json", "not a number"]),
     ("leaderboard out is a file", "leaderboard", ["--runs", "{run}/..", "--out", "{tmp}/a_file"], ["{tmp}/a_file"]),
     # --- plot
     ("plot a missing run", "plot", ["{tmp}/nowhere"], ["{tmp}/nowhere"]),
@@ -116,6 +164,7 @@ CASES = [
     ("plot a malformed leaderboard", "plot", ["{run}", "--leaderboard", "{tmp}/bad.csv", "--out", "{tmp}/pl"],
      ["{tmp}/bad.csv"]),
     ("plot out is a file", "plot", ["{run}", "--out", "{tmp}/a_file"], ["{tmp}/a_file"]),
+    ("plot a result file nested too deep", "plot", ["{tmp}/lb_deep/x", "--out", "{tmp}/pl"], ["nests too deep"]),
 ]
 
 
@@ -123,12 +172,20 @@ CASES = [
 def outcomes(work):
     tmp, run = work
     before = _digest(run)
-    procs = {case: _popen(module, *[a.format(tmp=tmp, run=run) for a in args]) for case, module, args, _ in CASES}
-    out = {}
-    for case, proc in procs.items():
+    out, running, queue = {}, {}, list(CASES)
+    while queue or running:  # at most PARALLEL at once: each imports torch and SAPIEN
+        while queue and len(running) < PARALLEL:
+            case, module, args, _ = queue.pop(0)
+            running[case] = _popen(module, *[a.format(tmp=tmp, run=run) for a in args])
+        case, proc = next(iter(running.items()))
         _, err = proc.communicate(timeout=300)
         out[case] = proc.returncode, err
+        del running[case]
     return out, before, _digest(run)
+
+
+def test_no_payload_of_a_crafted_file_ran(work, outcomes):
+    assert not (work[0] / "pwned").exists()
 
 
 def test_there_are_thirty_or_more_distinct_cases():

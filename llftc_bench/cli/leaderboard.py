@@ -155,6 +155,15 @@ def _num(v) -> float:
 
 
 def _values(res: RunResults) -> dict[str, float]:
+    """The leaderboard's numbers of ``res``; ValueError naming its file when one is not a number."""
+    try:
+        return _numbers(res)
+    except (TypeError, ValueError, AttributeError) as e:
+        raise ValueError(f"{res.path}: a metric is not a number ({type(e).__name__}: {e}); expected a result "
+                         "file of llftc_bench.run. Fix: re-run or remove it") from None
+
+
+def _numbers(res: RunResults) -> dict[str, float]:
     m = res.metrics
     theta = res.metrics_by_policy.get("pi_theta") or {}
     ma = m.get("mean_actions")
