@@ -224,8 +224,8 @@ def test_relaunch_skips_finished_resumes_restarts_and_reports_failures(local_swe
     p = sweep(*args)
     assert p.returncode == 1, p.stdout + p.stderr
     assert "1 finished (skipped), 0 new, 2 to resume, 1 to restart" in p.stdout
-    assert f"FAILED  {c.name}: exit status 1" in p.stdout
-    assert "UnpicklingError" in p.stdout  # the tail of C's log, printed with the failure
+    assert f"FAILED  {c.name}: exit status 2" in p.stdout
+    assert "not a torch.save archive" in p.stdout  # the tail of C's log, printed with the failure
     assert f"remove {runs / c.name}" in p.stdout
     assert "--resume " + str(runs / a.name) in (runs / a.name / "log.txt").read_text()
     assert "--overwrite" in (runs / b.name / "log.txt").read_text()

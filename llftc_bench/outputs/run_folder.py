@@ -4,7 +4,9 @@ A fresh run refuses a folder that already holds a run (:func:`existing_run`) unl
 ``--overwrite`` (:func:`clear_run` deletes exactly :data:`RUN_FILES` and :data:`RUN_DIRS`,
 nothing else). A resumed run reads the results for its config (:func:`read_for_resume`)
 and drops the CSV scalars logged after the last checkpoint (:func:`trim_scalars`), since
-it logs those episodes again.
+it logs those episodes again. ``run.lock`` (:mod:`llftc_bench.outputs.lock`) is never
+deleted: removing a lock file another process may be opening would let two processes hold
+two different locks.
 """
 from __future__ import annotations
 
