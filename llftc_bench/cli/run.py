@@ -177,11 +177,13 @@ def _main(argv: list[str]) -> int:
 def _locked(argv: list[str], lock) -> int:
     """The run, its folder's lock held: the checks again (the folder may have changed while
     it was not locked), then the trainer."""
-    from llftc_bench.outputs.run_folder import clear_run, existing_run
+    from llftc_bench.outputs.run_folder import clear_run, trim_scalars
 
     cfg, run_dir, _, state = _prepare(argv)
-    if not cfg.resume and (cfg.overwrite or existing_run(run_dir) is None):
-        clear_run(run_dir)  # --overwrite, or what a run killed before its first checkpoint left
+    if not cfg.resume and cfg.overwrite:
+        clear_run(run_dir)
+    elif not cfg.resume:
+        trim_scalars(run_dir, 0)  # CSV lines of a run killed before its first checkpoint (the logger appends)
     results_path = run_dir / "results.json"
 
     from tqdm import tqdm
@@ -189,7 +191,6 @@ def _locked(argv: list[str], lock) -> int:
     from llftc_bench.cli.report import log_results, matrix_rows, tables
     from llftc_bench.methods import NonFiniteLossError
     from llftc_bench.outputs.loggers import RunLogger
-    from llftc_bench.outputs.run_folder import trim_scalars
     from llftc_bench.protocol.schedule import TrainStep
     from llftc_bench.protocol.trainer import RunInterrupted
 

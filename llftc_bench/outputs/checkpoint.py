@@ -23,7 +23,6 @@ import re
 import time
 import zipfile
 from collections import OrderedDict
-from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
@@ -53,18 +52,6 @@ class CheckpointError(ValueError):
 
 class CheckpointWriteError(OSError):
     """Writing a checkpoint failed (full disk, I/O error); the previous checkpoint is untouched."""
-
-
-def atomic_write(path: Path, write: Callable[[Path], None]) -> None:
-    """``write(tmp)`` then rename over ``path``: a kill never leaves a half-written file;
-    when ``write`` fails the temporary file is removed and ``path`` is as it was."""
-    tmp = path.with_name(path.name + ".tmp")
-    try:
-        write(tmp)
-        os.replace(tmp, path)
-    except BaseException:
-        tmp.unlink(missing_ok=True)
-        raise
 
 
 def _plain(x: Any, where: str) -> None:

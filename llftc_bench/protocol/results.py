@@ -206,7 +206,8 @@ class RunResults:
     def from_json(cls, d: Any, source: str = "results") -> RunResults:
         """Parse a result file's JSON (schema 1 or 2); :class:`ResultsError` names ``source``."""
         if not isinstance(d, dict):
-            raise ResultsError(f"{source}: expected a JSON object (a results.json), got {type(d).__name__}")
+            raise ResultsError(f"{source}: expected a JSON object (a results.json), got a {type(d).__name__}: it "
+                               f"has no 'config' mapping nor the keys {list(REQUIRED)} of a result file")
         missing = [k for k in REQUIRED if k not in d] + (["metrics"] if d.get("status") == "finished"
                                                           and "metrics" not in d else [])
         if missing:
