@@ -206,7 +206,8 @@ class RunResults:
     def from_json(cls, d: Any, source: str = "results") -> RunResults:
         """Parse a result file's JSON (schema 1 or 2); :class:`ResultsError` names ``source``."""
         if not isinstance(d, dict):
-            raise ResultsError(f"{source}: expected a JSON object (a results.json), got {type(d).__name__}")
+            raise ResultsError(f"{source}: expected a JSON object (a results.json), got a {type(d).__name__}: it "
+                               f"has no 'config' mapping nor the keys {list(REQUIRED)} of a result file")
         missing = [k for k in REQUIRED if k not in d] + (["metrics"] if d.get("status") == "finished"
                                                           and "metrics" not in d else [])
         if missing:
@@ -233,8 +234,9 @@ class RunResults:
                 metrics=dict(d.get("metrics") or {}), metrics_by_policy=dict(d.get("metrics_by_policy") or {}),
                 cycle_metrics=dict(d.get("cycle_metrics") or {}), wall_time_s=d.get("wall_time_s"),
                 peak_rss_mb=d.get("peak_rss_mb"), method_stats=dict(d.get("method_stats") or {}))
-        except (TypeError, ValueError, KeyError, AttributeError) as e:
-            raise ResultsError(f"{source}: not a result file of llftc_bench.run ({type(e).__name__}: {e})") from None
+        except (TypeError, ValueError, KeyError, AttributeError, RecursionError) as e:
+            raise ResultsError(f"{source}: not a result file of llftc_bench.run ({type(e).__name__}: "
+                               f"{str(e)[:200]})") from None
 
 
 def read_results(path: Path | str) -> RunResults:
@@ -258,6 +260,8 @@ def read_results(path: Path | str) -> RunResults:
     except (json.JSONDecodeError, UnicodeDecodeError) as e:
         raise ResultsError(f"{path} is not valid JSON ({e}). Fix: re-run or remove this result file, or wait "
                            "until the trainer has written it") from None
+    except RecursionError:
+        raise ResultsError(f"{path} nests too deep to be a result file. Fix: re-run or remove it") from None
     results = RunResults.from_json(raw, source=str(path))
     results.path = path
     return results
@@ -272,13 +276,18 @@ def read_status(run_dir: Path) -> str | None:
     try:
         raw = json.loads(path.read_text())
         return str(raw["status"]) if isinstance(raw, dict) and "status" in raw else "unreadable"
-    except (OSError, ValueError):
+    except (OSError, ValueError, RecursionError):
         return "unreadable"
+
+
+def results_text(results: RunResults) -> str:
+    """The text of ``results``' file (what :func:`write_results` writes)."""
+    return json.dumps(results.to_json(), indent=1)
 
 
 def write_results(path: Path, results: RunResults) -> None:
     """Write ``results`` to ``path`` atomically (a temporary file, then a rename)."""
-    text = json.dumps(results.to_json(), indent=1)
+    text = results_text(results)
     tmp = path.with_name(path.name + ".tmp")
     tmp.write_text(text)
     os.replace(tmp, path)
@@ -370,4 +379,4 @@ def assemble(trainer: Trainer, meta: RunMeta) -> RunResults:
 
 __all__ = ["EpisodeRecord", "PolicyResults", "READABLE_SCHEMAS", "ResultsError", "RunMeta", "RunResults", "SCHEMA",
            "assemble", "cycle_matrices", "json_safe", "policy_results", "read_results", "read_status",
-           "write_results"]
+           "results_text", "write_results"]
