@@ -1,16 +1,16 @@
 # The default run: `python -m llftc_bench.run --method gem` loads this preset when no
-# --config is given. It finishes in about 80 s on 2 CPU cores (measured: 79 s wall for
-# gem, seed 0); it departs from the
+# --config is given. It finishes in about 40 s on 2 CPU cores (benchmarks/episodes.py
+# --memory: 40 s wall with wandb offline); it departs from the
 # paper (configs/paper.yaml) only where noted. Fields left out keep the dataclass defaults
 # of llftc_bench/config/ (schema.py, sections.py).
 method: gem              # the paper's method
 protocol: cyclic         # the paper's protocol: every epoch visits all five tasks in order
-epochs: 10               # the paper's 10 passes; the whole run takes about 80 s on 2 cores
+epochs: 10               # the paper's 10 passes; the whole run takes about 40 s on 2 cores
 scenes: [kitchen, kitchen_island, dining, living, studio]   # all five shipped scenes
 tasks: [pickup_apple, pickup_apple, pickup_apple, pickup_apple, pickup_apple]  # the paper's task
 wandb: offline           # log locally; `wandb sync` later, nothing leaves the machine by default
 env:
-  navigation: teleport   # about 0.7 ms per move vs 7.7 ms physical (benchmarks/actions.py); both PhysX
+  navigation: teleport   # under 1 ms per move, physical about 10x that (benchmarks/actions.py); both PhysX
   grasp: magic           # 1.5 ms per PickUp; the friction grasp takes ~100 ms and fails in the fridge
   max_actions: 200       # the paper's episode budget, kept so action counts compare with Table 2
 policy:
