@@ -33,3 +33,19 @@ def stable(x):
     if isinstance(x, list):
         return [stable(v) for v in x]
     return x
+
+
+@pytest.fixture
+def wandb_env(tmp_path, monkeypatch):
+    """wandb isolated in tmp_path: its own WANDB_DIR and HOME (no ~/.netrc key), no API key,
+    and a server address on a closed local port, so any attempt to reach a server fails."""
+    monkeypatch.setenv("WANDB_DIR", str(tmp_path / "wandb_dir"))
+    monkeypatch.setenv("HOME", str(tmp_path / "home"))
+    monkeypatch.setenv("WANDB_CONFIG_DIR", str(tmp_path / "home" / ".config" / "wandb"))
+    monkeypatch.setenv("WANDB_CACHE_DIR", str(tmp_path / "home" / ".cache" / "wandb"))
+    monkeypatch.setenv("WANDB_BASE_URL", "http://127.0.0.1:9")
+    monkeypatch.setenv("WANDB_SILENT", "true")
+    monkeypatch.delenv("WANDB_API_KEY", raising=False)
+    monkeypatch.delenv("WANDB_MODE", raising=False)
+    (tmp_path / "wandb_dir").mkdir()
+    return tmp_path / "wandb_dir"

@@ -31,22 +31,6 @@ EPISODE = {
 }
 
 
-@pytest.fixture
-def wandb_env(tmp_path, monkeypatch):
-    """wandb isolated in tmp_path: its own WANDB_DIR and HOME (no ~/.netrc key), no API key,
-    and a server address on a closed local port, so any attempt to reach a server fails."""
-    monkeypatch.setenv("WANDB_DIR", str(tmp_path / "wandb_dir"))
-    monkeypatch.setenv("HOME", str(tmp_path / "home"))
-    monkeypatch.setenv("WANDB_CONFIG_DIR", str(tmp_path / "home" / ".config" / "wandb"))
-    monkeypatch.setenv("WANDB_CACHE_DIR", str(tmp_path / "home" / ".cache" / "wandb"))
-    monkeypatch.setenv("WANDB_BASE_URL", "http://127.0.0.1:9")
-    monkeypatch.setenv("WANDB_SILENT", "true")
-    monkeypatch.delenv("WANDB_API_KEY", raising=False)
-    monkeypatch.delenv("WANDB_MODE", raising=False)
-    (tmp_path / "wandb_dir").mkdir()
-    return tmp_path / "wandb_dir"
-
-
 def _read_scalar(run_dir: Path, name: str) -> list[tuple[int, float]]:
     lines = (run_dir / "scalars" / f"{name}.csv").read_text().splitlines()
     return [(int(s), float(v)) for s, v in (line.split(",") for line in lines)]

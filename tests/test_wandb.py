@@ -5,28 +5,12 @@ from __future__ import annotations
 import struct
 from pathlib import Path
 
-import pytest
 from wandb.proto import wandb_internal_pb2
 
 from llftc_bench.cli import run
 from llftc_bench.config import config_hash, order_id, parse_cli
 from llftc_bench.outputs.loggers import WANDB_ID_FILE, RunLogger
 from llftc_bench.protocol.trainer import Trainer
-
-
-@pytest.fixture
-def wandb_env(tmp_path, monkeypatch):
-    """wandb isolated in tmp_path (own WANDB_DIR and HOME, no key, no reachable server)."""
-    monkeypatch.setenv("WANDB_DIR", str(tmp_path / "wandb_dir"))
-    monkeypatch.setenv("HOME", str(tmp_path / "home"))
-    monkeypatch.setenv("WANDB_CONFIG_DIR", str(tmp_path / "home" / ".config" / "wandb"))
-    monkeypatch.setenv("WANDB_CACHE_DIR", str(tmp_path / "home" / ".cache" / "wandb"))
-    monkeypatch.setenv("WANDB_BASE_URL", "http://127.0.0.1:9")
-    monkeypatch.setenv("WANDB_SILENT", "true")
-    monkeypatch.delenv("WANDB_API_KEY", raising=False)
-    monkeypatch.delenv("WANDB_MODE", raising=False)
-    (tmp_path / "wandb_dir").mkdir()
-    return tmp_path / "wandb_dir" / "wandb"
 
 
 def records(path: Path) -> list:
@@ -72,7 +56,7 @@ def test_project_entity_group_tags_and_resumed_id(tmp_path, wandb_env):
         log.log_scalars({"x": 1.0}, step=0)
         log.close()
     run_id = (tmp_path / "runs" / "r1" / WANDB_ID_FILE).read_text().strip()
-    got = run_records(wandb_env)
+    got = run_records(wandb_env / "wandb")
     assert len(got) == 2
     for r in got:
         assert (r.run_id, r.project, r.entity, r.run_group, list(r.tags)) == (
@@ -93,12 +77,12 @@ def test_cli_run_and_resume_are_one_wandb_run_with_plots(tmp_path, wandb_env, mo
     assert run.main(flags) != 0  # stopped after 4 steps, with a checkpoint
     monkeypatch.setattr(Trainer, "run", real_run)
     assert run.main(["--resume", str(tmp_path / "runs" / "r")]) == 0
-    first, resumed = run_records(wandb_env)
+    first, resumed = run_records(wandb_env / "wandb")
     run_id = (tmp_path / "runs" / "r" / WANDB_ID_FILE).read_text().strip()
     for r in (first, resumed):
         assert (r.run_id, r.project, r.entity, r.run_group) == (run_id, "llftc-test", "lab", config_hash(cfg))
         assert list(r.tags) == [cfg.method, cfg.protocol, f"o{order_id(cfg)}"]
-    last = sorted(wandb_env.glob("offline-run-*"))[-1]
+    last = sorted((wandb_env / "wandb").glob("offline-run-*"))[-1]
     images = sorted(p.name for p in last.glob("files/media/images/plots/*.png"))
     assert [n.rsplit("_", 2)[0] for n in images] == ["actions_over_training", "success_matrix"], images
     assert (tmp_path / "runs" / "r" / "plots" / "success_matrix.png").is_file()
