@@ -121,6 +121,17 @@ class GreedyActor:
         self.failed.add(int(verb))
         return Proposal(verb, object_for(verb, env), "pi_theta")
 
+    def decision_key(self, env: LLfTCEnv, last_success: bool) -> tuple:
+        """Everything the next :meth:`propose` depends on, as a hashable key: the bits of
+        every state tensor, the active sub-goal and the verbs that failed since the last
+        success (cleared by a success). The proposal is a deterministic function of it, so
+        when the key repeats within an episode the actor is in a cycle that it can only
+        leave by a different outcome of the same action (see ``run_episode``'s
+        ``cut_loops``)."""
+        state = env.state
+        bits = tuple(state.get(k).numpy().tobytes() for k in sorted(state.keys()))
+        return bits, env.subgoal_index, frozenset() if last_success else frozenset(self.failed)
+
 
 class RandomActor:
     """Test with uniformly random valid verbs (the floor): navigation verbs always, an

@@ -118,7 +118,7 @@ def _torchrl_step(env, td: TensorDict, verb: int, obj: int) -> TensorDict:
 def run_episode(env, actor, seed: int, max_actions: int, feature_set: str,
                 keep_pairs: bool = False,
                 on_step: Callable[[LLfTCEnv, int], str | None] | None = None,
-                start: str = "jitter", fast: bool = False) -> EpisodeResult:
+                start: str = "jitter", fast: bool = False, cut_loops: bool = False) -> EpisodeResult:
     """Reset ``env`` with ``seed`` (and ``start``, see :mod:`llftc_bench.env.start`) and act
     until the goal task holds or ``max_actions``.
 
@@ -132,6 +132,15 @@ def run_episode(env, actor, seed: int, max_actions: int, feature_set: str,
     executed action; a non-empty string it returns ends the episode at once as a failure
     with that string as its reason (the trainer's simulator-fault check; video frames). It
     gets the LLfTCEnv under ``env``.
+
+    ``cut_loops`` (for an actor with ``decision_key``, the greedy pi_theta): when the key
+    repeats, the actor would repeat the actions since its first occurrence from the same
+    perceived state; with the deterministic backends (teleport navigation, magic grasp)
+    the episode then cycles to the budget. It ends there as a failure counted as
+    ``max_actions`` actions (what the full run records), with the reason saying so; its
+    ``failed_actions`` and ``chosen_by`` count only what was executed. The benchmark
+    ``benchmarks/cut_loops.py`` checks that every test episode's success and action count
+    are those of the uncut run.
     """
     t0 = time.perf_counter()
     base = base_of(env)
@@ -143,7 +152,15 @@ def run_episode(env, actor, seed: int, max_actions: int, feature_set: str,
     actions = failed = 0
     last_success = True
     reason = ""
+    seen: set[tuple] | None = set() if cut_loops and hasattr(actor, "decision_key") else None
     while not stop and not base.complete and actions < max_actions:
+        if seen is not None:
+            key = actor.decision_key(base, last_success)
+            if key in seen:
+                stop = f"cycle: the state of action {actions} repeated, cut and counted as the budget of {max_actions}"
+                actions = max_actions
+                break
+            seen.add(key)
         before, goal = base.state, base.subgoal
         if isinstance(actor, LLfTCActor):
             choice, by = actor.choose(base, last_success)

@@ -107,7 +107,8 @@ class Trainer:
         test_episodes: test episodes per (row, task, policy); test_seed_offset: test
             episode seeds start there (apart from training seeds); test_start: how a test
             episode starts (``lattice``: anywhere on the reachable lattice, objects varied;
-            ``jitter``: the training start; :mod:`llftc_bench.env.start`).
+            ``jitter``: the training start; :mod:`llftc_bench.env.start`); cut_loops: end a
+            pi_theta test episode whose state repeats (``run_episode``).
         checkpoint_every: steps between two ``on_checkpoint`` calls.
         on_episode: called with each episode's record, the steps done and the total.
         on_checkpoint: called when a checkpoint is due.
@@ -117,7 +118,7 @@ class Trainer:
     def __init__(self, *, slots: list[TaskSlot], method: Method | None, plan: TestPlan, buffer: SharedBuffer,
                  make_pi: Callable[[], object], feature_set: str, protocol: str, epochs: int, max_actions: int,
                  seed: int, test_episodes: int, test_seed_offset: int, every_cycle: bool, checkpoint_every: int = 1,
-                 test_start: str = "lattice", pass_rows: bool = True, side_rows: str = "ends",
+                 test_start: str = "lattice", cut_loops: bool = True, pass_rows: bool = True, side_rows: str = "ends",
                  on_episode: Callable[[EpisodeRecord, int, int], None] | None = None,
                  on_checkpoint: Callable[[], None] | None = None,
                  test_hook: Callable[[TestStep], EpisodeHook | None] | None = None):
@@ -138,6 +139,7 @@ class Trainer:
         self.make_pi, self.feature_set = make_pi, feature_set
         self.protocol, self.epochs, self.max_actions, self.seed = protocol, epochs, max_actions, seed
         self.test_episodes, self.test_seed_offset, self.test_start = test_episodes, test_seed_offset, test_start
+        self.cut_loops = cut_loops
         self.checkpoint_every = checkpoint_every
         self.on_episode, self.on_checkpoint, self.test_hook = on_episode, on_checkpoint, test_hook
         self.schedule: list[Step] = build_schedule(len(slots), protocol, epochs, plan, test_episodes, every_cycle,
@@ -204,7 +206,8 @@ class Trainer:
             return simulator_fault(env)
 
         res = run_episode(self.slots[j].env, self._actor(step.policy, rng), seed, self.max_actions,
-                          self.feature_set, on_step=on_step, start=self.test_start)
+                          self.feature_set, on_step=on_step, start=self.test_start,
+                          cut_loops=self.cut_loops and step.policy == "pi_theta")
         if hook is not None:
             hook.finish()
         return self._record(j, "test", step.policy, seed, res, row=step.row)
