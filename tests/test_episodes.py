@@ -72,3 +72,38 @@ def test_pass_matrices_chain_the_passes():
     assert sorted(pass_matrices(PolicyResults.from_json(m), 2, 3)) == [0, 2]
     single = PolicyResults.from_json({"success": [[0]], "actions": [[1]]})
     assert pass_matrices(single, 1, 3) == {}  # not tested
+
+
+def _always(verb: int) -> torch.nn.Module:
+    """A pi_theta whose logits prefer ``verb`` everywhere (zero weights, a bias)."""
+    from llftc_bench.llftc.features import feature_dim
+    from llftc_bench.llftc.policy_net import PolicyNet
+    net = PolicyNet(feature_dim("default"), hidden=(4,))
+    with torch.no_grad():
+        for p in net.parameters():
+            p.zero_()
+        net.mlp[-1].bias[verb] = 1.0
+    return net
+
+
+def test_cut_loops_ends_a_greedy_cycle_as_the_budget_and_keeps_a_non_cycle(env_cache):
+    """Always RotateLeft on the real kitchen: the state of action 0 comes back after 4
+    quarter turns (to the key's rounding), so the cut ends the episode before action 4 is
+    chosen, counted as the whole budget; uncut, the same episode runs all 40 actions and
+    fails too."""
+    from llftc_bench.agents.actors import GreedyActor
+    from llftc_bench.agents.rollout import run_episode
+    from llftc_bench.sim.vocabulary import Action
+    env = env_cache("kitchen", navigation="teleport")
+    actor = GreedyActor(_always(int(Action.RotateLeft)), "default")
+    cut = run_episode(env, actor, seed=5, max_actions=40, feature_set="default", start="lattice", cut_loops=True)
+    full = run_episode(env, actor, seed=5, max_actions=40, feature_set="default", start="lattice")
+    assert (cut.success, cut.actions, full.success, full.actions) == (False, 40, False, 40)
+    assert cut.chosen_by == {"pi_theta": 4} and full.chosen_by == {"pi_theta": 40}
+    assert cut.reason.startswith("cycle: the state of action 4 repeated")
+    # MoveAhead into the room's free space: no repeat until a wall stops it; then the failed
+    # verb is masked, the next best is chosen, and the pose never comes back exactly
+    # as it was with the same failed set before the budget -- nothing is cut early
+    ahead = GreedyActor(_always(int(Action.MoveAhead)), "default")
+    res = run_episode(env, ahead, seed=5, max_actions=6, feature_set="default", start="lattice", cut_loops=True)
+    assert res.chosen_by == {"pi_theta": 6}

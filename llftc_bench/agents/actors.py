@@ -32,8 +32,11 @@ from llftc_bench.llftc.initial_policy import applicable_verbs
 from llftc_bench.llftc.optimality import optimality
 from llftc_bench.llftc.policy_module import pi_theta_policy
 from llftc_bench.llftc.policy_net import PolicyNet
+from llftc_bench.sim import state as S
 from llftc_bench.sim.vocabulary import NUM_ACTIONS, TAKES_OBJECT, Action
 
+#: decimals of the float state entries in :meth:`GreedyActor.decision_key` (m, rad)
+KEY_DECIMALS = 2
 #: the key of the greedy actor's verb mask in the tensordict it gives pi_theta's policy
 VALID = "valid_verbs"
 
@@ -122,15 +125,23 @@ class GreedyActor:
         return Proposal(verb, object_for(verb, env), "pi_theta")
 
     def decision_key(self, env: LLfTCEnv, last_success: bool) -> tuple:
-        """Everything the next :meth:`propose` depends on, as a hashable key: the bits of
-        every state tensor, the active sub-goal and the verbs that failed since the last
-        success (cleared by a success). The proposal is a deterministic function of it, so
-        when the key repeats within an episode the actor is in a cycle that it can only
-        leave by a different outcome of the same action (see ``run_episode``'s
-        ``cut_loops``)."""
+        """What the next :meth:`propose` depends on, as a hashable key: every state tensor
+        (floats rounded to :data:`KEY_DECIMALS` decimals: centimetres and centiradians, the
+        heading as its cosine and sine, so that float noise does not hide a repeat -- four RotateLeft give back the heading to
+        5e-7 rad, and a resting object moves by up to 2 mm), the active sub-goal, and the
+        verbs that failed since the last success (cleared by a success). When the key
+        repeats within an episode the actor is back where it was and would repeat its
+        actions since then (see ``run_episode``'s ``cut_loops``)."""
         state = env.state
-        bits = tuple(state.get(k).numpy().tobytes() for k in sorted(state.keys()))
-        return bits, env.subgoal_index, frozenset() if last_success else frozenset(self.failed)
+        parts = []
+        for k in sorted(state.keys()):
+            v = state.get(k)
+            if k == S.HEADING:  # as (cos, sin): -pi and pi are one heading
+                v = torch.cat([torch.cos(v), torch.sin(v)])
+            if v.is_floating_point():
+                v = torch.round(v, decimals=KEY_DECIMALS) + 0.0  # + 0.0: -0.0 and 0.0 are one key
+            parts.append(v.numpy().tobytes())
+        return tuple(parts), env.subgoal_index, frozenset() if last_success else frozenset(self.failed)
 
 
 class RandomActor:

@@ -134,13 +134,15 @@ def run_episode(env, actor, seed: int, max_actions: int, feature_set: str,
     gets the LLfTCEnv under ``env``.
 
     ``cut_loops`` (for an actor with ``decision_key``, the greedy pi_theta): when the key
-    repeats, the actor would repeat the actions since its first occurrence from the same
-    perceived state; with the deterministic backends (teleport navigation, magic grasp)
-    the episode then cycles to the budget. It ends there as a failure counted as
+    repeats, the actor is back in the state (to the key's rounding: centimetres and
+    centiradians) and the failed-verb memory of an earlier action, and would repeat what it
+    did since; with the deterministic backends (teleport navigation, magic grasp) the
+    episode then cycles to the budget. It ends there as a failure counted as
     ``max_actions`` actions (what the full run records), with the reason saying so; its
-    ``failed_actions`` and ``chosen_by`` count only what was executed. The benchmark
-    ``benchmarks/cut_loops.py`` checks that every test episode's success and action count
-    are those of the uncut run.
+    ``failed_actions`` and ``chosen_by`` count only what was executed. That the rounding
+    hides no escape from the cycle is checked, not proved: ``benchmarks/cut_loops.py`` runs
+    a config with and without the cut and compares every test episode's success and
+    action count (the default run: identical, README "Speed and memory").
     """
     t0 = time.perf_counter()
     base = base_of(env)
