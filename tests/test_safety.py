@@ -43,7 +43,7 @@ from conftest import stable
 from llftc_bench.cli import run as run_cli
 
 REPO = Path(__file__).resolve().parents[1]
-#: a small run that learns (22 steps), as in test_run.py: a resume that lost state would change numbers
+#: a small run that learns (20 steps), as in test_run.py: a resume that lost state would change numbers
 SMOKE2 = ["--config", "configs/smoke.yaml", "--epochs", "2", "--env.max-actions", "80", "--wandb", "disabled"]
 SWEEP = REPO / "baselines" / "smoke.yaml"
 MACHINE_COLUMNS = ("wall_time_s", "peak_rss_mb")
@@ -141,7 +141,7 @@ def test_checkpoint_is_plain_data(reference):
             assert x is None or type(x) in (bool, int, float, str, torch.Tensor), (where, type(x))
 
     walk(state, "checkpoint")
-    assert state["format"] == "llftc_bench checkpoint 1" and state["cursor"] == state["schedule_len"] == 22
+    assert state["format"] == "llftc_bench checkpoint 1" and state["cursor"] == state["schedule_len"] == 20
     assert state["method"]["generator"].dtype == torch.uint8  # the torch.Generator state, a ByteTensor
 
 
@@ -265,7 +265,7 @@ def test_full_disk_at_checkpoint_write_stops_with_4_then_resume_gives_the_same_r
     err = capsys.readouterr().err
     assert rc == run_cli.EXIT_WRITE_FAILED == 4, err
     assert "No space left on device" in err and f"--resume {fresh}" in err
-    assert "holds 6 of 22 steps and is intact" in err
+    assert "holds 6 of 20 steps and is intact" in err
     assert sorted(p.name for p in fresh.glob("*.tmp")) == []
     assert torch.load(fresh / "checkpoint.pt", weights_only=True)["cursor"] == 6
     assert results(fresh)["progress"]["steps_done"] == 6
