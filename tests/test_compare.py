@@ -117,7 +117,7 @@ def test_bad_sweep_lists_every_problem(tmp_path):
     f = tmp_path / "bad.yaml"
     f.write_text(
         "preset: configs/nope.yaml\nmethods: []\nseeds: [0, 0]\nprotocols: [cyclic]\n"
-        "orders: {a: {scenes: [kitchen], tasks: [x, y]}}\nflags: {seed: 3}\nextra: 1\n"
+        "orders: {a: {scenes: [kitchen], tasks: [x, y]}}\nflags: {seed: 3}\nextra: 1\nsuite: kitchens\n"
     )
     with pytest.raises(SweepError) as e:
         load_sweep(f)
@@ -129,9 +129,10 @@ def test_bad_sweep_lists_every_problem(tmp_path):
         "seeds = [0, 0]",
         "orders.a.tasks",
         "flags.seed",
+        "suite = 'kitchens': expected one of ['paper', 'rooms', 'goals', 'long']",
     ):
         assert needle in text
-    assert len(e.value.problems) == 6
+    assert len(e.value.problems) == 7
 
 
 def test_invalid_run_fails_before_any_launch(tmp_path):

@@ -393,3 +393,17 @@ def test_pi_theta_columns_paired_differences_and_aggregates_from_episodes(tmp_pa
     assert table["gem"]["ACC - finetune"] == "0.50 [0.50, 0.50]"
     assert table["ewc"]["ACC - finetune"] == "0.00 [0.00, 0.00] ≈"
     assert table["gem"]["test episodes per cell"] == "2" and table["gem"]["pi_theta ACC"] == "1.00 [1.00, 1.00]"
+
+
+def test_suite_flag_writes_the_suites_gates_into_the_readme(tmp_path):
+    for s in (0, 1):
+        put(tmp_path, with_episodes("gem", s, [[0, 0], [1, 1], [1, 1]]))
+        put(tmp_path, with_episodes("finetune", s, [[0, 0], [1, 0], [0, 1]]))
+    assert main(["--runs", str(tmp_path), "--out", str(tmp_path / "out"), "--suite", "goals"]) == 0
+    text = (tmp_path / "out" / "README.md").read_text()
+    assert "## Learnability gates" in text and "Suite `goals`" in text
+    # gem - finetune on ACC is 0.5 [0.5, 0.5] (the test above), but ER is missing: not measured
+    assert ("| GEM, ER beat finetune | gate | not measured | paired ACC difference, low end > 0 each: gem - finetune "
+            "(sequential) 0.50 [0.50, 0.50]; no er row paired with finetune |") in text
+    assert "| single-task | gate | not measured | no `single` rows |" in text
+    assert "## Learnability gates" not in (write(aggregate(collect([tmp_path])), tmp_path / "plain")[1]).read_text()

@@ -11,6 +11,8 @@ A sweep file (``baselines/reference.yaml`` is the reference comparison,
       default: {scenes: [kitchen, living], tasks: [pickup_apple, pickup_apple]}
       reversed: {scenes: [living, kitchen]}   # tasks left out: the preset's
     flags: {wandb: disabled, policy.lr: 0.01}  # optional: config values passed to every run
+    suite: rooms                      # optional: the suite it measures (its leaderboard gets the
+                                      # suite's learnability gates, llftc_bench.cli.gates)
 
 It expands to one run per (method, seed, order, protocol), each the command line
 ``python -m llftc_bench.run --config PRESET --method M --protocol P --seed S --scenes ...
@@ -41,7 +43,9 @@ node (a shared filesystem), since each worker writes ``OUT/NAME`` itself and the
 leaderboard is made from OUT on the driver.
 
 At the end the leaderboard is regenerated from OUT into ``--leaderboard-out``
-(``llftc_bench.cli.leaderboard.main``) and the sweep's wall time is printed.
+(``llftc_bench.cli.leaderboard.main``, with ``--suite`` when the sweep names one) and the
+sweep's wall time is printed. With a ``suite:`` the defaults of OUT and ``--leaderboard-out``
+are ``leaderboards/runs/<suite>`` and ``leaderboards/<suite>``, so the suites' tables do not mix.
 """
 
 from __future__ import annotations
@@ -185,13 +189,15 @@ def _parser() -> argparse.ArgumentParser:
         "instance on 127.0.0.1 with --workers CPUs",
     )
     p.add_argument(
-        "--output", type=Path, default=DEFAULT_OUTPUT, help=f"folder of the run folders (default: {DEFAULT_OUTPUT})"
+        "--output", type=Path, default=None,
+        help=f"folder of the run folders (default: {DEFAULT_OUTPUT}, or {DEFAULT_OUTPUT}/<suite> for a sweep with a suite)"
     )
     p.add_argument(
         "--leaderboard-out",
         type=Path,
-        default=DEFAULT_LEADERBOARD_OUT,
-        help=f"where the leaderboard is regenerated (default: {DEFAULT_LEADERBOARD_OUT})",
+        default=None,
+        help=f"where the leaderboard is regenerated (default: {DEFAULT_LEADERBOARD_OUT}, or "
+        f"{DEFAULT_LEADERBOARD_OUT}/<suite> for a sweep with a suite)",
     )
     p.add_argument("--dry-run", action="store_true", help="print each run's action and command; launch nothing")
     return p
@@ -217,10 +223,15 @@ def main(argv: Sequence[str] | None = None) -> int:
         return 2
     t0 = time.perf_counter()
     try:
-        runs = expand(load_sweep(args.sweep))
+        sweep = load_sweep(args.sweep)
+        runs = expand(sweep)
     except SweepError as e:
         print(f"llftc_bench.compare: error: {e}", file=sys.stderr)
         return 2
+    if args.output is None:
+        args.output = DEFAULT_OUTPUT / sweep.suite if sweep.suite else DEFAULT_OUTPUT
+    if args.leaderboard_out is None:
+        args.leaderboard_out = DEFAULT_LEADERBOARD_OUT / sweep.suite if sweep.suite else DEFAULT_LEADERBOARD_OUT
     output = args.output.resolve()
     blocker = not_a_folder(output)
     if blocker is not None or not_a_folder(args.leaderboard_out) is not None:
@@ -262,7 +273,8 @@ def main(argv: Sequence[str] | None = None) -> int:
             launcher.close()
     from llftc_bench.cli import leaderboard
 
-    lb_rc = leaderboard.main(["--runs", str(output), "--out", str(args.leaderboard_out)])
+    lb_rc = leaderboard.main(["--runs", str(output), "--out", str(args.leaderboard_out)]
+                             + (["--suite", sweep.suite] if sweep.suite else []))
     wall = time.perf_counter() - t0
     say(
         f"sweep wall time: {wall:.1f} s ({len(todo)} run(s) launched with {args.launcher}, "

@@ -50,6 +50,7 @@ from llftc_bench.cli.episode_stats import (
     paired_to,
     theta_stats,
 )
+from llftc_bench.cli.gates import SUITES, gate_lines
 from llftc_bench.config.validate import not_a_folder
 from llftc_bench.evaluation.statistics import Interval, bootstrap_interval
 from llftc_bench.protocol.results import RunResults, read_results
@@ -364,9 +365,11 @@ def table_rows(rows: Sequence[Row]) -> tuple[list[str], list[list[str]]]:
     return header, cells
 
 
-def write(rows: Sequence[Row], out_dir: Path | str, command: str | None = None) -> tuple[Path, Path]:
+def write(rows: Sequence[Row], out_dir: Path | str, command: str | None = None, suite: str | None = None
+          ) -> tuple[Path, Path]:
     """Write ``out_dir/results.csv`` and ``out_dir/README.md``; returns both paths.
-    ``command`` is the command line printed in the README (default: the default command)."""
+    ``command`` is the command line printed in the README (default: the default command);
+    ``suite`` adds that suite's learnability gates (:mod:`llftc_bench.cli.gates`)."""
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     csv_path = out_dir / "results.csv"
@@ -416,6 +419,8 @@ def write(rows: Sequence[Row], out_dir: Path | str, command: str | None = None) 
         "|" + "|".join("---" for _ in header) + "|",
     ]
     lines += ["| " + " | ".join(c) + " |" for c in cells]
+    if suite is not None:
+        lines += [""] + gate_lines(rows, suite)
     warnings = [w for r in rows for w in r.warnings]
     if warnings:
         lines += ["", "## Warnings", ""] + [f"- {w}" for w in warnings]
@@ -446,6 +451,8 @@ def _parser() -> argparse.ArgumentParser:
         help=f"folders searched for <run>/results.json (default: {DEFAULT_RUNS}, the committed result files)",
     )
     p.add_argument("--out", type=Path, default=DEFAULT_OUT, help=f"output folder (default: {DEFAULT_OUT})")
+    p.add_argument("--suite", choices=SUITES, default=None,
+                   help="the suite the runs measure: adds its learnability gates to the README (llftc_bench/cli/gates.py)")
     p.add_argument(
         "--wandb",
         choices=("disabled", "offline", "online"),
@@ -483,7 +490,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         print(f"llftc_bench.leaderboard: error: {err}", file=sys.stderr)
         return 2
     command = " ".join(["python -m llftc_bench.leaderboard", *map(shlex.quote, argv)]).strip()
-    csv_path, readme = write(rows, args.out, command=command)
+    csv_path, readme = write(rows, args.out, command=command, suite=args.suite)
     if args.wandb != "disabled":
         from llftc_bench.outputs.loggers import RunLogger
 

@@ -16,12 +16,13 @@ from typing import Any
 
 import yaml
 
+from llftc_bench.cli.gates import SUITES
 from llftc_bench.resources import shipped_path
 
 REPO = Path(__file__).resolve().parents[2]
 #: flags a sweep sets itself; a sweep file's ``flags`` may not set them
 MANAGED = ("method", "protocol", "seed", "scenes", "tasks", "output", "run_name", "resume", "overwrite")
-SWEEP_KEYS = ("preset", "methods", "seeds", "protocols", "orders", "flags")
+SWEEP_KEYS = ("preset", "methods", "seeds", "protocols", "orders", "flags", "suite")
 
 
 class SweepError(ValueError):
@@ -52,6 +53,7 @@ class Sweep:
     protocols: tuple[str, ...]
     orders: tuple[Order, ...]
     flags: Mapping[str, Any]
+    suite: str | None = None  # the suite the sweep measures: its leaderboard gets the suite's gates
 
 
 @dataclass(frozen=True)
@@ -179,9 +181,12 @@ def load_sweep(path: str | Path) -> Sweep:
                 f"{where}flags.{k}: set by the sweep itself; use methods/seeds/protocols/orders "
                 f"or compare's --output instead (managed: {list(MANAGED)})"
             )
+    suite = raw.get("suite")
+    if suite is not None and (not isinstance(suite, str) or suite not in SUITES):
+        problems.append(f"{where}suite = {suite!r}: expected one of {list(SUITES)} (or leave it out)")
     if problems:
         raise SweepError(problems)
-    return Sweep(path, preset_path, methods, tuple(seeds), protocols, tuple(orders), dict(flags))
+    return Sweep(path, preset_path, methods, tuple(seeds), protocols, tuple(orders), dict(flags), suite)
 
 
 def _flag_args(name: str, value: Any) -> list[str]:

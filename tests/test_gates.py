@@ -1,0 +1,81 @@
+"""Learnability gates (llftc_bench/cli/gates.py) on hand-made leaderboard rows."""
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+from llftc_bench.cli.gates import evaluate, gate_lines, per_task_plasticity
+from llftc_bench.cli.leaderboard import Row
+from llftc_bench.evaluation.statistics import Interval
+
+ORDER_AB, ORDER_BA = json.dumps(["a", "b"]), json.dumps(["b", "a"])
+
+
+def row(method: str, outcomes: np.ndarray, protocol: str = "sequential", keys=None, **kw) -> Row:
+    S = outcomes.shape[0]
+    return Row(method=method, protocol=protocol, config_hash="h", git_commit="c", seeds=list(range(S)),
+               task_orders=1, stats={}, outcomes=outcomes, pairing=json.dumps([protocol, "c", {}]),
+               seed_keys=keys or [f"{s}/{ORDER_AB}" for s in range(S)], **kw)
+
+
+def filled(S: int, value: float, E: int = 4) -> np.ndarray:
+    return np.full((S, 3, 2, E), value)
+
+
+def gates_of(rows, suite="goals"):
+    return {g.name: g for g in evaluate(rows, suite)}
+
+
+def test_per_task_plasticity_maps_each_order_back_to_its_tasks():
+    x = np.zeros((2, 3, 2, 4))
+    x[0, 1, 0] = [1, 1, 1, 0]   # order (a, b): a after a, 0.75
+    x[0, 2, 1] = [1, 1, 1, 1]   # b after b, 1.0
+    x[1, 1, 0] = [1, 0, 1, 1]   # order (b, a): b after b, 0.75
+    x[1, 2, 1] = [0, 0, 1, 1]   # a after a, 0.5
+    p = per_task_plasticity(row("single", x, keys=[f"0/{ORDER_AB}", f"1/{ORDER_BA}"]))
+    assert p["a"].value == pytest.approx((0.75 + 0.5) / 2)
+    assert p["b"].value == pytest.approx((1.0 + 0.75) / 2)
+    assert p["a"].seeds == 2 and p["a"].episodes == 4
+
+
+def test_single_task_gate_is_the_threshold_on_every_task():
+    x = filled(2, 1.0)
+    x[:, 2, 1, :2] = 0.0  # task b: 0.5 right after its training
+    g = gates_of([row("single", x)])["single-task"]
+    assert g.passed is False and g.gated and "b (sequential) 0.50" in g.detail
+    assert gates_of([row("single", filled(2, 0.8, E=5))])["single-task"].passed is True
+    assert gates_of([row("single", filled(2, 1.0))], suite="long")["single-task"].gated is False
+
+
+def test_joint_on_top_uses_the_paired_difference_to_each_learning_method():
+    up = gates_of([row("joint", filled(3, 1.0)), row("gem", filled(3, 0.0)), row("random", filled(3, 1.0))])
+    assert up["joint on top"].passed is True and "joint - gem (sequential) 1.00 [1.00, 1.00]" in up["joint on top"].detail
+    assert "random" not in up["joint on top"].detail  # a baseline is not a learning method
+    down = gates_of([row("joint", filled(3, 0.0)), row("gem", filled(3, 1.0))])["joint on top"]
+    assert down.passed is False and "-1.00" in down.detail
+    assert gates_of([row("gem", filled(3, 1.0))])["joint on top"].passed is None
+
+
+def test_finetune_forgets_and_methods_beat_finetune_read_the_intervals():
+    forgets = row("finetune", filled(2, 0.5), theta={"bwt": Interval(-0.2, -0.3, -0.1, 5, 10)})
+    holds = row("finetune", filled(2, 0.5), theta={"bwt": Interval(-0.2, -0.4, 0.05, 5, 10)})
+    assert gates_of([forgets])["finetune forgets"].passed is True
+    assert gates_of([holds])["finetune forgets"].passed is False
+    assert gates_of([row("finetune", filled(2, 0.5), protocol="cyclic",
+                         theta={"bwt": Interval(-0.2, -0.3, -0.1, 5, 10)})])["finetune forgets"].passed is None
+    gem = row("gem", filled(2, 0.5), vs_finetune={"acc": Interval(0.1, 0.05, 0.2, 5, 10)})
+    er = row("er", filled(2, 0.5), vs_finetune={"acc": Interval(0.1, -0.01, 0.2, 5, 10)})
+    er_ok = row("er", filled(2, 0.5), vs_finetune={"acc": Interval(0.1, 0.01, 0.2, 5, 10)})
+    assert gates_of([gem, er_ok])["GEM, ER beat finetune"].passed is True
+    assert gates_of([gem, er])["GEM, ER beat finetune"].passed is False
+    assert gates_of([gem])["GEM, ER beat finetune"].passed is None  # ER not measured
+
+
+def test_gate_lines_are_a_table_with_one_line_per_gate():
+    lines = gate_lines([row("single", filled(2, 1.0))], "rooms")
+    table = [ln for ln in lines if ln.startswith("| ") and not ln.startswith("| gate |")]
+    assert [ln.split(" | ")[0][2:] for ln in table] == ["single-task", "joint on top", "finetune forgets",
+                                                        "GEM, ER beat finetune"]
+    assert table[0].split(" | ")[1:3] == ["gate", "pass"] and table[2].split(" | ")[1:3] == ["reported", "not measured"]
