@@ -1,0 +1,117 @@
+"""The methods x suites table the README leads with, from the suites' leaderboards.
+
+    python -m llftc_bench.cli.summary                 # print it (Markdown)
+    python -m llftc_bench.cli.summary --write README.md   # replace the block between its markers
+
+Reads ``leaderboards/<suite>/results.csv`` of every suite in :data:`~llftc_bench.cli.gates.SUITES`
+that has one (written by ``python -m llftc_bench.compare baselines/<suite>.yaml``). A cell is
+the method's pi_theta ACC with its 90% two-level interval (seeds, then test episodes), and
+its BWT below it; a suite without a leaderboard yet is left out and named under the
+table. When a suite's leaderboard has several rows of one method (other configs or
+commits), the one with the most seeds is shown. The README's block lies between
+:data:`BEGIN` and :data:`END`; ``--write`` replaces it, so the README's table is always the
+command's output (a test checks that it is).
+"""
+from __future__ import annotations
+
+import argparse
+import csv
+import math
+import sys
+from collections.abc import Sequence
+from pathlib import Path
+
+from llftc_bench.cli.gates import SUITES
+
+BEGIN = "<!-- suites table: python -m llftc_bench.cli.summary --write README.md -->"
+END = "<!-- end of suites table -->"
+#: the methods' order in the table: learning methods, then the references and baselines
+ORDER = ("gem", "agem", "er", "ewc", "ewc_online", "finetune", "joint", "single", "pi_only", "random")
+
+
+def _num(s: str) -> float:
+    return float(s) if s not in ("", None) else math.nan
+
+
+def _cell(row: dict[str, str], key: str) -> str:
+    m, lo, hi = (_num(row.get(f"theta_{key}_{p}", "")) for p in ("mean", "low", "high"))
+    return "n/a" if math.isnan(m) else f"{m:.2f} [{lo:.2f}, {hi:.2f}]"
+
+
+def read_suites(root: Path) -> dict[str, dict[str, dict[str, str]]]:
+    """suite -> method -> its leaderboard row (the one with the most seeds)."""
+    out: dict[str, dict[str, dict[str, str]]] = {}
+    for suite in SUITES:
+        f = root / suite / "results.csv"
+        if not f.is_file():
+            continue
+        best: dict[str, dict[str, str]] = {}
+        with f.open() as fh:
+            for row in csv.DictReader(fh):
+                m = row["method"]
+                if m not in best or int(row["seeds"]) > int(best[m]["seeds"]):
+                    best[m] = row
+        out[suite] = best
+    return out
+
+
+def table(root: Path) -> list[str]:
+    """The Markdown lines of the table (between the markers)."""
+    suites = read_suites(root)
+    if not suites:
+        return ["No suite leaderboard yet (`<leaderboards>/<suite>/results.csv`): run "
+                "`python -m llftc_bench.compare baselines/<suite>.yaml`."]
+    names = [s for s in SUITES if s in suites]
+    methods = [m for m in ORDER if any(m in suites[s] for s in names)]
+    methods += sorted({m for s in names for m in suites[s]} - set(methods))
+    lines = ["| method | " + " | ".join(f"{s}: ACC / BWT" for s in names) + " |",
+             "|---|" + "---|" * len(names)]
+    for m in methods:
+        cells = []
+        for s in names:
+            r = suites[s].get(m)
+            cells.append("-" if r is None else f"{_cell(r, 'acc')} / {_cell(r, 'bwt')}")
+        lines.append(f"| {m} | " + " | ".join(cells) + " |")
+    sizes = []
+    for s in names:
+        rows = list(suites[s].values())
+        sizes.append(f"{s}: {rows[0]['protocol']}, {max(int(r['seeds']) for r in rows)} runs per method "
+                     f"(seeds x task orders), {rows[0]['episodes_per_cell']} test episodes per cell")
+    lines += ["", "pi_theta alone, mean over runs [90% two-level interval]; " + "; ".join(sizes) + "."]
+    missing = [s for s in SUITES if s not in suites]
+    if missing:
+        lines.append(f"Not measured yet: {', '.join(missing)}.")
+    return lines
+
+
+def replace_block(text: str, lines: Sequence[str]) -> str:
+    """``text`` with the block between :data:`BEGIN` and :data:`END` replaced by ``lines``."""
+    if BEGIN not in text or END not in text:
+        raise ValueError(f"the file has no block between {BEGIN!r} and {END!r}; add both marker lines where the "
+                         "table goes")
+    head, rest = text.split(BEGIN, 1)
+    _, tail = rest.split(END, 1)
+    return head + BEGIN + "\n" + "\n".join(lines) + "\n" + END + tail
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    p = argparse.ArgumentParser(prog="python -m llftc_bench.cli.summary", description=__doc__.split("\n\n")[0])
+    p.add_argument("--leaderboards", type=Path, default=Path("leaderboards"),
+                   help="the folder of the suites' leaderboards (default: leaderboards)")
+    p.add_argument("--write", type=Path, default=None, metavar="README", help="replace the table block in this file")
+    args = p.parse_args(argv)
+    lines = table(args.leaderboards)
+    if args.write is None:
+        print("\n".join(lines))
+        return 0
+    try:
+        args.write.write_text(replace_block(args.write.read_text(), lines))
+    except (OSError, ValueError) as e:
+        print(f"llftc_bench.cli.summary: error: {args.write}: {e}", file=sys.stderr)
+        return 2
+    print(f"wrote the suites table into {args.write}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

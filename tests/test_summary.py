@@ -1,0 +1,58 @@
+"""The README's methods x suites table (llftc_bench/cli/summary.py)."""
+from __future__ import annotations
+
+import csv
+from pathlib import Path
+
+import pytest
+
+from llftc_bench.cli import summary
+from llftc_bench.cli.leaderboard import CSV_COLUMNS
+
+REPO = Path(__file__).resolve().parents[1]
+
+
+def board(root: Path, suite: str, rows: list[dict]) -> None:
+    (root / suite).mkdir(parents=True)
+    with (root / suite / "results.csv").open("w", newline="") as fh:
+        w = csv.DictWriter(fh, CSV_COLUMNS, restval="")
+        w.writeheader()
+        for r in rows:
+            w.writerow(r)
+
+
+def theta(method, acc, bwt, seeds=5, protocol="sequential"):
+    return {"method": method, "protocol": protocol, "seeds": seeds, "episodes_per_cell": 10,
+            "theta_acc_mean": acc[0], "theta_acc_low": acc[1], "theta_acc_high": acc[2],
+            "theta_bwt_mean": bwt[0], "theta_bwt_low": bwt[1], "theta_bwt_high": bwt[2]}
+
+
+def test_table_has_a_cell_per_method_and_suite_and_names_what_is_missing(tmp_path):
+    board(tmp_path, "rooms", [theta("finetune", (0.4, 0.3, 0.5), (-0.2, -0.3, -0.1)),
+                              theta("gem", (0.6, 0.5, 0.7), (0.0, -0.1, 0.1)),
+                              theta("gem", (0.9, 0.9, 0.9), (0.0, 0.0, 0.0), seeds=1)])  # fewer seeds: not shown
+    board(tmp_path, "goals", [theta("gem", (0.5, 0.4, 0.6), ("", "", ""))])
+    lines = summary.table(tmp_path)
+    assert lines[0] == "| method | rooms: ACC / BWT | goals: ACC / BWT |"
+    assert lines[2] == "| gem | 0.60 [0.50, 0.70] / 0.00 [-0.10, 0.10] | 0.50 [0.40, 0.60] / n/a |"
+    assert lines[3] == "| finetune | 0.40 [0.30, 0.50] / -0.20 [-0.30, -0.10] | - |"
+    assert "rooms: sequential, 5 runs per method" in lines[5] and lines[6] == "Not measured yet: paper, long."
+
+
+def test_write_replaces_only_the_block(tmp_path):
+    board(tmp_path, "paper", [theta("gem", (0.2, 0.1, 0.3), (0.0, 0.0, 0.0), protocol="cyclic")])
+    readme = tmp_path / "R.md"
+    readme.write_text(f"intro\n{summary.BEGIN}\nold\n{summary.END}\noutro\n")
+    assert summary.main(["--leaderboards", str(tmp_path), "--write", str(readme)]) == 0
+    text = readme.read_text()
+    assert text.startswith("intro\n") and text.endswith(f"{summary.END}\noutro\n") and "old" not in text
+    assert "| gem | 0.20 [0.10, 0.30] / 0.00 [0.00, 0.00] |" in text
+    with pytest.raises(ValueError, match="no block between"):
+        summary.replace_block("no markers", ["x"])
+
+
+def test_readme_table_is_the_commands_output():
+    text = (REPO / "README.md").read_text()
+    assert summary.BEGIN in text, "README.md lost its suites table block"
+    assert summary.replace_block(text, summary.table(REPO / "leaderboards")) == text, (
+        "README.md's suites table is stale: run python -m llftc_bench.cli.summary --write README.md")
