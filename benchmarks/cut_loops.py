@@ -9,7 +9,11 @@ A pi_theta test episode whose greedy state repeats is cut and counted as the bud
 by episode, that success and the action count are the same, and that every matrix and
 metric of the two result files is equal. Cut episodes differ, by design, in
 ``failed_actions``, ``chosen_by``, ``reason`` and ``wall_time`` (only what was executed).
-It prints the number of cut episodes, both wall times and their ratio; exit 1 on a difference.
+Later episodes in the same scene may differ in those fields too, and are listed apart: a
+scene's PhysX state after a reset depends a little on how many actions ran before it
+(solver caches), and the LLfTC lookahead breaks ties between equal-cost candidates by what
+it simulates. It prints the number of cut episodes, both wall times and their ratio; exit 1
+when a success, an action count, a matrix or a metric differs.
 """
 from __future__ import annotations
 
@@ -51,6 +55,7 @@ def main() -> int:
         uncut, t_uncut = run(Path(tmp), flags, cut=False)
         cut, t_cut = run(Path(tmp), flags, cut=True)
     diffs: list[str] = []
+    history: list[str] = []
     if len(uncut["episodes"]) != len(cut["episodes"]):
         diffs.append(f"{len(uncut['episodes'])} episodes uncut, {len(cut['episodes'])} cut")
     n_cut = 0
@@ -59,14 +64,17 @@ def main() -> int:
         n_cut += was_cut
         for k in sorted(set(a) | set(b)):
             if a.get(k) != b.get(k) and not (was_cut and k in CUT_MAY_CHANGE) and k != "wall_time":
-                diffs.append(f"episode {i} ({a['policy']}, task {a['task']}, seed {a['seed']}): {k} "
-                             f"{a.get(k)!r} uncut, {b.get(k)!r} cut")
+                (history if k in CUT_MAY_CHANGE else diffs).append(
+                    f"episode {i} ({a['policy']}, task {a['task']}, seed {a['seed']}): {k} "
+                    f"{a.get(k)!r} uncut, {b.get(k)!r} cut")
     for sec in SECTIONS:
         if uncut.get(sec) != cut.get(sec):
             diffs.append(f"{sec} differs")
     tests = sum(e["policy"] == "pi_theta" and e["phase"] == "test" for e in cut["episodes"])
     print(f"pi_theta test episodes: {tests}, cut: {n_cut}")
     print(f"wall time uncut {t_uncut:.1f} s, cut {t_cut:.1f} s, ratio cut/uncut {t_cut / t_uncut:.2f}")
+    for d in history[:20]:
+        print("history (not a result):", d)
     for d in diffs[:50]:
         print("DIFFERENT:", d)
     print("identical success, actions, matrices and metrics" if not diffs else f"{len(diffs)} differences")

@@ -142,7 +142,9 @@ def run_episode(env, actor, seed: int, max_actions: int, feature_set: str,
     ``failed_actions`` and ``chosen_by`` count only what was executed. That the rounding
     hides no escape from the cycle is checked, not proved: ``benchmarks/cut_loops.py`` runs
     a config with and without the cut and compares every test episode's success and
-    action count (the default run: identical, README "Speed and memory").
+    action count (the default run: identical, README "Speed and memory"). A cut does change
+    the scene's PhysX history (fewer actions before the next reset), so a later episode in
+    that scene may choose differently where two choices tie.
     """
     t0 = time.perf_counter()
     base = base_of(env)
