@@ -197,3 +197,30 @@ def test_actions_lines_one_per_task_with_the_episode_actions(runs, tmp_path, mon
         assert [x for x in xs if not np.isnan(x)] == [i for i, e in enumerate(train) if e.task == t]
         assert [y for y in ys if not np.isnan(y)] == [float(e.actions) for e in train if e.task == t]
     assert all(captured["labels"])
+
+
+def test_curve_lines_are_the_curve_of_the_result_file(runs, tmp_path, monkeypatch):
+    _, dirs = runs
+    res = plot.load_results(dirs[0])
+    res.curve = [{"row": "0", "success": [0.0, 0.1, 0.0, 0.0, 0.2]},
+                 {"row": "5", "success": [0.5, 0.6, 0.7, 0.8, 0.9]},
+                 {"row": "final", "success": [1.0, 0.9, 0.8, 0.7, 0.6]}]
+    captured = {}
+    real_close = plt.close
+
+    def keep(fig=None):
+        if fig is not None and hasattr(fig, "axes") and fig.axes:
+            ax = fig.axes[0]
+            captured["lines"] = {ln.get_label(): list(ln.get_ydata()) for ln in ax.get_lines()}
+            captured["xticks"] = [t.get_text() for t in ax.get_xticklabels()]
+        real_close(fig)
+
+    monkeypatch.setattr(plt, "close", keep)
+    _check_png(plot.plot_curve(res, tmp_path / "c.png"))
+    names = plot._task_names(res, 5)
+    for j in range(5):
+        assert captured["lines"][names[j]] == [p["success"][j] for p in res.curve]
+    assert captured["lines"]["mean"] == pytest.approx([0.06, 0.7, 0.8])
+    assert captured["xticks"] == ["0", "5", "final"]
+    res.curve = []
+    assert plot.plot_curve(res, tmp_path / "none.png") is None and not (tmp_path / "none.png").exists()

@@ -13,10 +13,14 @@ and 2).
   against the training-episode index (in the order of ``episodes``), one line per task,
   with dotted lines where an epoch starts (when there are at most 20 epoch spans, i.e. the
   cyclic protocol; in the sequential protocol the task colours show the structure).
-- ``leaderboard.png``: ACC per leaderboard row, mean with its 90% bootstrap interval as
-  error bars, bars grouped by protocol; written when the leaderboard CSV exists (a
-  missing default CSV is skipped with a message, a missing ``--leaderboard`` given
-  explicitly is an error).
+- ``curve.png``: the continual-evaluation curve (``results.json`` ``curve``): every task's
+  success at each evaluation point (row 0, then after each task or each pass), one line
+  per task, and their mean; written when the file has a curve.
+- ``leaderboard.png``: the ranking: pi_theta's ACC per leaderboard row with its 90%
+  two-level interval (``theta_acc_*``; rows without per-episode records: the file
+  metric's seed-level interval, ``acc_*``) as error bars, bars grouped by protocol;
+  written when the leaderboard CSV exists (a missing default CSV is skipped with a
+  message, a missing ``--leaderboard`` given explicitly is an error).
 """
 
 from __future__ import annotations
@@ -45,6 +49,7 @@ __all__ = [
     "plot_success_matrix",
     "plot_actions_over_training",
     "plot_leaderboard",
+    "plot_curve",
     "load_results",
     "main",
     "DEFAULT_LEADERBOARD",
@@ -167,6 +172,32 @@ def plot_actions_over_training(res: RunResults, path: Path | str) -> Path:
     return Path(path)
 
 
+def plot_curve(res: RunResults, path: Path | str) -> Path | None:
+    """The continual-evaluation curve of ``res`` (None when it has none)."""
+    points = res.curve
+    if not points:
+        return None
+    T = len(points[0]["success"])
+    names = _task_names(res, T)
+    x = np.arange(len(points))
+    with plt.rc_context({"font.size": FONT_SIZE}):
+        fig, ax = plt.subplots(figsize=(max(6.0, 0.5 * len(points) + 3.0), 4.2))
+        for j in range(T):
+            ax.plot(x, [p["success"][j] for p in points], marker="o", linewidth=1.2, label=names[j])
+        ax.plot(x, [float(np.mean(p["success"])) for p in points], color="black", linewidth=2.2, label="mean")
+        ax.set_xticks(x, [str(p["row"]) for p in points], rotation=30 if len(points) > 8 else 0)
+        ax.set_ylim(-0.03, 1.03)
+        ax.set_xlabel("evaluation point (row of the test schedule)")
+        ax.set_ylabel(f"success rate ({res.main or 'main'} policy)")
+        ax.set_title(f"Continual evaluation: {_title(res)}", pad=8)
+        ax.grid(alpha=0.3)
+        ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=FONT_SIZE - 1)
+        fig.tight_layout()
+        fig.savefig(path, dpi=DPI)
+        plt.close(fig)
+    return Path(path)
+
+
 def _read_leaderboard(csv_path: Path) -> list[dict]:
     with Path(csv_path).open(newline="") as fh:
         rows = list(csv.DictReader(fh))
@@ -187,6 +218,12 @@ def _f(s: str) -> float:
     return float(s) if s not in ("", None) else math.nan
 
 
+def _rank(r: dict) -> float:
+    """The number a leaderboard row is ranked by: pi_theta's ACC, else the file metric's."""
+    t = _f(r.get("theta_acc_mean", ""))
+    return t if math.isfinite(t) else _f(r["acc_mean"])
+
+
 def plot_leaderboard(csv_path: Path | str, path: Path | str) -> Path:
     """Bars of ACC per leaderboard row with the 90% interval as error bars, one group per
     protocol, one colour per method. A method with several rows in a protocol (configs or
@@ -204,12 +241,13 @@ def plot_leaderboard(csv_path: Path | str, path: Path | str) -> Path:
         for p in protocols:
             members = sorted(
                 (r for r in rows if r["protocol"] == p),
-                key=lambda r: (-_f(r["acc_mean"]) if math.isfinite(_f(r["acc_mean"])) else math.inf, r["method"]),
+                key=lambda r: (-_rank(r) if math.isfinite(_rank(r)) else math.inf, r["method"]),
             )
             multi = {m for m in methods if sum(r["method"] == m for r in members) > 1}
             start = x
             for r in members:
-                mean, low, high = _f(r["acc_mean"]), _f(r["acc_low"]), _f(r["acc_high"])
+                key = "theta_acc" if math.isfinite(_f(r.get("theta_acc_mean", ""))) else "acc"
+                mean, low, high = _f(r[f"{key}_mean"]), _f(r[f"{key}_low"]), _f(r[f"{key}_high"])
                 m = r["method"]
                 label = None if m in seen_methods else m
                 seen_methods.add(m)
@@ -237,11 +275,11 @@ def plot_leaderboard(csv_path: Path | str, path: Path | str) -> Path:
             x += 0.8  # gap between protocols
         ax.set_xticks(tick_pos, tick_lab, rotation=30 if n_bars > 8 else 0, ha="right" if n_bars > 8 else "center")
         ax.set_ylim(0.0, 1.18)
-        ax.set_ylabel("ACC (final mean success rate)")
+        ax.set_ylabel("pi_theta ACC (final mean success rate)")
         ax.set_xlabel("method, grouped by protocol")
         for centre, p in group_centres:
             ax.text(centre, 1.13, p, ha="center", va="center", fontsize=FONT_SIZE + 1, fontweight="bold")
-        ax.set_title("Leaderboard: ACC, mean over seeds with 90% bootstrap interval", pad=8)
+        ax.set_title("Ranking: pi_theta ACC, mean over seeds with 90% two-level interval", pad=8)
         ax.grid(axis="y", alpha=0.3)
         ax.legend(title="method", loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=FONT_SIZE - 1)
         fig.tight_layout()
@@ -288,6 +326,9 @@ def main(argv: Sequence[str] | None = None) -> int:
             plot_success_matrix(res, out / "success_matrix.png"),
             plot_actions_over_training(res, out / "actions_over_training.png"),
         ]
+        c = plot_curve(res, out / "curve.png")
+        if c is not None:
+            written.append(c)
         if lb.is_file():
             written.append(plot_leaderboard(lb, out / "leaderboard.png"))
         else:
