@@ -10,6 +10,17 @@ present except the current one (in the cyclic protocol that includes tasks visit
 it in the previous epoch). The sample is drawn without replacement by the method's seeded
 generator, once per optimizer step. The memories are read from the buffer once per update
 (:mod:`.memories`); g_ref is one backward on the sample.
+
+The guarantee is about the PARAMETER CHANGE d = theta_old - theta_new of every optimizer step:
+g_ref . d >= 0 for that step's g_ref (computed at theta_old), up to the float32 rounding of
+writing the parameters. Under plain SGD d = lr * g~ and the gradient projection gives it
+(g~ . g_ref = 0 after a projection). Under any other optimizer (Adam divides by its
+per-coordinate second moment, so d is not a multiple of g~) the actual change d is checked
+after the step and, if d . g_ref < 0, replaced by :func:`project_agem` (d, g_ref), i.e.
+theta = theta_old - d~ with d~ . g_ref = 0 ("projected Adam"); Adam's moments are left as they
+are (they saw g~); counted as ``step_projections``. SGD runs take no extra work and are what
+they were before the step projection existed. The guarantee is A-GEM's: against the sampled
+reference gradient, not each past task (that is GEM's).
 """
 from __future__ import annotations
 
@@ -19,7 +30,7 @@ import torch
 from tensordict import TensorDict
 
 from llftc_bench.llftc.buffer import SharedBuffer
-from llftc_bench.methods.base import Method, flat_grad, set_flat_grad
+from llftc_bench.methods.base import Method, flat_grad, flat_params, reproject_step, set_flat_grad
 from llftc_bench.methods.memories import PastMemories
 
 
@@ -47,14 +58,22 @@ class AGEM(Method):
             raise ValueError(f"sample_size={sample_size!r}: expected an int >= 1 (A-GEM paper: 256)")
         self.sample_size = sample_size
         self.total_projections = 0
+        self.total_step_projections = 0
 
     _past: PastMemories | None = None          # the memories read by this update's train_entries
+    _step: tuple[torch.Tensor, torch.Tensor] | None = None    # (theta_old, g_ref) of the step in progress
+
+    @property
+    def projects_steps(self) -> bool:
+        """True when the parameter change is re-projected after the step: any optimizer but plain SGD."""
+        return self.optimizer_name != "sgd"
 
     def train_entries(self, task: int, buffer: SharedBuffer) -> TensorDict:
         self._past = PastMemories(buffer, task, self.num_updates)
         return super().train_entries(task, buffer)
 
     def after_backward(self, task: int, buffer: SharedBuffer) -> dict[str, float]:
+        self._step = None
         past = self._past
         if past is None or not past.matches(buffer, task, self.num_updates):
             past = PastMemories(buffer, task, self.num_updates)
@@ -65,14 +84,27 @@ class AGEM(Method):
         if n > self.sample_size:
             mem = mem[torch.randperm(n, generator=self.generator)[: self.sample_size]]
         g_ref = self.grad_of(mem)
+        if self.projects_steps:
+            self._step = (flat_params(self.params), g_ref.detach())
         g_tilde, projected = project_agem(flat_grad(self.params), g_ref)
         if projected:
             set_flat_grad(self.params, g_tilde)
             self.total_projections += 1
         return {"projections": float(projected)}
 
+    def after_step(self, task: int, buffer: SharedBuffer) -> dict[str, float] | None:
+        """Under any optimizer but SGD: project the step's parameter change against g_ref (the module docstring)."""
+        if self._step is None:
+            return {"step_projections": 0.0} if self.projects_steps else None
+        before, g_ref = self._step
+        self._step = None
+        changed = reproject_step(self.params, before, lambda d: project_agem(d, g_ref.double()))
+        self.total_step_projections += int(changed)
+        return {"step_projections": float(changed)}
+
     def extra_state(self) -> dict:
-        return {"total_projections": self.total_projections}
+        return {"total_projections": self.total_projections, "total_step_projections": self.total_step_projections}
 
     def load_extra_state(self, state: dict) -> None:
         self.total_projections = int(state["total_projections"])
+        self.total_step_projections = int(state.get("total_step_projections", 0))

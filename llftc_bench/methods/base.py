@@ -11,12 +11,19 @@ episode per visit in the ``cyclic`` protocol, all epochs of the task in ``sequen
 :meth:`Method.update` is written once, here. Per optimizer step it
 
 1. takes the entries ``train_entries(task, buffer)`` (default: the current task's, any
-   epoch), a random minibatch of ``batch_size`` of them (all of them if ``None``),
-2. computes ``cross_entropy(net(features), action) + loss_penalty(task, buffer)``,
+   epoch), a minibatch of them, ``minibatch(entries)`` (default: ``batch_size`` drawn
+   uniformly without replacement, all of them if ``None``; joint stratifies it by task),
+2. computes ``data_loss(batch) + loss_penalty(task, buffer)`` (default data loss: the mean
+   ``cross_entropy(net(features), action)``; joint's: the mean over tasks of each task's),
 3. raises :class:`NonFiniteLossError` if that is NaN/inf (before any backward or step,
    so the parameters and the optimizer state are unchanged),
 4. backward, then ``after_backward(task, buffer)`` (GEM and A-GEM rewrite the gradients),
-   re-checks the gradients are finite, and steps the optimizer.
+   re-checks the gradients are finite, and steps the optimizer,
+5. ``after_step(task, buffer)``: may rewrite the parameters the step made (GEM and A-GEM
+   project the parameter change itself when the optimizer is not plain SGD).
+
+Test actors use ``net_for(task)`` (default: ``net``, the one pi_theta); a method with one
+network per task (``single``) returns that task's.
 
 pi_theta is trained on the verb only (``action``); the object argument is chosen by the
 policy's heuristic (the paper's 25 outputs are verbs too). ``net`` maps ``(N, feature_dim)``
@@ -34,6 +41,7 @@ update.
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from typing import Any, ClassVar, Literal
 
 import torch
@@ -50,6 +58,38 @@ class NonFiniteLossError(FloatingPointError):
 def flat_grad(params: list[torch.nn.Parameter]) -> torch.Tensor:
     """The parameters' ``.grad`` as one flat vector (zeros where a gradient is None)."""
     return torch.cat([(p.grad if p.grad is not None else torch.zeros_like(p)).reshape(-1) for p in params])
+
+
+def flat_params(params: list[torch.nn.Parameter]) -> torch.Tensor:
+    """The parameters' values as one flat detached vector (a copy), in :func:`flat_grad`'s order."""
+    return torch.cat([p.detach().reshape(-1) for p in params]).clone()
+
+
+def set_flat_params(params: list[torch.nn.Parameter], vec: torch.Tensor) -> None:
+    """Write a flat vector (as returned by :func:`flat_params`) into the parameters, in place, without autograd."""
+    offset = 0
+    with torch.no_grad():
+        for p in params:
+            n = p.numel()
+            p.copy_(vec[offset: offset + n].view_as(p).to(p.dtype))
+            offset += n
+
+
+def reproject_step(params: list[torch.nn.Parameter], before: torch.Tensor,
+                   project: Callable[[torch.Tensor], tuple[torch.Tensor, bool]]) -> bool:
+    """Project the parameter change of the step just taken: GEM's and A-GEM's guarantee under any optimizer.
+
+    ``before`` is :func:`flat_params` before the step. The step taken is d = before - after
+    (a descent direction, like a gradient); ``project(d)`` returns ``(d_tilde, changed)``, and
+    when changed the parameters become ``before - d_tilde``. d and d_tilde are float64, the
+    parameters are written in their own dtype (so the change applied differs from d_tilde by
+    that rounding only). Returns ``changed``.
+    """
+    d = before.double() - flat_params(params).double()
+    d_tilde, changed = project(d)
+    if changed:
+        set_flat_params(params, before.double() - d_tilde.double())
+    return changed
 
 
 def set_flat_grad(params: list[torch.nn.Parameter], vec: torch.Tensor) -> None:
@@ -132,8 +172,25 @@ class Method:
         """Called after backward, before the step; may rewrite ``p.grad``. Returns stats summed over steps."""
         return None
 
+    def after_step(self, task: int, buffer: SharedBuffer) -> dict[str, float] | None:
+        """Called after the optimizer step; may rewrite the parameters. Returns stats summed over steps."""
+        return None
+
     def after_task(self, task: int, buffer: SharedBuffer) -> None:
         """Called when a task visit ends. Default: nothing."""
+
+    def minibatch(self, entries: TensorDict) -> TensorDict:
+        """The rows of one optimizer step. Default: ``batch_size`` of ``entries`` drawn uniformly without
+        replacement by the method's generator; all of them when ``batch_size`` is None or not smaller."""
+        return self._minibatch(entries)
+
+    def data_loss(self, batch: TensorDict) -> torch.Tensor:
+        """The data term of one step's loss. Default: the mean :meth:`cross_entropy` over ``batch``."""
+        return self.cross_entropy(batch)
+
+    def net_for(self, task: int) -> torch.nn.Module:
+        """The network that acts when task ``task`` is tested. Default: :attr:`net`, the one pi_theta."""
+        return self.net
 
     def extra_state(self) -> dict[str, Any]:
         """The subclass's own state for :meth:`state_dict` (tensors, numbers, dicts of them)."""
@@ -192,9 +249,9 @@ class Method:
         losses, ces, pens = [], [], []
         extra: dict[str, float] = {}
         for step in range(self.steps):
-            batch = self._minibatch(entries)
+            batch = self.minibatch(entries)
             self.optimizer.zero_grad(set_to_none=True)
-            ce = self.cross_entropy(batch)
+            ce = self.data_loss(batch)
             penalty = self.loss_penalty(task, buffer)
             loss = ce + penalty
             if not torch.isfinite(loss):
@@ -211,6 +268,8 @@ class Method:
                 raise NonFiniteLossError(f"method {self.name!r}, task {task}, step {step}: the gradient has "
                                          "NaN/inf entries after after_backward; no step taken")
             self.optimizer.step()
+            for k, v in (self.after_step(task, buffer) or {}).items():
+                extra[k] = extra.get(k, 0.0) + float(v)
             losses.append(float(loss.detach()))
             ces.append(float(ce.detach()))
             pens.append(float(penalty.detach()))

@@ -15,6 +15,26 @@ g' = g + margin * sum_k g_k onto the cone {z : G z >= 0}, i.e. the primal
 ``min_z 1/2 ||z - g'||^2 s.t. G z >= 0``; so every solved step adds at least margin * g_k
 of every past task. With eps > 0 the constraints hold up to -eps * v_k.
 
+The guarantee is about the PARAMETER CHANGE d = theta_old - theta_new of every optimizer
+step (theta_old: the parameters at which G and g were computed): g_k . d >= -tol for every
+past task k, i.e. no past task's loss grows to first order.
+
+- Plain SGD (``optimizer="sgd"``): d = lr * g~, so the gradient projection is the step
+  projection; g_k . d >= -lr * eps * v_k (v the dual solution above, v_k >= margin), up to the
+  float32 rounding of writing the parameters. Nothing else is done, so SGD runs are what
+  they were before the step projection existed.
+- Any other optimizer (Adam): its step is not a multiple of g~ (Adam divides by its
+  per-coordinate second moment), so after the step the actual change d is checked against
+  the same rows G; if some g_k . d < 0, d is projected by the same QP, :func:`project_gem`
+  (d, G, margin=0, eps) ("projected Adam"), and theta = theta_old - d~. Then g_k . d~ >= -eps *
+  v'_k (v' >= 0 the step QP's dual: the KKT conditions give G d~ = lambda - eps v' with
+  lambda >= 0), again up to the float32 rounding of the write; with eps = 0 it is exact up
+  to that rounding. The margin is 0 here because it is in gradient units: d has the scale
+  of lr, and a margin of 0.5 would add 0.5 g_k to a step of size ~lr. The memory strength
+  still acts: the gradient Adam is fed is the margin-projected g~. Adam's moments are left
+  as they are (they saw g~, not the re-projected step); counted as ``step_projections``.
+- A failed solve (below) guarantees only the mean: g_ref . d >= 0 for g_ref = mean_k g_k.
+
 A failed solve (quadprog's "constraints are inconsistent" / "not positive definite", or a
 non-finite result) does not crash: the step falls back to A-GEM's projection against
 g_ref = mean_k g_k (the gradient of the mean of the past tasks' losses), and the fallback is
@@ -40,7 +60,7 @@ from tensordict import TensorDict
 
 from llftc_bench.llftc.buffer import SharedBuffer
 from llftc_bench.methods.agem import project_agem
-from llftc_bench.methods.base import Method, flat_grad, set_flat_grad
+from llftc_bench.methods.base import Method, flat_grad, flat_params, reproject_step, set_flat_grad
 from llftc_bench.methods.gradients import GroupGradients
 from llftc_bench.methods.memories import PastMemories
 
@@ -95,9 +115,16 @@ class GEM(Method):
         self.eps = float(eps)
         self.total_projections = 0
         self.total_fallbacks = 0
+        self.total_step_projections = 0
 
     _past: PastMemories | None = None          # the memories read by this update's train_entries
     _group_grads: GroupGradients | None = None
+    _step: tuple[torch.Tensor, torch.Tensor] | None = None    # (theta_old, G) of the step in progress
+
+    @property
+    def projects_steps(self) -> bool:
+        """True when the parameter change is re-projected after the step: any optimizer but plain SGD."""
+        return self.optimizer_name != "sgd"
 
     def train_entries(self, task: int, buffer: SharedBuffer) -> TensorDict:
         self._past = PastMemories(buffer, task, self.num_updates)
@@ -115,9 +142,12 @@ class GEM(Method):
         return past.tasks, self._group_grads(*past.grouped())
 
     def after_backward(self, task: int, buffer: SharedBuffer) -> dict[str, float]:
+        self._step = None
         past, G = self.memory_gradients(task, buffer)
         if not past:
             return {"past_tasks": 0.0, "projections": 0.0, "fallbacks": 0.0}
+        if self.projects_steps:
+            self._step = (flat_params(self.params), G.detach())
         g = flat_grad(self.params)
         conflict = bool((G @ g < 0).any())
         ok = True
@@ -128,9 +158,33 @@ class GEM(Method):
             self.total_fallbacks += int(not ok)
         return {"past_tasks": float(len(past)), "projections": float(conflict), "fallbacks": float(not ok)}
 
+    def after_step(self, task: int, buffer: SharedBuffer) -> dict[str, float] | None:
+        """Under any optimizer but SGD: project the step's parameter change against G (the module docstring)."""
+        if self._step is None:
+            return {"step_projections": 0.0} if self.projects_steps else None
+        before, G = self._step
+        self._step = None
+        G64 = G.double()
+        failed = False
+
+        def project(d: torch.Tensor) -> tuple[torch.Tensor, bool]:
+            nonlocal failed
+            if not bool((G64 @ d < 0).any()):
+                return d, False
+            d_tilde, ok = project_gem(d, G64, margin=0.0, eps=self.eps)
+            failed = not ok
+            return d_tilde, True
+
+        changed = reproject_step(self.params, before, project)
+        self.total_step_projections += int(changed)
+        self.total_fallbacks += int(failed)
+        return {"step_projections": float(changed), "fallbacks": float(failed)}
+
     def extra_state(self) -> dict:
-        return {"total_projections": self.total_projections, "total_fallbacks": self.total_fallbacks}
+        return {"total_projections": self.total_projections, "total_fallbacks": self.total_fallbacks,
+                "total_step_projections": self.total_step_projections}
 
     def load_extra_state(self, state: dict) -> None:
         self.total_projections = int(state["total_projections"])
         self.total_fallbacks = int(state["total_fallbacks"])
+        self.total_step_projections = int(state.get("total_step_projections", 0))
