@@ -10,6 +10,23 @@ So its data is every entry that survived at least one shrink, a superset of ER's
 not see pairs ejected by the shrink right after their own episode (the trainer shrinks
 before it updates). The archive grows by at most ``capacity`` per update and is saved in
 the state dict.
+
+Balanced, with the others' update budget: ``steps`` steps of ``batch_size`` entries per update,
+like every method, and every task seen so far weighs the same in each step's loss:
+
+- the minibatch is stratified (:func:`stratified_sizes`): ``batch_size`` split as evenly as
+  possible over the archive's tasks, a task with fewer entries than its share giving all of
+  them and the rest going to the others; within a task the rows are drawn uniformly without
+  replacement by the method's generator (``batch_size`` None or not smaller than the
+  archive: every entry);
+- the loss is the mean over the tasks of each task's mean cross-entropy on its rows.
+
+Why both: the archive is very unbalanced (a task that completed many episodes has hundreds of
+entries, one that rarely did has a handful), and "joint" as an upper reference means the
+multi-task objective (1/T) sum_k L_k, not the objective of whichever task filled the archive.
+The per-task mean makes each step's loss that objective's estimate whatever the row counts
+(a uniform minibatch with an entry-mean would weigh task k by its share of the archive);
+stratifying keeps a rare task in every step instead of in a few.
 """
 from __future__ import annotations
 
@@ -18,12 +35,28 @@ from typing import Any
 import torch
 from tensordict import TensorDict
 
-from llftc_bench.llftc.buffer import ENTRY_KEYS, SEQ, SharedBuffer
+from llftc_bench.llftc.buffer import ENTRY_KEYS, SEQ, TASK, SharedBuffer
 from llftc_bench.methods.base import Method
 
 
+def stratified_sizes(counts: list[int], batch_size: int) -> list[int]:
+    """Rows per task of a balanced minibatch: ``batch_size`` split evenly over the tasks, capped by
+    each task's ``counts``, what a small task cannot give going to the others (water-filling); earlier
+    tasks take the remainder of an uneven split. E.g. counts [1, 9], batch 4 -> [1, 3]; [5, 5, 5], 4 -> [2, 1, 1]."""
+    sizes = [0] * len(counts)
+    left = min(batch_size, sum(counts))
+    while left > 0:
+        open_ = [k for k in range(len(counts)) if sizes[k] < counts[k]]
+        share, extra = divmod(left, len(open_))
+        for i, k in enumerate(open_):
+            take = min(counts[k] - sizes[k], share + (1 if i < extra else 0))
+            sizes[k] += take
+            left -= take
+    return sizes
+
+
 class Joint(Method):
-    """Trains on an unbounded archive of every entry the buffer held at any update."""
+    """Trains on an unbounded archive of every entry the buffer held at any update, every task weighing the same."""
 
     name = "joint"
 
@@ -39,6 +72,24 @@ class Joint(Method):
             new = current[~torch.isin(current.get(SEQ), self.archive.get(SEQ))]
             self.archive = torch.cat([self.archive, new], dim=0)
         return self.archive
+
+    def minibatch(self, entries: TensorDict) -> TensorDict:
+        """A stratified minibatch (the module docstring): tasks in ascending id order, each task's rows together."""
+        n = entries.batch_size[0]
+        if self.batch_size is None or self.batch_size >= n:
+            return entries
+        ids = entries.get(TASK)
+        rows = [torch.nonzero(ids == k).flatten() for k in sorted(set(ids.tolist()))]
+        sizes = stratified_sizes([len(r) for r in rows], self.batch_size)
+        picked = [r[torch.randperm(len(r), generator=self.generator)[:s]] for r, s in zip(rows, sizes, strict=True)
+                  if s > 0]
+        return entries[torch.cat(picked)]
+
+    def data_loss(self, batch: TensorDict) -> torch.Tensor:
+        """The mean over the batch's tasks of each task's mean cross-entropy."""
+        ids = batch.get(TASK)
+        losses = [self.cross_entropy(batch[ids == k]) for k in sorted(set(ids.tolist()))]
+        return torch.stack(losses).mean()
 
     def extra_state(self) -> dict:
         if self.archive is None:
