@@ -31,7 +31,7 @@ from pathlib import Path
 IGNORED = frozenset({"wall_time", "wall_time_s", "peak_rss_mb", "git_commit", "schema", "versions", "output"})
 #: the methods of the smoke recording: every CLI method name (fixed here, so that a registry
 #: change cannot silently shrink the comparison)
-METHODS = ("gem", "finetune", "ewc", "ewc_online", "agem", "er", "joint", "pi_only", "random")
+METHODS = ("gem", "finetune", "ewc", "ewc_online", "agem", "er", "joint", "single", "pi_only", "random")
 
 
 def runs(quick: bool) -> dict[str, list[str]]:

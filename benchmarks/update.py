@@ -35,7 +35,7 @@ from llftc_bench.methods.base import Method, flat_grad, set_flat_grad
 from llftc_bench.methods.gem import GEM, project_gem
 from llftc_bench.sim.vocabulary import NUM_ACTIONS
 
-METHODS = ("finetune", "gem", "agem", "er", "ewc", "ewc_online", "joint")
+METHODS = ("finetune", "gem", "agem", "er", "ewc", "ewc_online", "joint", "single")
 TASKS, PER_TASK, CURRENT = 5, 60, 4
 
 

@@ -209,7 +209,7 @@ def test_unknown_flag_is_an_argparse_error(capsys):
 
 def test_help_lists_method_choices_and_field_help(capsys):
     text = build_parser().format_help()
-    assert "{gem,finetune,ewc,ewc_online,agem,er,joint,pi_only,random}" in text
+    assert "{gem,finetune,ewc,ewc_online,agem,er,joint,single,pi_only,random}" in text
     assert "--ewc.lambda" in text and "--agem.sample-size" in text and "--no-video" in text
     assert "paper: 300" in text  # a field's one-line docstring
 
@@ -219,7 +219,7 @@ def test_unknown_method_lists_the_choices():
         parse_cli(["--config", SMOKE, "--method", "gemm"])
     assert only(problems_of(e), "method") == (
         "method = 'gemm' (from flag --method): expected one of "
-        "['gem', 'finetune', 'ewc', 'ewc_online', 'agem', 'er', 'joint', 'pi_only', 'random']; did you mean 'gem'?")
+        "['gem', 'finetune', 'ewc', 'ewc_online', 'agem', 'er', 'joint', 'single', 'pi_only', 'random']; did you mean 'gem'?")
 
 
 def test_unparsable_flag_values_are_reported_with_the_rest():

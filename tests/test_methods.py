@@ -436,7 +436,7 @@ def test_joint_keeps_entries_the_buffer_ejected():
 # ---------------------------------------------------------------- checkpoints
 
 EXTRA = {"gem": {}, "finetune": {}, "ewc": {"ewc_lambda": 5.0}, "ewc_online": {"ewc_lambda": 5.0, "gamma": 0.9},
-         "agem": {"sample_size": 4}, "er": {}, "joint": {}}
+         "agem": {"sample_size": 4}, "er": {}, "joint": {}, "single": {}}
 
 
 @pytest.mark.parametrize("name", sorted(METHODS))

@@ -204,7 +204,7 @@ BAD_INPUT = [
      ["scenes[1] = '{tmp}/broken.yaml'", "not valid YAML"]),
     ("unknown method", ["--method", "gemm"],
      ["method = 'gemm' (from flag --method): expected one of ['gem', 'finetune', 'ewc', 'ewc_online', 'agem', "
-      "'er', 'joint', 'pi_only', 'random']; did you mean 'gem'?"]),
+      "'er', 'joint', 'single', 'pi_only', 'random']; did you mean 'gem'?"]),
     ("resume folder that is no run", ["--resume", "{tmp}"], ["holds no results.json: not a run folder"]),
 ]
 

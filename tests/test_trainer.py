@@ -42,21 +42,22 @@ def close(envs) -> None:
         env.close()
 
 
-def test_stop_after_then_resume_equals_uninterrupted(tmp_path):
-    parts = make(tmp_path / "a" / "run")
+@pytest.mark.parametrize("method", ["gem", "single"])
+def test_stop_after_then_resume_equals_uninterrupted(tmp_path, method):
+    parts = make(tmp_path / "a" / "run", "--method", method)
     parts.trainer.run()
     full = parts.checkpoints.results().to_json()
     close(parts.envs)
     assert full["status"] == "finished"
     assert sum(e["success"] for e in full["episodes"] if e["phase"] == "train") >= 2  # it learned something
 
-    parts = make(tmp_path / "b" / "run")
+    parts = make(tmp_path / "b" / "run", "--method", method)
     with pytest.raises(RunInterrupted):
         parts.trainer.run(stop_after=FIRST_TRAIN + 3)  # past the first training episode: net, buffer, optimizer
     close(parts.envs)
     assert torch.load(parts.checkpoints.path, weights_only=True)["cursor"] == FIRST_TRAIN + 3
 
-    parts = make(tmp_path / "b" / "run")
+    parts = make(tmp_path / "b" / "run", "--method", method)
     parts.checkpoints.resume()
     trainer = parts.trainer
     assert trainer.cursor == FIRST_TRAIN + 3 and len(trainer.buffer) > 0
@@ -202,3 +203,19 @@ def test_run_logs_matrices_summary_config_and_episodes(tmp_path, monkeypatch, ca
     actions = [ln.split(",") for ln in (run_dir / "scalars" / "train" / "pi" / "actions.csv").read_text().split()]
     train = [(i, e) for i, e in enumerate(res["episodes"]) if e["phase"] == "train"]
     assert [(int(s), float(v)) for s, v in actions] == [(i, float(e["actions"])) for i, e in train]
+
+
+def test_a_test_of_task_j_acts_with_the_methods_net_for_j(tmp_path):
+    """single: task j's own network; every other method: the one pi_theta."""
+    import numpy as np
+
+    for method in ("single", "gem"):
+        parts = make(tmp_path / method, "--method", method)
+        trainer = parts.trainer
+        rng = np.random.default_rng(0)
+        for j in (0, 1):
+            net = trainer.method.net_for(j)
+            assert trainer._actor("pi_theta", rng, j).net is net
+            assert trainer._actor("llftc", rng, j).greedy.net is net
+        assert (trainer.method.net_for(0) is trainer.method.net_for(1)) == (method == "gem")
+        close(parts.envs)

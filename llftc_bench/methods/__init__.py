@@ -25,6 +25,7 @@ from llftc_bench.methods.ewc import EWC, OnlineEWC
 from llftc_bench.methods.finetune import FineTune
 from llftc_bench.methods.gem import GEM
 from llftc_bench.methods.joint import Joint
+from llftc_bench.methods.single import Single
 
 #: the learning rules by CLI name, in the order ``--help`` lists them
 METHODS: dict[str, type[Method]] = {
@@ -35,6 +36,7 @@ METHODS: dict[str, type[Method]] = {
     "agem": AGEM,
     "er": ER,
     "joint": Joint,
+    "single": Single,
 }
 
 
@@ -67,4 +69,4 @@ def make_method(name: str, net: torch.nn.Module, **kwargs: Any) -> Method:
 
 
 __all__ = ["METHODS", "AGEM", "ER", "EWC", "GEM", "FineTune", "Joint", "Method", "NonFiniteLossError", "OnlineEWC",
-           "accepted_arguments", "make_method"]
+           "Single", "accepted_arguments", "make_method"]

@@ -148,13 +148,16 @@ class Method:
         self.seed = seed
         self.optimizer_name = optimizer
         self.params = [p for p in net.parameters() if p.requires_grad]
-        if optimizer == "sgd":
-            self.optimizer: torch.optim.Optimizer = torch.optim.SGD(self.params, lr=self.lr)
-        else:
-            self.optimizer = torch.optim.Adam(self.params, lr=self.lr)
+        self.optimizer: torch.optim.Optimizer = self.make_optimizer(self.params)
         self.generator = torch.Generator().manual_seed(seed)
         self.num_updates = 0
         self.num_steps = 0
+
+    def make_optimizer(self, params: list[torch.nn.Parameter]) -> torch.optim.Optimizer:
+        """A fresh optimizer of the method's kind and lr over ``params``."""
+        if self.optimizer_name == "sgd":
+            return torch.optim.SGD(params, lr=self.lr)
+        return torch.optim.Adam(params, lr=self.lr)
 
     # ------------------------------------------------------------------ hooks
     def before_task(self, task: int, buffer: SharedBuffer) -> None:

@@ -8,7 +8,9 @@ step -> episode -> buffer -> ``method.update`` -> callbacks:
   buffer shrinks to its capacity (lowest B kept) and the method updates pi_theta. The
   first episode of a task visit calls ``method.before_task``, the last ``method.after_task``.
 - a :class:`~llftc_bench.protocol.schedule.TestStep`: one test episode of a policy of the
-  run's :class:`~llftc_bench.protocol.plan.TestPlan` on a task.
+  run's :class:`~llftc_bench.protocol.plan.TestPlan` on a task; pi_theta (alone or in the
+  LLfTC lookahead) in a test of task j is ``method.net_for(j)``: the one net of most methods,
+  task j's own of ``single``.
 
 Then ``on_episode(record, done, total)`` and, every ``checkpoint_every`` steps, at the end
 and at a stop, ``on_checkpoint()`` (the CLI writes ``checkpoint.pt`` and ``results.json``
@@ -154,11 +156,12 @@ class Trainer:
         self.stop_requested: str | None = None
 
     # ------------------------------------------------------------------ one step
-    def _actor(self, policy: str, rng: np.random.Generator):
+    def _actor(self, policy: str, rng: np.random.Generator, task: int):
+        """The actor of a test of ``task``: pi_theta is ``method.net_for(task)`` (one net for most methods)."""
         if policy == "llftc":
-            return LLfTCActor(self.make_pi(), rng, self.method.net, self.feature_set)
+            return LLfTCActor(self.make_pi(), rng, self.method.net_for(task), self.feature_set)
         if policy == "pi_theta":
-            return GreedyActor(self.method.net, self.feature_set)
+            return GreedyActor(self.method.net_for(task), self.feature_set)
         if policy == "pi":
             return PiActor(self.make_pi(), rng)
         if policy == "random":
@@ -205,7 +208,7 @@ class Trainer:
                 hook.on_step(env, n)
             return simulator_fault(env)
 
-        res = run_episode(self.slots[j].env, self._actor(step.policy, rng), seed, self.max_actions,
+        res = run_episode(self.slots[j].env, self._actor(step.policy, rng, j), seed, self.max_actions,
                           self.feature_set, on_step=on_step, start=self.test_start,
                           cut_loops=self.cut_loops and step.policy == "pi_theta")
         if hook is not None:
