@@ -25,7 +25,7 @@ from llftc_bench.sim import registration
 REPO = Path(__file__).resolve().parents[1]
 #: what a wheel is built from (what git tracks there, less tests, benchmarks, baselines, leaderboards)
 SOURCES = ("pyproject.toml", "setup.py", "README.md", "LICENSE", "llftc_bench", "configs")
-SCRIPTS = ("llftc-run", "llftc-compare", "llftc-leaderboard", "llftc-plot")
+SCRIPTS = ("llftc-run", "llftc-compare", "llftc-leaderboard", "llftc-plot", "llftc-tune")
 MAKE = ("gymnasium.make('LLfTC-Kitchen-v0', obs_mode='state', control_mode='discrete', "
         "sim_backend='cpu', render_backend='none')")
 
@@ -149,6 +149,7 @@ def test_console_scripts_from_the_scratch_folder(site, tmp_path):
     assert "--method" in run_help and "configs/default.yaml" in run_help
     assert "--launcher" in _run([str(site / "bin" / "llftc-compare"), "--help"], cwd=tmp_path, pythonpath=site).stdout
     assert "--runs" in _run([str(site / "bin" / "llftc-leaderboard"), "--help"], cwd=tmp_path, pythonpath=site).stdout
+    assert "--values" in _run([str(site / "bin" / "llftc-tune"), "--help"], cwd=tmp_path, pythonpath=site).stdout
 
 
 # ----------------------------------------------------------------------------- in the tree
