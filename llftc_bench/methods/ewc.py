@@ -14,7 +14,8 @@ latest task's), as in Schwarz 2018 (without its Fisher normalisation).
 
 Defaults: ``ewc_lambda`` = 100 and ``gamma`` = 1.0 are OUR choices: Kirkpatrick 2017 tunes
 lambda per benchmark and Schwarz 2018 tunes gamma, neither gives one value for this setting;
-tune them before citing a number.
+tune them before citing a number, on validation seeds only (``python -m llftc_bench.tune
+--method ewc --param ewc.lambda ...``; run seeds >= 1000, :mod:`llftc_bench.protocol.seeds`).
 
 Departures: the Fisher of task k uses task k's entries left in the shared buffer at the end
 of the visit (B-ranked, possibly few). In the cyclic protocol a task is visited once per
