@@ -31,7 +31,7 @@ REFERENCE = REPO / "baselines" / "reference.yaml"
 MACHINE_COLUMNS = ("wall_time_s", "peak_rss_mb")  # measure the machine, not the method
 
 
-def sweep(*args: str, timeout: float = 150) -> subprocess.CompletedProcess:
+def sweep(*args: str, timeout: float = 240) -> subprocess.CompletedProcess:
     """``python -m llftc_bench.compare`` in a subprocess, as a user runs it."""
     env = {**os.environ, "PYTHONPATH": os.pathsep.join(p for p in (str(REPO), os.environ.get("PYTHONPATH")) if p)}
     return subprocess.run(

@@ -78,7 +78,7 @@ def test_wheel_holds_every_module_the_configs_and_the_metadata(wheel):
     dist_info = f"llftc_bench-{_version()}.dist-info"
     assert f"{dist_info}/licenses/LICENSE" in names
     entry_points = zipfile.ZipFile(wheel).read(f"{dist_info}/entry_points.txt").decode()
-    for script, module in zip(SCRIPTS, ("run", "compare", "leaderboard", "plot"), strict=True):
+    for script, module in zip(SCRIPTS, ("run", "compare", "leaderboard", "plot", "tune"), strict=True):
         assert f"{script} = llftc_bench.cli.{module}:main" in entry_points
     metadata = zipfile.ZipFile(wheel).read(f"{dist_info}/METADATA").decode()
     requires = [line.split(":", 1)[1].strip() for line in metadata.splitlines() if line.startswith("Requires-Dist:")]

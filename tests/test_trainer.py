@@ -110,6 +110,7 @@ def test_gem_qp_failure_falls_back_and_is_counted(tmp_path, monkeypatch, capsys)
     stats = json.loads((run_dir / "results.json").read_text())["method_stats"]
     assert stats["fallbacks"] > 0
     assert stats["fallbacks"] == stats["projections"]  # every solve failed, every one fell back
+    assert stats["step_fallbacks"] == stats["step_projections"]  # the step QP (Adam) too
 
 
 def test_apple_below_the_floor_ends_the_episode_as_a_failure(tmp_path, monkeypatch):

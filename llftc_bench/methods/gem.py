@@ -32,7 +32,8 @@ past task k, i.e. no past task's loss grows to first order.
   to that rounding. The margin is 0 here because it is in gradient units: d has the scale
   of lr, and a margin of 0.5 would add 0.5 g_k to a step of size ~lr. The memory strength
   still acts: the gradient Adam is fed is the margin-projected g~. Adam's moments are left
-  as they are (they saw g~, not the re-projected step); counted as ``step_projections``.
+  as they are (they saw g~, not the re-projected step); counted as ``step_projections``
+  (and a failed step solve, which falls back as below, as ``step_fallbacks``).
 - A failed solve (below) guarantees only the mean: g_ref . d >= 0 for g_ref = mean_k g_k.
 
 A failed solve (quadprog's "constraints are inconsistent" / "not positive definite", or a
@@ -116,6 +117,7 @@ class GEM(Method):
         self.total_projections = 0
         self.total_fallbacks = 0
         self.total_step_projections = 0
+        self.total_step_fallbacks = 0
 
     _past: PastMemories | None = None          # the memories read by this update's train_entries
     _group_grads: GroupGradients | None = None
@@ -177,14 +179,15 @@ class GEM(Method):
 
         changed = reproject_step(self.params, before, project)
         self.total_step_projections += int(changed)
-        self.total_fallbacks += int(failed)
-        return {"step_projections": float(changed), "fallbacks": float(failed)}
+        self.total_step_fallbacks += int(failed)
+        return {"step_projections": float(changed), "step_fallbacks": float(failed)}
 
     def extra_state(self) -> dict:
         return {"total_projections": self.total_projections, "total_fallbacks": self.total_fallbacks,
-                "total_step_projections": self.total_step_projections}
+                "total_step_projections": self.total_step_projections, "total_step_fallbacks": self.total_step_fallbacks}
 
     def load_extra_state(self, state: dict) -> None:
         self.total_projections = int(state["total_projections"])
         self.total_fallbacks = int(state["total_fallbacks"])
         self.total_step_projections = int(state.get("total_step_projections", 0))
+        self.total_step_fallbacks = int(state.get("total_step_fallbacks", 0))

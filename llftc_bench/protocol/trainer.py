@@ -59,7 +59,7 @@ from llftc_bench.protocol.schedule import Step, TestStep, TrainStep, build_sched
 
 TRAIN_SEED_BASE = 1_000_003  # episode seed = seed * TRAIN_SEED_BASE + episode number (no overlap with tests)
 #: method stats summed over the run into ``method_stats`` of the results
-SUMMED_STATS = ("projections", "fallbacks", "step_projections")
+SUMMED_STATS = ("projections", "fallbacks", "step_projections", "step_fallbacks")
 
 
 class RunInterrupted(Exception):
