@@ -1,7 +1,8 @@
 # The default preset's comparison (the test protocol's figures): every method of
 # llftc_bench.methods.METHODS and the two baselines on configs/default.yaml, 5 seeds x 1 task
-# order x the preset's cyclic protocol = 9 x 5 = 45 runs. The suites' reference comparison is
-# baselines/<suite>.yaml (the README's "Results: methods x suites").
+# order x the preset's cyclic protocol = 9 x 5 = 45 runs (`single`, one network per task, is in
+# the suites' sweeps). The suites' reference comparison is baselines/<suite>.yaml (the README's
+# "Results: methods x suites").
 # Reproduce: python -m llftc_bench.compare baselines/reference.yaml   (see baselines/README.md)
 # Format: llftc_bench/cli/compare.py (load_sweep). Changing anything here changes the runs'
 # config hash (and so their names) except seeds, which only add or drop replicates.

@@ -25,7 +25,7 @@ from llftc_bench.sim import registration
 REPO = Path(__file__).resolve().parents[1]
 #: what a wheel is built from (what git tracks there, less tests, benchmarks, baselines, leaderboards)
 SOURCES = ("pyproject.toml", "setup.py", "README.md", "LICENSE", "llftc_bench", "configs")
-SCRIPTS = ("llftc-run", "llftc-compare", "llftc-leaderboard", "llftc-plot")
+SCRIPTS = ("llftc-run", "llftc-compare", "llftc-leaderboard", "llftc-plot", "llftc-tune")
 MAKE = ("gymnasium.make('LLfTC-Kitchen-v0', obs_mode='state', control_mode='discrete', "
         "sim_backend='cpu', render_backend='none')")
 
@@ -78,7 +78,7 @@ def test_wheel_holds_every_module_the_configs_and_the_metadata(wheel):
     dist_info = f"llftc_bench-{_version()}.dist-info"
     assert f"{dist_info}/licenses/LICENSE" in names
     entry_points = zipfile.ZipFile(wheel).read(f"{dist_info}/entry_points.txt").decode()
-    for script, module in zip(SCRIPTS, ("run", "compare", "leaderboard", "plot"), strict=True):
+    for script, module in zip(SCRIPTS, ("run", "compare", "leaderboard", "plot", "tune"), strict=True):
         assert f"{script} = llftc_bench.cli.{module}:main" in entry_points
     metadata = zipfile.ZipFile(wheel).read(f"{dist_info}/METADATA").decode()
     requires = [line.split(":", 1)[1].strip() for line in metadata.splitlines() if line.startswith("Requires-Dist:")]
@@ -149,6 +149,7 @@ def test_console_scripts_from_the_scratch_folder(site, tmp_path):
     assert "--method" in run_help and "configs/default.yaml" in run_help
     assert "--launcher" in _run([str(site / "bin" / "llftc-compare"), "--help"], cwd=tmp_path, pythonpath=site).stdout
     assert "--runs" in _run([str(site / "bin" / "llftc-leaderboard"), "--help"], cwd=tmp_path, pythonpath=site).stdout
+    assert "--values" in _run([str(site / "bin" / "llftc-tune"), "--help"], cwd=tmp_path, pythonpath=site).stdout
 
 
 # ----------------------------------------------------------------------------- in the tree
