@@ -383,4 +383,4 @@ def test_hash_is_stable_across_sources(tmp_path):
     assert config_hash(from_yaml) == config_hash(from_py)
     assert config_hash(from_cli) == config_hash(dataclasses.replace(load_preset(DEFAULT), policy=from_py.policy))
     # pinned: a change to the hash's recipe splits the leaderboard's averages, so it must be deliberate
-    assert config_hash(Config()) == "5ce2860aa244"  # eval.start, pass_rows, side_rows joined the config (the test protocol)
+    assert config_hash(Config()) == "35c05fb4fcb0"  # eval.cut_loops joined the config (greedy cycles cut)
