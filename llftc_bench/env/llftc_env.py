@@ -60,6 +60,8 @@ from torchrl.envs import EnvBase
 import llftc_bench.sim.household  # noqa: F401  (registers the LLfTC-* ManiSkill envs)
 from llftc_bench.env.goals import GoalTask, SubGoal, goal_file, load_goal, subgoal_done, validate_goal
 from llftc_bench.env.navgrid import NavGrid
+from llftc_bench.env.observation import GOAL as GOAL_KEY
+from llftc_bench.env.observation import GOAL_DIM, NUM_RAYS, RANGES, SEEN, SEEN_POS, TARGET, Observer
 from llftc_bench.env.start import START_MODES, lattice_start
 from llftc_bench.sim import state as S
 from llftc_bench.sim.catalog import scene_objects
@@ -108,6 +110,9 @@ class LLfTCEnv(EnvBase):
         render: build a head camera for images (``render_backend="cpu"``); off by default.
         move_step, rotate_degrees, look_degrees, visibility_distance, interaction_distance:
             the action and perception parameters (see :class:`ActionExecutor`, :class:`Perception`).
+        observe: add the observation extras of :mod:`llftc_bench.env.observation` (ranges, goal
+            code, target, seen memory) to every state, for feature sets that read them; off by
+            default (the states are then perception's alone).
 
     Attributes: ``layout`` (the scene file), ``goal`` (the :class:`GoalTask`), ``sim_env``
     (the unwrapped ManiSkill env, a :class:`~llftc_bench.sim.household.HouseholdScene`),
@@ -117,7 +122,7 @@ class LLfTCEnv(EnvBase):
     def __init__(self, scene: str, goal: GoalTask | str | None = None, *, navigation: str = "physical",
                  grasp: str = "magic", max_actions: int = 200, seed: int = 0, render: bool = False,
                  move_step: float = 0.25, rotate_degrees: float = 90.0, look_degrees: float = 30.0,
-                 visibility_distance: float = 1.5, interaction_distance: float = 1.0):
+                 visibility_distance: float = 1.5, interaction_distance: float = 1.0, observe: bool = False):
         super().__init__(device="cpu", batch_size=torch.Size([]))
         if max_actions < 1:
             raise ValueError(f"max_actions={max_actions}: expected a positive number of actions (paper: 200)")
@@ -147,7 +152,10 @@ class LLfTCEnv(EnvBase):
         self.subgoal_index = 0
         self.steps = 0
         self._navgrid: NavGrid | None = None
+        self.observer = Observer(self.layout, self.object_names) if observe else None
         self.state = self.perception.read()
+        if self.observer is not None:
+            self.state = self.observer.extend(self.state, None, self.subgoal)
         # which verbs each object has in the object catalog, (NUM_ACTIONS, N)
         self._capable_np = np.zeros((NUM_ACTIONS, len(self.object_names)), dtype=bool)
         for i, name in enumerate(self.object_names):
@@ -173,6 +181,11 @@ class LLfTCEnv(EnvBase):
             S.VISIBLE: b(n), S.REACHABLE: b(n), S.HELD: b(n), S.IS_OPEN: b(n), S.IS_ON: b(n),
             S.OBJECT_POS: Unbounded(shape=(n, 3), dtype=torch.float32),
             "subgoal": Bounded(0, len(self.goal.subgoals), shape=(1,), dtype=torch.int64),
+            **({} if self.observer is None else {
+                RANGES: Unbounded(shape=(NUM_RAYS,), dtype=torch.float32),
+                GOAL_KEY: Unbounded(shape=(GOAL_DIM,), dtype=torch.float32),
+                TARGET: Bounded(0, n - 1, shape=(1,), dtype=torch.int64), SEEN: b(n),
+                SEEN_POS: Unbounded(shape=(n, 3), dtype=torch.float32)}),
             ACTION_MASK: b(NUM_ACTIONS), OBJECT_MASK: b(NUM_ACTIONS, n),
             "success": b(1), "action_success": b(1),
             "reason": NonTensor(shape=(), example_data=""),
@@ -265,8 +278,7 @@ class LLfTCEnv(EnvBase):
         self._navgrid = None
         self.steps = 0
         self.subgoal_index = 0
-        self.state = self.perception.read()
-        self._advance()
+        self._perceive(None)
         td = self._observation(None)
         td.update({"done": torch.tensor([False]), "terminated": torch.tensor([False]),
                    "truncated": torch.tensor([False])})
@@ -277,8 +289,17 @@ class LLfTCEnv(EnvBase):
         result and how many sub-goals it completed; updates ``state``."""
         result = self.executor.execute(Action(int(verb)), int(obj))
         self.steps += 1
+        return result, self._perceive(self.state)
+
+    def _perceive(self, previous: TensorDict | None) -> int:
+        """Read the new state, advance the sub-goals; with ``observe``, add the extras (of the
+        advanced sub-goal; ``previous``: the state before, None at a reset). Returns how many
+        sub-goals completed."""
         self.state = self.perception.read()
-        return result, self._advance()
+        done = self._advance()
+        if self.observer is not None:
+            self.state = self.observer.extend(self.state, previous, self.subgoal)
+        return done
 
     def _step(self, tensordict: TensorDictBase) -> TensorDict:
         verb = int(tensordict["action"])

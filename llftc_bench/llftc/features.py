@@ -6,6 +6,17 @@ heading as (cos, sin), because (x, y, z) alone cannot tell the four headings at 
 apart, yet the right action there depends on which way the robot faces; ``gaze`` adds
 the head tilt as well (LookUp/LookDown change only it). Per-object features are left
 out on purpose: their size would depend on the scene, and one network serves all scenes.
+
+Two sets read the observation extras of :mod:`llftc_bench.env.observation` (the env must be
+built with ``observe=True``; :func:`needs_extras` says which sets need it):
+
+- ``egocentric`` (what a robot would see, the same in every room; no world position):
+  the ``ranges`` lidar (8 rays), the active target's last-seen position in the robot frame
+  (``target_fwd`` ahead, ``target_left`` to the left, metres; 0 until seen),
+  ``target_seen``, ``target_reachable`` and ``holding`` (1.0 / 0.0). 13 inputs.
+- ``goal`` (goal-conditioned, LIBERO-Goal style: one pose, different goals, different
+  actions): ``default``'s pose, the ``goal`` code of the active sub-goal (status, object kind,
+  receptacle kind one-hots, 20), ``target_reachable`` and ``holding``. 27 inputs.
 """
 from __future__ import annotations
 
@@ -14,6 +25,7 @@ from collections.abc import Callable
 import torch
 from tensordict import TensorDictBase
 
+from llftc_bench.env.observation import GOAL, GOAL_DIM, NUM_RAYS, RANGES, SEEN, SEEN_POS, TARGET
 from llftc_bench.sim import state as S
 
 _COMPONENTS: dict[str, Callable[[TensorDictBase], torch.Tensor]] = {
@@ -25,12 +37,44 @@ _COMPONENTS: dict[str, Callable[[TensorDictBase], torch.Tensor]] = {
     "head_tilt": lambda s: s[S.HEAD_TILT][..., 0],
 }
 
+
+def _target_rel(s: TensorDictBase) -> torch.Tensor:
+    """The active target's last-seen position relative to the robot, in its frame (fwd, left)."""
+    t = s[TARGET]
+    pos = s[SEEN_POS].gather(-2, t[..., None].expand(*t.shape[:-1], 1, 3))[..., 0, :2]
+    seen = s[SEEN].gather(-1, t)
+    d = pos - s[S.AGENT_POS][..., :2]
+    c, si = torch.cos(s[S.HEADING]), torch.sin(s[S.HEADING])
+    rel = torch.cat([c * d[..., :1] + si * d[..., 1:], -si * d[..., :1] + c * d[..., 1:]], dim=-1)
+    return torch.where(seen, rel, torch.zeros_like(rel))
+
+
+def _flag(key: str) -> Callable[[TensorDictBase], torch.Tensor]:
+    return lambda s: s[key].gather(-1, s[TARGET]).to(torch.float32)
+
+
+#: vector components: name -> (width, function returning (..., width))
+_VECTORS: dict[str, Callable[[TensorDictBase], torch.Tensor]] = {
+    "ranges": lambda s: s[RANGES],
+    "target_rel": _target_rel,
+    "target_seen": _flag(SEEN),
+    "target_reachable": _flag(S.REACHABLE),
+    "holding": lambda s: s[S.HELD].any(-1, keepdim=True).to(torch.float32),
+    "goal": lambda s: s[GOAL],
+}
+#: the components that read observation extras
+_EXTRA_COMPONENTS = frozenset({"ranges", "target_rel", "target_seen", "target_reachable", "goal"})
+
 #: name -> components, in vector order
 FEATURE_SETS: dict[str, tuple[str, ...]] = {
     "paper": ("x", "y", "z"),
     "default": ("x", "y", "z", "cos_heading", "sin_heading"),
     "gaze": ("x", "y", "z", "cos_heading", "sin_heading", "head_tilt"),
+    "egocentric": ("ranges", "target_rel", "target_seen", "target_reachable", "holding"),
+    "goal": ("x", "y", "z", "cos_heading", "sin_heading", "goal", "target_reachable", "holding"),
 }
+#: widths of the vector components (the scalar ones are 1)
+_WIDTHS = {"ranges": NUM_RAYS, "target_rel": 2, "goal": GOAL_DIM}
 
 
 def _components(name: str) -> tuple[str, ...]:
@@ -42,7 +86,12 @@ def _components(name: str) -> tuple[str, ...]:
 
 def feature_dim(name: str) -> int:
     """Length of feature set ``name``'s vector (pi_theta's ``in_features``)."""
-    return len(_components(name))
+    return sum(_WIDTHS.get(c, 1) for c in _components(name))
+
+
+def needs_extras(name: str) -> bool:
+    """Whether feature set ``name`` reads the env's observation extras (``LLfTCEnv(observe=True)``)."""
+    return bool(set(_components(name)) & _EXTRA_COMPONENTS)
 
 
 def features(state: TensorDictBase, name: str) -> torch.Tensor:
@@ -53,4 +102,8 @@ def features(state: TensorDictBase, name: str) -> torch.Tensor:
     ValueError listing the valid names.
     """
     comps = _components(name)
-    return torch.stack([_COMPONENTS[c](state).to(torch.float32) for c in comps], dim=-1)
+    if all(c in _COMPONENTS for c in comps):  # the pose sets, as before the vector components
+        return torch.stack([_COMPONENTS[c](state).to(torch.float32) for c in comps], dim=-1)
+    parts = [_VECTORS[c](state).to(torch.float32) if c in _VECTORS else _COMPONENTS[c](state).to(torch.float32)[..., None]
+             for c in comps]
+    return torch.cat(parts, dim=-1)

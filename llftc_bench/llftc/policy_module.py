@@ -31,8 +31,9 @@ from tensordict import TensorDictBase
 from tensordict.nn import TensorDictModule, TensorDictModuleBase, TensorDictSequential
 
 from llftc_bench.env.llftc_env import ACTION_MASK, OBJECT_MASK
+from llftc_bench.env.observation import EXTRA_KEYS
 from llftc_bench.llftc.buffer import FEATURES
-from llftc_bench.llftc.features import feature_dim, features
+from llftc_bench.llftc.features import feature_dim, features, needs_extras
 from llftc_bench.llftc.policy_net import PolicyNet
 from llftc_bench.sim import state as S
 
@@ -50,7 +51,10 @@ class FeatureModule(TensorDictModuleBase):
         super().__init__()
         feature_dim(feature_set)  # an unknown name fails here, with the list of names
         self.feature_set = feature_set
-        self.in_keys = [S.AGENT_POS, S.HEADING, S.HEAD_TILT]  # what every feature set reads
+        # what the pose sets read, plus the observation extras for the sets that read them
+        self.in_keys = [S.AGENT_POS, S.HEADING, S.HEAD_TILT]
+        if needs_extras(feature_set):
+            self.in_keys += [S.HELD, S.REACHABLE, *EXTRA_KEYS]
         self.out_keys = [FEATURES]
 
     def forward(self, tensordict: TensorDictBase) -> TensorDictBase:
