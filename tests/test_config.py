@@ -53,7 +53,7 @@ def test_defaults_are_the_documented_values():
     assert c.scenes == ("kitchen", "kitchen_island", "dining", "living", "studio")
     assert c.tasks == ("pickup_apple",) * 5
     assert (c.checkpoint_every, c.video, c.resume, c.overwrite) == (1, False, None, False)
-    assert dataclasses.astuple(c.env) == ("teleport", "magic", 200, 0.25, 90.0, 30.0, 1.5, 1.0)
+    assert dataclasses.astuple(c.env) == ("teleport", "magic", 200, 0.25, 90.0, 30.0, 1.5, 1.0, "jitter")
     assert dataclasses.astuple(c.policy) == ("rrt", "default", (100, 100), 0.001, "adam", 20, None)
     assert c.buffer.capacity == 300
     assert (c.gem.memory_strength, c.gem.eps) == (0.5, 1e-3)
@@ -243,8 +243,8 @@ def test_unparsable_flag_values_are_reported_with_the_rest():
     (["--policy.lr", "0"], "policy.lr", "0.0", "positive"),
     (["--policy.lr", "-0.01"], "policy.lr", "-0.01", "positive"),
     (["--env.max-actions", "0"], "env.max_actions", "0", ">= 1"),
-    (["--policy.features", "pixels"], "policy.features", "'pixels'", "['paper', 'default', 'gaze']"),
-    (["--policy.initial", "astar"], "policy.initial", "'astar'", "['rrt', 'random']"),
+    (["--policy.features", "pixels"], "policy.features", "'pixels'", "['paper', 'default', 'gaze', 'egocentric', 'goal']"),
+    (["--policy.initial", "astar"], "policy.initial", "'astar'", "['rrt', 'random', 'rrt_paper']"),
     (["--env.navigation", "fly"], "env.navigation", "'fly'", "['physical', 'teleport']"),
     (["--env.grasp", "glue"], "env.grasp", "'glue'", "['magic', 'physical']"),
     (["--policy.optimizer", "rmsprop"], "policy.optimizer", "'rmsprop'", "['sgd', 'adam']"),
@@ -383,4 +383,4 @@ def test_hash_is_stable_across_sources(tmp_path):
     assert config_hash(from_yaml) == config_hash(from_py)
     assert config_hash(from_cli) == config_hash(dataclasses.replace(load_preset(DEFAULT), policy=from_py.policy))
     # pinned: a change to the hash's recipe splits the leaderboard's averages, so it must be deliberate
-    assert config_hash(Config()) == "5ce2860aa244"  # eval.start, pass_rows, side_rows joined the config (the test protocol)
+    assert config_hash(Config()) == "15a7ff590f40"  # eval.cut_loops and env.train_start joined the config

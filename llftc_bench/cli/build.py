@@ -98,7 +98,7 @@ def build(cfg: Config, run_dir: Path, on_episode: Callable | None = None,
 
     from llftc_bench.env.llftc_env import LLfTCEnv
     from llftc_bench.llftc.buffer import SharedBuffer
-    from llftc_bench.llftc.features import feature_dim
+    from llftc_bench.llftc.features import feature_dim, needs_extras
     from llftc_bench.llftc.initial_policy import INITIAL_POLICIES
     from llftc_bench.llftc.policy_net import PolicyNet
     from llftc_bench.methods import make_method
@@ -122,7 +122,7 @@ def build(cfg: Config, run_dir: Path, on_episode: Callable | None = None,
                 LLfTCEnv, scene, task, navigation=e.navigation, grasp=e.grasp, max_actions=e.max_actions,
                 seed=cfg.seed, move_step=e.move_step, rotate_degrees=e.rotate_degrees, look_degrees=e.look_degrees,
                 visibility_distance=e.visibility_distance, interaction_distance=e.interaction_distance,
-                render=cfg.video)
+                render=cfg.video, observe=needs_extras(cfg.policy.features))
             factories[(scene, task)] = factory if wrap_env is None else functools.partial(_wrapped, wrap_env, factory)
         slots.append(TaskSlot(Path(scene).stem, task, factories[(scene, task)]))
     dim = feature_dim(cfg.policy.features)
@@ -138,7 +138,7 @@ def build(cfg: Config, run_dir: Path, on_episode: Callable | None = None,
                       feature_set=cfg.policy.features, protocol=cfg.protocol, epochs=cfg.epochs,
                       max_actions=e.max_actions, seed=cfg.seed, test_episodes=cfg.eval.test_episodes,
                       test_seed_offset=cfg.eval.seed_offset, every_cycle=cfg.eval.every_cycle,
-                      test_start=cfg.eval.start, cut_loops=cfg.eval.cut_loops, pass_rows=cfg.eval.pass_rows, side_rows=cfg.eval.side_rows,
+                      test_start=cfg.eval.start, train_start=e.train_start, cut_loops=cfg.eval.cut_loops, pass_rows=cfg.eval.pass_rows, side_rows=cfg.eval.side_rows,
                       checkpoint_every=cfg.checkpoint_every, on_episode=on_episode)
     if cfg.video:
         filmed = ("llftc",) if "llftc" in plan.policies else (plan.main,)  # the combined test: 2 rows, not every row

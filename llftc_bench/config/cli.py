@@ -1,4 +1,4 @@
-"""Command-line flags of a run: ``--config`` plus one flag per config field, then validation."""
+"""Command-line flags of a run: ``--config`` or ``--suite`` plus one flag per config field, then validation."""
 from __future__ import annotations
 
 import argparse
@@ -6,7 +6,7 @@ from collections.abc import Sequence
 from typing import Any
 
 from llftc_bench.config.fields import ConfigError
-from llftc_bench.config.presets import CONFIG_DIR, DEFAULT_PRESET, load_preset
+from llftc_bench.config.presets import CONFIG_DIR, DEFAULT_PRESET, load_preset, suite_preset, suites
 from llftc_bench.config.schema import Config, all_leaves, build
 from llftc_bench.config.validate import choices, validate
 
@@ -22,12 +22,15 @@ def build_parser() -> argparse.ArgumentParser:
     preset = load_preset(DEFAULT_PRESET)
     parser = argparse.ArgumentParser(
         prog="python -m llftc_bench.run", allow_abbrev=False,
-        usage="python -m llftc_bench.run [--config YAML] [--method NAME] [FLAG VALUE ...]; --help lists every flag",
+        usage="python -m llftc_bench.run [--config YAML | --suite NAME] [--method NAME] [FLAG VALUE ...]; --help lists every flag",
         description="Lifelong learning of mobile-robot task completion (LLfTC): train and test one method. "
                     "Flags override the preset given by --config; the defaults shown are those of "
                     f"{DEFAULT_PRESET.relative_to(CONFIG_DIR.parent)}, the preset used without --config.")
     parser.add_argument("--config", default=None, metavar="YAML",
                         help=f"preset to start from (default: {DEFAULT_PRESET.relative_to(CONFIG_DIR.parent)})")
+    parser.add_argument("--suite", default=None, metavar="{" + ",".join(suites()) + "}",
+                        help="a benchmark suite: the preset configs/suites/NAME.yaml (README \"Suites\"); "
+                             "not together with --config")
     groups: dict[str, argparse._ArgumentGroup] = {}
     for leaf in all_leaves():
         group = groups.get(leaf.section)
@@ -58,7 +61,11 @@ def parse_cli(argv: Sequence[str] | None = None, base: Config | None = None) -> 
     """
     parser = build_parser()
     ns = vars(parser.parse_args(argv))
-    preset = ns.pop("config")
+    preset, suite = ns.pop("config"), ns.pop("suite")
+    if suite is not None:
+        if preset is not None:
+            raise ConfigError([f"--suite {suite} and --config {preset}: both name a preset; give one of them"])
+        preset = suite_preset(suite)
     config = base if preset is None and base is not None else load_preset(DEFAULT_PRESET if preset is None else preset)
     by_name = {leaf.name: leaf for leaf in all_leaves()}
     problems: list[str] = []

@@ -12,6 +12,22 @@ from llftc_bench.resources import CONFIG_DIR, shipped_path
 #: the shipped presets, scenes and goal tasks (``configs/`` of the repository)
 #: the preset :func:`~llftc_bench.config.cli.parse_cli` loads when no ``--config`` is given
 DEFAULT_PRESET = CONFIG_DIR / "default.yaml"
+#: the benchmark suites (``--suite NAME`` = ``--config configs/suites/NAME.yaml``; README "Suites")
+SUITE_DIR = CONFIG_DIR / "suites"
+
+
+def suites() -> list[str]:
+    """The names of the shipped suites."""
+    return sorted(q.stem for q in SUITE_DIR.glob("*.yaml"))
+
+
+def suite_preset(name: str) -> Path:
+    """The preset of suite ``name``; :class:`ConfigError` listing the suites for an unknown name."""
+    p = SUITE_DIR / f"{name}.yaml"
+    if not p.is_file():
+        raise ConfigError([f"--suite {name!r}: no such suite; the suites are {suites()} (configs/suites/), "
+                           "or pass your own preset with --config"])
+    return p
 
 
 def load_preset(path: str | Path) -> Config:

@@ -40,13 +40,14 @@ class EnvConfig:
     look_degrees: float = setting(30.0, "LookUp/LookDown head tilt step in degrees")
     visibility_distance: float = setting(1.5, "metres within which an object can be visible (AI2-THOR: 1.5)")
     interaction_distance: float = setting(1.0, "metres from the shoulder within which an object is reachable (arm reach)")
+    train_start: str = setting("jitter", "training episodes' start: jitter (the layout's start +- its jitter, the paper) or lattice (anywhere on the reachable lattice, as tests start; other seeds)")
 
 
 @dataclass(frozen=True)
 class PolicyConfig:
     """The initial policy pi and the learned policy pi_theta (an MLP) with its optimizer."""
 
-    initial: str = setting("rrt", "initial policy pi: rrt (the paper's text) or random (the paper's code)")
+    initial: str = setting("rrt", "initial policy pi: rrt (the paper's text, with a goal seek), rrt_paper (the paper's one heuristic only) or random (the paper's code)")
     features: str = setting("default", "pi_theta's input features: default (x, y, z, heading) or paper (x, y, z), ...")
     hidden: tuple[int, ...] = setting((100, 100), "hidden layer widths of pi_theta (paper: 100, 100)")
     lr: float = setting(0.001, "learning rate (paper: 0.001)")

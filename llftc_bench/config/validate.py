@@ -42,6 +42,7 @@ def choices() -> dict[str, list[str]]:
             "env.navigation": list(NAV_BACKENDS), "env.grasp": list(GRASP_MODES),
             "policy.initial": list(INITIAL_POLICIES), "policy.features": list(FEATURE_SETS),
             "policy.optimizer": list(OPTIMIZERS), "eval.start": list(START_MODES),
+            "env.train_start": list(START_MODES),
             "eval.side_rows": list(SIDE_ROWS)}
 
 

@@ -107,7 +107,8 @@ class Trainer:
         test_episodes: test episodes per (row, task, policy); test_seed_offset: test
             episode seeds start there (apart from training seeds); test_start: how a test
             episode starts (``lattice``: anywhere on the reachable lattice, objects varied;
-            ``jitter``: the training start; :mod:`llftc_bench.env.start`); cut_loops: end a
+            ``jitter``: the training start; :mod:`llftc_bench.env.start`); train_start: how a
+            training episode starts (default ``jitter``, the paper's); cut_loops: end a
             pi_theta test episode whose state repeats (``run_episode``).
         checkpoint_every: steps between two ``on_checkpoint`` calls.
         on_episode: called with each episode's record, the steps done and the total.
@@ -118,7 +119,7 @@ class Trainer:
     def __init__(self, *, slots: list[TaskSlot], method: Method | None, plan: TestPlan, buffer: SharedBuffer,
                  make_pi: Callable[[], object], feature_set: str, protocol: str, epochs: int, max_actions: int,
                  seed: int, test_episodes: int, test_seed_offset: int, every_cycle: bool, checkpoint_every: int = 1,
-                 test_start: str = "lattice", cut_loops: bool = True, pass_rows: bool = True, side_rows: str = "ends",
+                 test_start: str = "lattice", train_start: str = "jitter", cut_loops: bool = True, pass_rows: bool = True, side_rows: str = "ends",
                  on_episode: Callable[[EpisodeRecord, int, int], None] | None = None,
                  on_checkpoint: Callable[[], None] | None = None,
                  test_hook: Callable[[TestStep], EpisodeHook | None] | None = None):
@@ -139,7 +140,7 @@ class Trainer:
         self.make_pi, self.feature_set = make_pi, feature_set
         self.protocol, self.epochs, self.max_actions, self.seed = protocol, epochs, max_actions, seed
         self.test_episodes, self.test_seed_offset, self.test_start = test_episodes, test_seed_offset, test_start
-        self.cut_loops = cut_loops
+        self.cut_loops, self.train_start = cut_loops, train_start
         self.checkpoint_every = checkpoint_every
         self.on_episode, self.on_checkpoint, self.test_hook = on_episode, on_checkpoint, test_hook
         self.schedule: list[Step] = build_schedule(len(slots), protocol, epochs, plan, test_episodes, every_cycle,
@@ -179,7 +180,8 @@ class Trainer:
         seed = self.seed * TRAIN_SEED_BASE + self.train_episode
         rng = np.random.default_rng([self.seed, self.train_episode, 1])
         res = run_episode(slot.env, ExploreActor(self.make_pi(), rng), seed, self.max_actions,
-                          self.feature_set, keep_pairs=True, on_step=lambda env, n: simulator_fault(env))
+                          self.feature_set, keep_pairs=True, on_step=lambda env, n: simulator_fault(env),
+                          start=self.train_start)
         pairs = erase_loops(res.pairs) if res.success else []
         if pairs:
             self.buffer.extend(buffer_entries(pairs, task=k, epoch=e, episode=self.train_episode))
