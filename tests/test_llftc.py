@@ -15,7 +15,13 @@ from tensordict import TensorDict
 from llftc_bench.env.goals import Status, SubGoal
 from llftc_bench.llftc.diff import diff
 from llftc_bench.llftc.features import FEATURE_SETS, feature_dim, features
-from llftc_bench.llftc.initial_policy import INITIAL_POLICIES, RandomPolicy, RRTPolicy, applicable_verbs
+from llftc_bench.llftc.initial_policy import (
+    INITIAL_POLICIES,
+    PaperRRTPolicy,
+    RandomPolicy,
+    RRTPolicy,
+    applicable_verbs,
+)
 from llftc_bench.llftc.optimality import MIN_GOAL_DISTANCE, goal_state, optimality
 from llftc_bench.llftc.policy_net import PolicyNet
 from llftc_bench.sim import state as S
@@ -267,7 +273,9 @@ BOUNDS = (-4.0, -4.0, 6.0, 6.0)
 
 
 def test_registry():
-    assert INITIAL_POLICIES == {"rrt": RRTPolicy, "random": RandomPolicy}
+    assert INITIAL_POLICIES == {"rrt": RRTPolicy, "random": RandomPolicy, "rrt_paper": PaperRRTPolicy}
+    assert RRTPolicy().goal_seek and not PaperRRTPolicy().goal_seek  # the paper's one heuristic only
+    assert PaperRRTPolicy(goal_seek=True).goal_seek and PaperRRTPolicy().p_interact == RRTPolicy().p_interact
 
 
 @pytest.mark.parametrize("cls", [RRTPolicy, RandomPolicy])

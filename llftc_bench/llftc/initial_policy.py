@@ -6,6 +6,7 @@ per step (``object_index`` -1 for verbs without an object):
 
 - :class:`RRTPolicy`, the paper's text (section 3.3: "a simple RRT with one heuristic"),
   the benchmark's default: RRT-style sample-and-steer exploration.
+- :class:`PaperRRTPolicy` (``rrt_paper``): the RRT with the paper's one heuristic only (no goal seek).
 - :class:`RandomPolicy`, the paper's public code (the authors' released implementation of
   pi): a uniform random walk.
 
@@ -355,5 +356,16 @@ class RRTPolicy(_InitialPolicy):
         return self._emit(choice)
 
 
+class PaperRRTPolicy(RRTPolicy):
+    """:class:`RRTPolicy` with the paper's one heuristic only (section 3.3: act on the goal
+    object when it is reachable): ``goal_seek`` is off, since the paper dropped its second
+    heuristic (moving towards the visible goal object). The ``paper`` suite's pi."""
+
+    def __init__(self, **kwargs):
+        kwargs.setdefault("goal_seek", False)
+        super().__init__(**kwargs)
+
+
 #: name -> class; the config's ``initial_policy`` picks one
-INITIAL_POLICIES: dict[str, type[_InitialPolicy]] = {"rrt": RRTPolicy, "random": RandomPolicy}
+INITIAL_POLICIES: dict[str, type[_InitialPolicy]] = {"rrt": RRTPolicy, "random": RandomPolicy,
+                                                     "rrt_paper": PaperRRTPolicy}
