@@ -33,7 +33,7 @@ from pathlib import Path
 
 import yaml
 
-from llftc_bench.resources import CONFIG_DIR
+from llftc_bench.resources import CONFIG_DIR, shipped_path
 from llftc_bench.sim.catalog import (
     FIXTURES,
     FRIDGE,
@@ -242,8 +242,10 @@ def _check_geometry(layout: SceneLayout, r: _Reader) -> None:
 
 
 def load_layout(name_or_path: str | Path) -> SceneLayout:
-    """Load a scene by name (``kitchen`` -> ``configs/scenes/kitchen.yaml``) or by path."""
-    p = Path(name_or_path)
+    """Load a scene by name (``kitchen`` -> ``configs/scenes/kitchen.yaml``) or by path (a
+    ``configs/...`` path names the shipped file from any directory, e.g. the suites' variant
+    ``configs/scenes/variants/dining_sideboard.yaml``)."""
+    p = shipped_path(name_or_path)
     if p.suffix not in (".yaml", ".yml"):
         p = SCENE_DIR / f"{name_or_path}.yaml"
     if not p.exists():
