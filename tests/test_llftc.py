@@ -17,6 +17,7 @@ from llftc_bench.llftc.diff import diff
 from llftc_bench.llftc.features import FEATURE_SETS, feature_dim, features
 from llftc_bench.llftc.initial_policy import (
     INITIAL_POLICIES,
+    FocusedRRTPolicy,
     PaperRRTPolicy,
     RandomPolicy,
     RRTPolicy,
@@ -273,7 +274,9 @@ BOUNDS = (-4.0, -4.0, 6.0, 6.0)
 
 
 def test_registry():
-    assert INITIAL_POLICIES == {"rrt": RRTPolicy, "random": RandomPolicy, "rrt_paper": PaperRRTPolicy}
+    assert INITIAL_POLICIES == {"rrt": RRTPolicy, "random": RandomPolicy, "rrt_paper": PaperRRTPolicy,
+                                "rrt_focused": FocusedRRTPolicy}
+    assert (FocusedRRTPolicy().p_interact, FocusedRRTPolicy().p_look, FocusedRRTPolicy().goal_seek) == (0.05, 0.0, True)
     assert RRTPolicy().goal_seek and not PaperRRTPolicy().goal_seek  # the paper's one heuristic only
     assert PaperRRTPolicy(goal_seek=True).goal_seek and PaperRRTPolicy().p_interact == RRTPolicy().p_interact
 

@@ -47,7 +47,7 @@ class EnvConfig:
 class PolicyConfig:
     """The initial policy pi and the learned policy pi_theta (an MLP) with its optimizer."""
 
-    initial: str = setting("rrt", "initial policy pi: rrt (the paper's text, with a goal seek), rrt_paper (the paper's one heuristic only) or random (the paper's code)")
+    initial: str = setting("rrt", "initial policy pi: rrt (the paper's text, with a goal seek), rrt_paper (the paper's one heuristic only), rrt_focused (the suites': few random interactions, no head tilts) or random (the paper's code)")
     features: str = setting("default", "pi_theta's input features: default (x, y, z, heading) or paper (x, y, z), ...")
     hidden: tuple[int, ...] = setting((100, 100), "hidden layer widths of pi_theta (paper: 100, 100)")
     lr: float = setting(0.001, "learning rate (paper: 0.001)")

@@ -7,6 +7,8 @@ per step (``object_index`` -1 for verbs without an object):
 - :class:`RRTPolicy`, the paper's text (section 3.3: "a simple RRT with one heuristic"),
   the benchmark's default: RRT-style sample-and-steer exploration.
 - :class:`PaperRRTPolicy` (``rrt_paper``): the RRT with the paper's one heuristic only (no goal seek).
+- :class:`FocusedRRTPolicy` (``rrt_focused``): the RRT with few random interactions and no
+  head tilts, the suites' pi.
 - :class:`RandomPolicy`, the paper's public code (the authors' released implementation of
   pi): a uniform random walk.
 
@@ -366,6 +368,20 @@ class PaperRRTPolicy(RRTPolicy):
         super().__init__(**kwargs)
 
 
+class FocusedRRTPolicy(RRTPolicy):
+    """:class:`RRTPolicy` (goal seek on) that rarely interacts at random (``p_interact`` 0.05)
+    and never tilts its head (``p_look`` 0): the suites' pi (README "Suites"). A random
+    PickUp of the wrong object is a dead end (pi never drops it), a random ToggleOff or Close
+    undoes a sub-goal's prerequisite, and a tilted head loses objects on tables from view;
+    on multi-step tasks from lattice starts these made most training episodes fail
+    (``benchmarks/pi_success.py``)."""
+
+    def __init__(self, **kwargs):
+        kwargs.setdefault("p_interact", 0.05)
+        kwargs.setdefault("p_look", 0.0)
+        super().__init__(**kwargs)
+
+
 #: name -> class; the config's ``initial_policy`` picks one
 INITIAL_POLICIES: dict[str, type[_InitialPolicy]] = {"rrt": RRTPolicy, "random": RandomPolicy,
-                                                     "rrt_paper": PaperRRTPolicy}
+                                                     "rrt_paper": PaperRRTPolicy, "rrt_focused": FocusedRRTPolicy}
