@@ -1,0 +1,25 @@
+# Suite `goals` (README "Suites"): one household (the kitchen, its variant whose fridge can be
+# opened: configs/scenes/variants/kitchen_fridge.yaml), five goal tasks learned one
+# after the other: picking (apple, mug), opening (the fridge), toggling (the light) and
+# putting (the mug on the counter). The goal is pi_theta's input (features: goal), so the
+# same pose needs different actions for different goals, as in LIBERO-Goal: that is where
+# forgetting lives.
+method: gem
+protocol: sequential
+epochs: 8
+scenes: [configs/scenes/variants/kitchen_fridge.yaml, configs/scenes/variants/kitchen_fridge.yaml, configs/scenes/variants/kitchen_fridge.yaml, configs/scenes/variants/kitchen_fridge.yaml, configs/scenes/variants/kitchen_fridge.yaml]
+tasks: [pickup_apple, pickup_mug, open_fridge, light_on, mug_to_counter]
+wandb: disabled
+env:
+  navigation: teleport
+  grasp: magic
+  max_actions: 200
+  train_start: lattice
+policy:
+  initial: rrt_focused    # few random interactions, no head tilts (llftc/initial_policy.py)
+  features: goal
+  optimizer: adam
+  steps: 20
+eval:
+  test_episodes: 10
+  start: lattice

@@ -1,0 +1,22 @@
+# Suite `long` (README "Suites"): multi-step tasks, each an ordered list of sub-goals (open
+# the fridge, take the apple, put it on the table; ...), learned one after the other. The
+# active sub-goal is pi_theta's input (features: goal).
+method: gem
+protocol: sequential
+epochs: 8
+scenes: [configs/scenes/variants/kitchen_fridge_apple.yaml, configs/scenes/variants/kitchen_fridge.yaml, configs/scenes/variants/kitchen_fridge.yaml]
+tasks: [fridge_apple_to_kitchen_table, light_mug_to_counter, fridge_mug_to_counter]
+wandb: disabled
+env:
+  navigation: teleport
+  grasp: magic
+  max_actions: 200
+  train_start: lattice
+policy:
+  initial: rrt_focused    # few random interactions, no head tilts (llftc/initial_policy.py)
+  features: goal
+  optimizer: adam
+  steps: 20
+eval:
+  test_episodes: 10
+  start: lattice

@@ -1,0 +1,31 @@
+# Suite `paper` (README "Suites"): the paper's setting as faithfully as the scenes allow, the
+# same values as configs/paper.yaml (its comments cite the paper for each): pi = RRT with the
+# paper's one heuristic, Table 1's features (x, y, z) and hyperparameters, cyclic protocol,
+# the pick-up-the-apple task in the five scenes. It reproduces Tables 2 and 3 (run.py prints them).
+method: gem
+protocol: cyclic
+epochs: 10
+scenes: [kitchen, kitchen_island, dining, living, studio]
+tasks: [pickup_apple, pickup_apple, pickup_apple, pickup_apple, pickup_apple]
+env:
+  max_actions: 200
+  navigation: teleport
+  grasp: magic
+policy:
+  initial: rrt_paper      # section 3.3: "a simple RRT with one heuristic" (no goal seek)
+  features: paper
+  hidden: [100, 100]
+  lr: 0.001
+  optimizer: sgd
+  steps: 1
+  batch_size: null
+buffer:
+  capacity: 300
+gem:
+  memory_strength: 0.5
+  eps: 0.001
+# the suites' additions (not in configs/paper.yaml): test cells of 10 episodes from lattice
+# starts, no wandb
+eval:
+  test_episodes: 10
+wandb: disabled

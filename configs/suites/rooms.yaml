@@ -1,0 +1,23 @@
+# Suite `rooms` (README "Suites"): pick up the apple in the five rooms, one after the other
+# (domain-incremental). pi_theta sees what a robot would (features: egocentric), so one network
+# can solve every room. Dining is its variant with the apple on the sideboard (the shipped
+# dining.yaml keeps it in the closed fridge, a dead task for pi).
+method: gem
+protocol: sequential
+epochs: 8
+scenes: [kitchen, kitchen_island, configs/scenes/variants/dining_sideboard.yaml, living, configs/scenes/variants/studio_desk.yaml]
+tasks: [pickup_apple, pickup_apple, pickup_apple, pickup_apple, pickup_apple]
+wandb: disabled
+env:
+  navigation: teleport
+  grasp: magic
+  max_actions: 200
+  train_start: lattice
+policy:
+  initial: rrt_focused    # few random interactions, no head tilts (llftc/initial_policy.py)
+  features: egocentric
+  optimizer: adam
+  steps: 20
+eval:
+  test_episodes: 10
+  start: lattice

@@ -1,0 +1,84 @@
+"""The benchmark suites (configs/suites/*.yaml, ``--suite NAME``): each loads and validates
+on the real scene and task files, and each has the shape README "Suites" documents."""
+from __future__ import annotations
+
+import dataclasses
+
+import pytest
+import torch
+
+from llftc_bench.config import ConfigError, load_preset, parse_cli, validate
+from llftc_bench.config.presets import suite_preset, suites
+from llftc_bench.env.goals import Status, goal_file, load_goal
+from llftc_bench.env.llftc_env import LLfTCEnv
+from llftc_bench.llftc.features import feature_dim, features, needs_extras
+
+SUITES = ("goals", "long", "paper", "rooms")
+
+
+def test_the_shipped_suites():
+    assert tuple(suites()) == SUITES
+
+
+@pytest.mark.parametrize("name", SUITES)
+def test_each_suite_loads_and_validates(name):
+    cfg = parse_cli(["--suite", name])
+    validate(cfg)  # every scene file loads and every goal task fits its scene
+    assert cfg.sources["scenes"].endswith(f"suites/{name}.yaml")
+    assert cfg.eval.test_episodes >= 10 and cfg.eval.start == "lattice"
+    if name != "paper":  # learnable: pi_theta is trained from where it is tested
+        assert cfg.protocol == "sequential" and cfg.env.train_start == "lattice"
+        assert needs_extras(cfg.policy.features)
+
+
+def test_an_unknown_suite_lists_the_suites():
+    with pytest.raises(ConfigError, match=r"--suite 'nope': no such suite; the suites are \['goals', 'long', 'paper', 'rooms'\]"):
+        parse_cli(["--suite", "nope"])
+    with pytest.raises(ConfigError, match="give one of them"):
+        parse_cli(["--suite", "rooms", "--config", "configs/smoke.yaml"])
+
+
+def test_paper_is_the_paper_preset_but_for_pis_one_heuristic():
+    suite, paper = load_preset(suite_preset("paper")), load_preset("configs/paper.yaml")
+    assert suite.policy.initial == "rrt_paper" and paper.policy.initial == "rrt"
+    same = dataclasses.replace(suite, policy=dataclasses.replace(suite.policy, initial="rrt"),
+                               eval=paper.eval, wandb=paper.wandb, sources={})
+    assert same.to_dict() == dataclasses.replace(paper, sources={}).to_dict()
+    assert suite.policy.features == "paper" and feature_dim("paper") == 3
+
+
+def test_rooms_is_the_apple_in_five_rooms_seen_egocentrically():
+    cfg = load_preset(suite_preset("rooms"))
+    assert len(set(cfg.scenes)) == 5 and set(cfg.tasks) == {"pickup_apple"}
+    assert cfg.policy.features == "egocentric"
+
+
+def test_goals_is_one_household_with_five_kinds_of_goal():
+    cfg = load_preset(suite_preset("goals"))
+    assert len(set(cfg.scenes)) == 1 and len(set(cfg.tasks)) == len(cfg.tasks) >= 5
+    statuses = {g.status for t in cfg.tasks for g in load_goal(goal_file(t)).subgoals}
+    assert {Status.PickUp, Status.Open, Status.ToggleOn, Status.Put} <= statuses
+    assert cfg.policy.features == "goal"
+
+
+def test_long_is_multi_step():
+    cfg = load_preset(suite_preset("long"))
+    assert len(cfg.tasks) >= 3 and all(len(load_goal(goal_file(t)).subgoals) >= 3 for t in cfg.tasks)
+    assert cfg.policy.features == "goal"
+
+
+def test_one_goal_network_input_for_every_goals_task():
+    # the goals suite's tasks on its one scene, from one start: the same pose features and a
+    # goal code per first sub-goal (mug_to_counter begins as pickup_mug does: PickUp mug)
+    cfg = load_preset(suite_preset("goals"))
+    codes, poses = [], []
+    for task in cfg.tasks:
+        env = LLfTCEnv(cfg.scenes[0], task, navigation="teleport", observe=True)
+        env.reset(seed=5, start="lattice")
+        f = features(env.state, "goal")
+        assert f.shape == (feature_dim("goal"),)
+        codes.append(tuple(f[5:25].tolist()))
+        poses.append(f[:5])
+        env.close()
+    assert cfg.tasks[1] == "pickup_mug" and cfg.tasks[4] == "mug_to_counter" and codes[1] == codes[4]
+    assert len(set(codes)) == 4 and all(torch.allclose(p, poses[0], atol=1e-6) for p in poses)
