@@ -243,7 +243,7 @@ def test_unparsable_flag_values_are_reported_with_the_rest():
     (["--policy.lr", "0"], "policy.lr", "0.0", "positive"),
     (["--policy.lr", "-0.01"], "policy.lr", "-0.01", "positive"),
     (["--env.max-actions", "0"], "env.max_actions", "0", ">= 1"),
-    (["--policy.features", "pixels"], "policy.features", "'pixels'", "['paper', 'default', 'gaze', 'egocentric', 'goal']"),
+    (["--policy.features", "pixels"], "policy.features", "'pixels'", "['paper', 'default', 'gaze', 'egocentric', 'egocentric_seen', 'goal']"),
     (["--policy.initial", "astar"], "policy.initial", "'astar'", "['rrt', 'random', 'rrt_paper', 'rrt_focused']"),
     (["--env.navigation", "fly"], "env.navigation", "'fly'", "['physical', 'teleport']"),
     (["--env.grasp", "glue"], "env.grasp", "'glue'", "['magic', 'physical']"),

@@ -74,17 +74,31 @@ def test_target_in_the_robot_frame_and_its_memory(kitchen):
     assert int(s["target"][0]) == mug and bool(s["visible"][mug])
     mx, my = (float(v) for v in kitchen.sim_env.reference_point("mug")[:2])
     assert (mx, my) == pytest.approx((0.2, -0.3), abs=1e-3)
-    f = features(s, "egocentric")
-    assert feature_dim("egocentric") == 13 == f.shape[-1]
-    assert f[8:10].tolist() == pytest.approx([1.0, 0.0], abs=2e-3)  # 1 m ahead, on the centre line
-    assert f[10].item() == 1.0  # seen
+    f, g = features(s, "egocentric_seen"), features(s, "egocentric")
+    assert feature_dim("egocentric_seen") == 15 == f.shape[-1] and feature_dim("egocentric") == 14 == g.shape[-1]
+    assert f[8:10].tolist() == pytest.approx([1.0, 0.0], abs=1e-5)  # compass: east
+    assert f[10:12].tolist() == pytest.approx([1.0, 0.0], abs=2e-3)  # 1 m ahead, on the centre line
+    assert f[12].item() == 1.0  # seen
+    assert g[10:12].tolist() == pytest.approx([1.0, 0.0], abs=2e-3)
     # turn left: the mug is now on the robot's right (left = -1 m) and out of view, yet remembered
     kitchen.step_action(Action.RotateLeft)
     s = kitchen.state
     assert not bool(s["visible"][mug]) and bool(s["seen"][mug])
-    f = features(s, "egocentric")
-    assert f[8:10].tolist() == pytest.approx([0.0, -1.0], abs=5e-3)
-    assert f[10].item() == 1.0 and f[11].item() == 0.0 and f[12].item() == 0.0  # seen, not reachable, not held
+    f, g = features(s, "egocentric_seen"), features(s, "egocentric")
+    assert f[8:10].tolist() == pytest.approx([0.0, 1.0], abs=2e-3)  # compass: north
+    assert f[10:12].tolist() == pytest.approx([0.0, -1.0], abs=5e-3)
+    assert f[12].item() == 1.0 and f[13].item() == 0.0 and f[14].item() == 0.0  # seen, not reachable, not held
+    assert g[10:12].tolist() == pytest.approx([0.0, -1.0], abs=5e-3) and g[12:].tolist() == [0.0, 0.0]
+
+
+def test_the_unseen_target_is_zero_in_egocentric_seen_and_known_in_egocentric(kitchen):
+    # facing west at (-0.8, -0.3) the mug (0.2, -0.3) is 1 m behind the robot: never seen
+    place(kitchen, -0.8, -0.3, math.pi)
+    s = kitchen.state
+    mug = kitchen.object_names.index("mug")
+    assert not bool(s["seen"][mug])
+    assert features(s, "egocentric_seen")[10:13].tolist() == [0.0, 0.0, 0.0]
+    assert features(s, "egocentric")[10:12].tolist() == pytest.approx([-1.0, 0.0], abs=2e-3)
 
 
 def test_reset_forgets_and_restore_brings_back_the_memory(kitchen):
@@ -131,4 +145,4 @@ def test_goal_code_by_hand_and_kinds():
 
 def test_pose_sets_read_no_extras():
     assert not any(needs_extras(n) for n in ("paper", "default", "gaze"))
-    assert needs_extras("egocentric") and needs_extras("goal")
+    assert needs_extras("egocentric") and needs_extras("egocentric_seen") and needs_extras("goal")

@@ -10,10 +10,16 @@ out on purpose: their size would depend on the scene, and one network serves all
 Two sets read the observation extras of :mod:`llftc_bench.env.observation` (the env must be
 built with ``observe=True``; :func:`needs_extras` says which sets need it):
 
-- ``egocentric`` (what a robot would see, the same in every room; no world position):
-  the ``ranges`` lidar (8 rays), the active target's last-seen position in the robot frame
-  (``target_fwd`` ahead, ``target_left`` to the left, metres; 0 until seen),
-  ``target_seen``, ``target_reachable`` and ``holding`` (1.0 / 0.0). 13 inputs.
+- ``egocentric`` (what a robot would sense, the same kind of input in every room; no world
+  position): the ``ranges`` lidar (8 rays), a compass (cos, sin of the heading), the active
+  target's position in the robot frame (``target_vec``: ahead, to the left, metres; the goal
+  is given as a point, as a PointGoal task's GPS+compass sensor gives it),
+  ``target_reachable`` and ``holding`` (1.0 / 0.0). 14 inputs.
+- ``egocentric_seen``: the same, but the target's position only once it has been seen in
+  this episode (``target_rel``, the last-seen position; 0 before) and a ``target_seen`` flag.
+  15 inputs. Single-task pi_theta on the kitchen's apple (finetune, 20 training episodes
+  from lattice starts, seed 1000): 0.6 test success, ``egocentric`` 1.0: a reactive MLP does
+  not learn to search for an object it has not seen from pi's exploration.
 - ``goal`` (goal-conditioned, LIBERO-Goal style: one pose, different goals, different
   actions): ``default``'s pose, the ``goal`` code of the active sub-goal (status, object kind,
   receptacle kind one-hots, 20), ``target_reachable`` and ``holding``. 27 inputs.
@@ -38,6 +44,15 @@ _COMPONENTS: dict[str, Callable[[TensorDictBase], torch.Tensor]] = {
 }
 
 
+def _robot_frame(s: TensorDictBase, key: str) -> torch.Tensor:
+    """Row ``target`` of ``key`` (an (N, 3) position key) relative to the robot, in its frame (fwd, left)."""
+    t = s[TARGET]
+    pos = s[key].gather(-2, t[..., None].expand(*t.shape[:-1], 1, 3))[..., 0, :2]
+    d = pos - s[S.AGENT_POS][..., :2]
+    c, si = torch.cos(s[S.HEADING]), torch.sin(s[S.HEADING])
+    return torch.cat([c * d[..., :1] + si * d[..., 1:], -si * d[..., :1] + c * d[..., 1:]], dim=-1)
+
+
 def _target_rel(s: TensorDictBase) -> torch.Tensor:
     """The active target's last-seen position relative to the robot, in its frame (fwd, left)."""
     t = s[TARGET]
@@ -57,24 +72,27 @@ def _flag(key: str) -> Callable[[TensorDictBase], torch.Tensor]:
 _VECTORS: dict[str, Callable[[TensorDictBase], torch.Tensor]] = {
     "ranges": lambda s: s[RANGES],
     "target_rel": _target_rel,
+    "target_vec": lambda s: _robot_frame(s, S.OBJECT_POS),
     "target_seen": _flag(SEEN),
     "target_reachable": _flag(S.REACHABLE),
     "holding": lambda s: s[S.HELD].any(-1, keepdim=True).to(torch.float32),
     "goal": lambda s: s[GOAL],
 }
 #: the components that read observation extras
-_EXTRA_COMPONENTS = frozenset({"ranges", "target_rel", "target_seen", "target_reachable", "goal"})
+_EXTRA_COMPONENTS = frozenset({"ranges", "target_rel", "target_vec", "target_seen", "target_reachable", "goal"})
 
 #: name -> components, in vector order
 FEATURE_SETS: dict[str, tuple[str, ...]] = {
     "paper": ("x", "y", "z"),
     "default": ("x", "y", "z", "cos_heading", "sin_heading"),
     "gaze": ("x", "y", "z", "cos_heading", "sin_heading", "head_tilt"),
-    "egocentric": ("ranges", "target_rel", "target_seen", "target_reachable", "holding"),
+    "egocentric": ("ranges", "cos_heading", "sin_heading", "target_vec", "target_reachable", "holding"),
+    "egocentric_seen": ("ranges", "cos_heading", "sin_heading", "target_rel", "target_seen", "target_reachable",
+                        "holding"),
     "goal": ("x", "y", "z", "cos_heading", "sin_heading", "goal", "target_reachable", "holding"),
 }
 #: widths of the vector components (the scalar ones are 1)
-_WIDTHS = {"ranges": NUM_RAYS, "target_rel": 2, "goal": GOAL_DIM}
+_WIDTHS = {"ranges": NUM_RAYS, "target_rel": 2, "target_vec": 2, "goal": GOAL_DIM}
 
 
 def _components(name: str) -> tuple[str, ...]:
