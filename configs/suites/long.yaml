@@ -3,7 +3,7 @@
 # active sub-goal is pi_theta's input (features: goal).
 method: gem
 protocol: sequential
-epochs: 8
+epochs: 20               # training episodes per task (sequential): 8 gave single-task pi_theta 0.2 on the kitchen apple, 20 gave 1.0
 scenes: [configs/scenes/variants/kitchen_fridge_apple.yaml, configs/scenes/variants/kitchen_fridge.yaml, configs/scenes/variants/kitchen_fridge.yaml]
 tasks: [fridge_apple_to_kitchen_table, light_mug_to_counter, fridge_mug_to_counter]
 wandb: disabled
@@ -17,6 +17,8 @@ policy:
   features: goal
   optimizer: adam
   steps: 20
+buffer:
+  capacity: 2000         # the paper's 300 kept too few pairs of each episode for pi_theta to learn from lattice starts
 eval:
   test_episodes: 10
   start: lattice

@@ -4,7 +4,7 @@
 # dining.yaml keeps it in the closed fridge, a dead task for pi).
 method: gem
 protocol: sequential
-epochs: 8
+epochs: 20               # training episodes per task (sequential): 8 gave single-task pi_theta 0.2 on the kitchen apple, 20 gave 1.0
 scenes: [kitchen, kitchen_island, configs/scenes/variants/dining_sideboard.yaml, living, configs/scenes/variants/studio_desk.yaml]
 tasks: [pickup_apple, pickup_apple, pickup_apple, pickup_apple, pickup_apple]
 wandb: disabled
@@ -18,6 +18,8 @@ policy:
   features: egocentric
   optimizer: adam
   steps: 20
+buffer:
+  capacity: 2000         # the paper's 300 kept too few pairs of each episode for pi_theta to learn from lattice starts
 eval:
   test_episodes: 10
   start: lattice
