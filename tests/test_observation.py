@@ -121,16 +121,20 @@ def test_goal_code_follows_the_active_subgoal(kitchen):
     assert code.nonzero().flatten().tolist() == [0, 6 + 1]  # PickUp, mug
     mug = kitchen.object_names.index("mug")
     assert bool(kitchen.state["reachable"][mug])
-    pose = features(kitchen.state, "goal")[:5]
+    pose = features(kitchen.state, "goal")[:10]
     kitchen.step_action(Action.PickupObject, mug)
     assert kitchen.subgoal_index == 1
     code = kitchen.state["goal"]
     assert code.nonzero().flatten().tolist() == [1, 6 + 1, 13 + 5]  # Put, mug, onto a counter
     assert int(kitchen.state["target"][0]) == kitchen.object_names.index("counter")
     f = features(kitchen.state, "goal")
-    assert feature_dim("goal") == 27 == f.shape[-1]
-    assert torch.allclose(f[:5], pose, atol=1e-6)  # the same pose (picking up does not move the base) ...
-    assert f[5:25].tolist() == code.tolist() and f[26].item() == 1.0  # ... another goal; holding
+    assert feature_dim("goal") == 34 == f.shape[-1]
+    assert torch.allclose(f[:10], pose, atol=1e-6)  # the same ranges and compass (the base did not move) ...
+    assert f[14:34].tolist() == code.tolist() and f[13].item() == 1.0  # ... another goal; holding
+    # the counter's top centre (0, 1.65, 0.9) in the robot frame (facing east at (-0.55, -0.3))
+    c = kitchen.state["object_pos"][kitchen.object_names.index("counter")]
+    assert c.tolist() == pytest.approx([0.0, 1.65, 0.9], abs=1e-5)
+    assert f[10:12].tolist() == pytest.approx([0.55, 1.95], abs=1e-3)
 
 
 def test_goal_code_by_hand_and_kinds():

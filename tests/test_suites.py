@@ -38,10 +38,11 @@ def test_an_unknown_suite_lists_the_suites():
         parse_cli(["--suite", "rooms", "--config", "configs/smoke.yaml"])
 
 
-def test_paper_is_the_paper_preset_but_for_pis_one_heuristic():
+def test_paper_is_the_paper_preset_but_for_pis_one_heuristic_and_dinings_apple():
     suite, paper = load_preset(suite_preset("paper")), load_preset("configs/paper.yaml")
     assert suite.policy.initial == "rrt_paper" and paper.policy.initial == "rrt"
-    same = dataclasses.replace(suite, policy=dataclasses.replace(suite.policy, initial="rrt"),
+    assert suite.scenes[2] == "configs/scenes/variants/dining_sideboard.yaml" and paper.scenes[2] == "dining"
+    same = dataclasses.replace(suite, policy=dataclasses.replace(suite.policy, initial="rrt"), scenes=paper.scenes,
                                eval=paper.eval, wandb=paper.wandb, sources={})
     assert same.to_dict() == dataclasses.replace(paper, sources={}).to_dict()
     assert suite.policy.features == "paper" and feature_dim("paper") == 3
@@ -68,7 +69,7 @@ def test_long_is_multi_step():
 
 
 def test_one_goal_network_input_for_every_goals_task():
-    # the goals suite's tasks on its one scene, from one start: the same pose features and a
+    # the goals suite's tasks on its one scene, from one start: the same ranges and compass and a
     # goal code per first sub-goal (mug_to_counter begins as pickup_mug does: PickUp mug)
     cfg = load_preset(suite_preset("goals"))
     codes, poses = [], []
@@ -77,8 +78,8 @@ def test_one_goal_network_input_for_every_goals_task():
         env.reset(seed=5, start="lattice")
         f = features(env.state, "goal")
         assert f.shape == (feature_dim("goal"),)
-        codes.append(tuple(f[5:25].tolist()))
-        poses.append(f[:5])
+        codes.append(tuple(f[14:34].tolist()))
+        poses.append(f[:10])
         env.close()
     assert cfg.tasks[1] == "pickup_mug" and cfg.tasks[4] == "mug_to_counter" and codes[1] == codes[4]
     assert len(set(codes)) == 4 and all(torch.allclose(p, poses[0], atol=1e-6) for p in poses)

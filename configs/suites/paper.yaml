@@ -2,10 +2,14 @@
 # same values as configs/paper.yaml (its comments cite the paper for each): pi = RRT with the
 # paper's one heuristic, Table 1's features (x, y, z) and hyperparameters, cyclic protocol,
 # the pick-up-the-apple task in the five scenes. It reproduces Tables 2 and 3 (run.py prints them).
+# Departs from configs/paper.yaml: pi is rrt_paper (paper.yaml's rrt also seeks the visible goal
+# object, the heuristic the paper dropped), dining is its variant with the apple on the sideboard
+# (in dining.yaml the apple is in the closed fridge, a dead task for pi; the paper's apples lie in
+# the open), 10 test episodes per cell, no wandb.
 method: gem
 protocol: cyclic
 epochs: 10
-scenes: [kitchen, kitchen_island, dining, living, studio]
+scenes: [kitchen, kitchen_island, configs/scenes/variants/dining_sideboard.yaml, living, studio]
 tasks: [pickup_apple, pickup_apple, pickup_apple, pickup_apple, pickup_apple]
 env:
   max_actions: 200

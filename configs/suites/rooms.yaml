@@ -4,7 +4,7 @@
 # dining.yaml keeps it in the closed fridge, a dead task for pi).
 method: gem
 protocol: sequential
-epochs: 20               # training episodes per task (sequential): 8 gave single-task pi_theta 0.2 on the kitchen apple, 20 gave 1.0
+epochs: 40               # training episodes per task (sequential); single-task pi_theta (finetune, seed 1000): kitchen 0.2 at 8, 1.0 at 20; kitchen_island 0.3 at 20, 0.8 at 40
 scenes: [kitchen, kitchen_island, configs/scenes/variants/dining_sideboard.yaml, living, configs/scenes/variants/studio_desk.yaml]
 tasks: [pickup_apple, pickup_apple, pickup_apple, pickup_apple, pickup_apple]
 wandb: disabled

@@ -21,8 +21,10 @@ built with ``observe=True``; :func:`needs_extras` says which sets need it):
   from lattice starts, seed 1000): 0.6 test success, ``egocentric`` 1.0: a reactive MLP does
   not learn to search for an object it has not seen from pi's exploration.
 - ``goal`` (goal-conditioned, LIBERO-Goal style: one pose, different goals, different
-  actions): ``default``'s pose, the ``goal`` code of the active sub-goal (status, object kind,
-  receptacle kind one-hots, 20), ``target_reachable`` and ``holding``. 27 inputs.
+  actions): ``egocentric``'s inputs (the active sub-goal's target) and the ``goal`` code of
+  the active sub-goal (status, object kind, receptacle kind one-hots, 20). 34 inputs. With
+  ``default``'s world pose instead of the egocentric inputs, single-task pi_theta learned
+  nothing from 20 lattice-start episodes on the kitchen's apple (0.0 test success, seed 1000).
 """
 from __future__ import annotations
 
@@ -89,7 +91,7 @@ FEATURE_SETS: dict[str, tuple[str, ...]] = {
     "egocentric": ("ranges", "cos_heading", "sin_heading", "target_vec", "target_reachable", "holding"),
     "egocentric_seen": ("ranges", "cos_heading", "sin_heading", "target_rel", "target_seen", "target_reachable",
                         "holding"),
-    "goal": ("x", "y", "z", "cos_heading", "sin_heading", "goal", "target_reachable", "holding"),
+    "goal": ("ranges", "cos_heading", "sin_heading", "target_vec", "target_reachable", "holding", "goal"),
 }
 #: widths of the vector components (the scalar ones are 1)
 _WIDTHS = {"ranges": NUM_RAYS, "target_rel": 2, "target_vec": 2, "goal": GOAL_DIM}
