@@ -3,7 +3,7 @@
 # active sub-goal is pi_theta's input (features: goal).
 method: gem
 protocol: sequential
-epochs: 20               # training episodes per task (sequential): 8 gave single-task pi_theta 0.2 on the kitchen apple, 20 gave 1.0
+epochs: 20               # training episodes per task (sequential), as in the goals suite
 scenes: [configs/scenes/variants/kitchen_fridge_apple.yaml, configs/scenes/variants/kitchen_fridge.yaml, configs/scenes/variants/kitchen_fridge.yaml]
 tasks: [fridge_apple_to_kitchen_table, light_mug_to_counter, fridge_mug_to_counter]
 wandb: disabled
