@@ -6,7 +6,7 @@
 # forgetting lives.
 method: gem
 protocol: sequential
-epochs: 20               # training episodes per task (sequential); single-task pi_theta (finetune, seed 1000): pickup_apple 1.0, mug_to_counter 0.2
+epochs: 40               # training episodes per task (sequential); single-task pi_theta (finetune, seed 1000): pickup_apple 1.0 at 20, mug_to_counter 0.2 at 20, 1.0 at 40
 scenes: [configs/scenes/variants/kitchen_fridge.yaml, configs/scenes/variants/kitchen_fridge.yaml, configs/scenes/variants/kitchen_fridge.yaml, configs/scenes/variants/kitchen_fridge.yaml, configs/scenes/variants/kitchen_fridge.yaml]
 tasks: [pickup_apple, pickup_mug, open_fridge, light_on, mug_to_counter]
 wandb: disabled

@@ -3,7 +3,7 @@
 # active sub-goal is pi_theta's input (features: goal).
 method: gem
 protocol: sequential
-epochs: 20               # training episodes per task (sequential), as in the goals suite
+epochs: 40               # training episodes per task (sequential), as in the goals suite (not measured here)
 scenes: [configs/scenes/variants/kitchen_fridge_apple.yaml, configs/scenes/variants/kitchen_fridge.yaml, configs/scenes/variants/kitchen_fridge.yaml]
 tasks: [fridge_apple_to_kitchen_table, light_mug_to_counter, fridge_mug_to_counter]
 wandb: disabled
