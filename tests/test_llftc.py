@@ -234,7 +234,7 @@ def test_unknown_feature_set_lists_the_valid_names():
         features(make_state(), "xyz")
     with pytest.raises(ValueError, match="expected one of"):
         feature_dim("nope")
-    assert set(FEATURE_SETS) == {"paper", "default", "gaze"}
+    assert set(FEATURE_SETS) == {"paper", "default", "gaze", "egocentric", "egocentric_seen", "goal"}
 
 
 # ---------------------------------------------------------------- pi_theta
