@@ -15,7 +15,14 @@ from tensordict import TensorDict
 from llftc_bench.env.goals import Status, SubGoal
 from llftc_bench.llftc.diff import diff
 from llftc_bench.llftc.features import FEATURE_SETS, feature_dim, features
-from llftc_bench.llftc.initial_policy import INITIAL_POLICIES, RandomPolicy, RRTPolicy, applicable_verbs
+from llftc_bench.llftc.initial_policy import (
+    INITIAL_POLICIES,
+    FocusedRRTPolicy,
+    PaperRRTPolicy,
+    RandomPolicy,
+    RRTPolicy,
+    applicable_verbs,
+)
 from llftc_bench.llftc.optimality import MIN_GOAL_DISTANCE, goal_state, optimality
 from llftc_bench.llftc.policy_net import PolicyNet
 from llftc_bench.sim import state as S
@@ -227,7 +234,7 @@ def test_unknown_feature_set_lists_the_valid_names():
         features(make_state(), "xyz")
     with pytest.raises(ValueError, match="expected one of"):
         feature_dim("nope")
-    assert set(FEATURE_SETS) == {"paper", "default", "gaze"}
+    assert set(FEATURE_SETS) == {"paper", "default", "gaze", "egocentric", "egocentric_seen", "goal"}
 
 
 # ---------------------------------------------------------------- pi_theta
@@ -267,7 +274,11 @@ BOUNDS = (-4.0, -4.0, 6.0, 6.0)
 
 
 def test_registry():
-    assert INITIAL_POLICIES == {"rrt": RRTPolicy, "random": RandomPolicy}
+    assert INITIAL_POLICIES == {"rrt": RRTPolicy, "random": RandomPolicy, "rrt_paper": PaperRRTPolicy,
+                                "rrt_focused": FocusedRRTPolicy}
+    assert (FocusedRRTPolicy().p_interact, FocusedRRTPolicy().p_look, FocusedRRTPolicy().goal_seek) == (0.05, 0.0, True)
+    assert RRTPolicy().goal_seek and not PaperRRTPolicy().goal_seek  # the paper's one heuristic only
+    assert PaperRRTPolicy(goal_seek=True).goal_seek and PaperRRTPolicy().p_interact == RRTPolicy().p_interact
 
 
 @pytest.mark.parametrize("cls", [RRTPolicy, RandomPolicy])

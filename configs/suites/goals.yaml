@@ -1,0 +1,27 @@
+# Suite `goals` (README "Suites"): one household (the kitchen, its variant whose fridge can be
+# opened: configs/scenes/variants/kitchen_fridge.yaml), five goal tasks learned one
+# after the other: picking (apple, mug), opening (the fridge), toggling (the light) and
+# putting (the mug on the counter). The goal is pi_theta's input (features: goal), so the
+# same pose needs different actions for different goals, as in LIBERO-Goal: that is where
+# forgetting lives.
+method: gem
+protocol: sequential
+epochs: 40               # training episodes per task (sequential); single-task pi_theta (finetune, seed 1000): pickup_apple 1.0 at 20, mug_to_counter 0.2 at 20, 1.0 at 40
+scenes: [configs/scenes/variants/kitchen_fridge.yaml, configs/scenes/variants/kitchen_fridge.yaml, configs/scenes/variants/kitchen_fridge.yaml, configs/scenes/variants/kitchen_fridge.yaml, configs/scenes/variants/kitchen_fridge.yaml]
+tasks: [pickup_apple, pickup_mug, open_fridge, light_on, mug_to_counter]
+wandb: disabled
+env:
+  navigation: teleport
+  grasp: magic
+  max_actions: 200
+  train_start: lattice
+policy:
+  initial: rrt_focused    # few random interactions, no head tilts (llftc/initial_policy.py)
+  features: goal
+  optimizer: adam
+  steps: 20
+buffer:
+  capacity: 2000         # the paper's 300 kept too few pairs of each episode for pi_theta to learn from lattice starts
+eval:
+  test_episodes: 10
+  start: lattice

@@ -1,0 +1,25 @@
+# Suite `rooms` (README "Suites"): pick up the apple in the five rooms, one after the other
+# (domain-incremental). pi_theta sees what a robot would (features: egocentric), so one network
+# can solve every room. Dining is its variant with the apple on the sideboard (the shipped
+# dining.yaml keeps it in the closed fridge, a dead task for pi).
+method: gem
+protocol: sequential
+epochs: 40               # training episodes per task (sequential); single-task pi_theta (finetune, seed 1000): kitchen 0.2 at 8, 1.0 at 20; kitchen_island 0.3 at 20, 0.8 at 40
+scenes: [kitchen, kitchen_island, configs/scenes/variants/dining_sideboard.yaml, living, configs/scenes/variants/studio_desk.yaml]
+tasks: [pickup_apple, pickup_apple, pickup_apple, pickup_apple, pickup_apple]
+wandb: disabled
+env:
+  navigation: teleport
+  grasp: magic
+  max_actions: 200
+  train_start: lattice
+policy:
+  initial: rrt_focused    # few random interactions, no head tilts (llftc/initial_policy.py)
+  features: egocentric
+  optimizer: adam
+  steps: 20
+buffer:
+  capacity: 2000         # the paper's 300 kept too few pairs of each episode for pi_theta to learn from lattice starts
+eval:
+  test_episodes: 10
+  start: lattice
