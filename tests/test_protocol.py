@@ -41,6 +41,10 @@ def test_schedule_rows_per_pass_and_the_combined_test_at_the_ends():
     assert [r.key for r in rows_of(old)] == ["0", "1", "2", "final"]
     every = build_schedule(2, "cyclic", 3, LEARNING, 1, every_cycle=True)
     assert len(rows_of(every)) == 1 + 2 * 3
+    # side_rows none: pi_theta alone, sequential rows 0, 1, 2 x 2 tasks x 3 episodes, and 2 x 4 training steps
+    alone = build_schedule(2, "sequential", 4, LEARNING, 3, every_cycle=False, side_rows="none")
+    assert {s.policy for s in alone if isinstance(s, TestStep)} == {"pi_theta"}
+    assert sum(isinstance(s, TestStep) for s in alone) == 3 * 2 * 3 and len(alone) == 18 + 8
 
 
 def test_cell_sample_is_the_wilson_interval():

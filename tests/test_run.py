@@ -243,3 +243,21 @@ def test_stable_drops_the_unstable_keys():
     """Sanity of this file's helper: ``stable`` drops the unstable keys at any depth."""
     x = {"wall_time_s": 1, "a": [{"wall_time": 2, "b": np.int64(3).item()}], "peak_rss_mb": 4}
     assert stable(x) == {"a": [{"b": 3}]}
+
+
+def test_test_budget_and_pi_theta_alone(tmp_path):
+    """eval.max_actions caps the test episodes only (a failure counts it), and side_rows none
+    tests pi_theta alone: smoke with 30-action training episodes and a 7-action test budget."""
+    from llftc_bench.cli import run as run_cli
+    rc = run_cli.main(["--config", "configs/smoke.yaml", "--eval.max-actions", "7", "--eval.side-rows", "none",
+                       "--output", str(tmp_path), "--run-name", "b"])
+    assert rc == 0
+    res = json.loads((tmp_path / "b" / "results.json").read_text())
+    tests = [e for e in res["episodes"] if e["phase"] == "test"]
+    train = [e for e in res["episodes"] if e["phase"] == "train"]
+    assert {e["policy"] for e in tests} == {"pi_theta"} and len(tests) == 3 * 2  # rows 0, 1, 2 x 2 tasks
+    assert all(e["actions"] <= 7 for e in tests) and any(e["actions"] == 7 and not e["success"] for e in tests)
+    assert any(e["actions"] > 7 for e in train)
+    A = res["matrices"]["actions"]
+    R = res["matrices"]["success"]
+    assert all(a == 7 for row_a, row_r in zip(A, R, strict=True) for a, r in zip(row_a, row_r, strict=True) if r == 0)

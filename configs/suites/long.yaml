@@ -21,4 +21,6 @@ buffer:
   capacity: 2000         # the paper's 300 kept too few pairs of each episode for pi_theta to learn from lattice starts
 eval:
   test_episodes: 10
+  side_rows: none       # pi_theta alone: the suite measures the learned policy (the LLfTC test is the paper suite's)
+  max_actions: 150      # test budget: pi_theta's successes took at most 174 actions, mean 63, in the single-task validation runs (seed 1000)
   start: lattice

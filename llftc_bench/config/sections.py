@@ -98,7 +98,8 @@ class EvalConfig:
     seed_offset: int = setting(100000, "test episode seeds are seed + seed_offset + i, apart from training seeds")
     every_cycle: bool = setting(False, "test after every task of every epoch; off = after each task of the first pass + the end")
     pass_rows: bool = setting(True, "cyclic: test after each pass and after every task of the last pass (the summary metrics' pass)")
-    side_rows: str = setting("ends", "where the LLfTC combined test runs: ends (row 0 and the last row) or every (every row)")
+    side_rows: str = setting("ends", "where the LLfTC combined test (and pi alone) run: ends (row 0 and the last row), every (every row) or none (pi_theta alone)")
+    max_actions: int | None = setting(None, "test episodes' action budget (a failure counts this many actions); null: env.max_actions, the training budget")
     cut_loops: bool = setting(True, "end a pi_theta test episode as a failure at the budget when its state repeats (a greedy cycle; same success and actions, less time)")
     start: str = setting("lattice", "test episodes' start: lattice (anywhere on the reachable lattice, objects varied) or jitter (the training start)")
 

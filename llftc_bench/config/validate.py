@@ -99,6 +99,8 @@ def validate(config: Config) -> None:
     at_least("seed", 0)
     at_least("checkpoint_every", 1, " (training episodes between checkpoints)")
     at_least("env.max_actions", 1, " (paper: 200)")
+    if config.eval.max_actions is not None:
+        at_least("eval.max_actions", 1, " (the test budget; null: env.max_actions)")
     in_range("env.move_step", 0, 1.0, True, " metres (AI2-THOR: 0.25)")
     in_range("env.rotate_degrees", 0, 180, True, " degrees")
     in_range("env.look_degrees", 0, 90, True, " degrees")

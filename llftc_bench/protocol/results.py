@@ -33,7 +33,7 @@ import numpy as np
 from llftc_bench.evaluation.metrics import all_metrics
 from llftc_bench.evaluation.statistics import wilson_interval
 from llftc_bench.protocol.plan import FIXED_POLICIES
-from llftc_bench.protocol.schedule import TestRow, tested_rows
+from llftc_bench.protocol.schedule import TestRow, TestStep, tested_rows
 
 if TYPE_CHECKING:
     from llftc_bench.protocol.trainer import Trainer
@@ -496,7 +496,9 @@ def assemble(trainer: Trainer, meta: RunMeta) -> RunResults:
     n_tasks, plan = len(trainer.slots), trainer.plan
     finished = trainer.cursor >= len(trainer.schedule)
     rows = tested_rows(trainer.schedule)
-    policies = {p: policy_results(trainer.episodes, p, n_tasks, rows, trainer.max_actions) for p in plan.policies}
+    tested = {s.policy for s in trainer.schedule if isinstance(s, TestStep)}  # eval.side_rows none: pi_theta only
+    policies = {p: policy_results(trainer.episodes, p, n_tasks, rows, trainer.test_max_actions)
+                for p in plan.policies if p in tested}
     metrics_by_policy: dict[str, dict[str, Any]] = {}
     series: dict[str, list[dict[str, Any]]] = {}
     extra: dict[str, Any] = {}
@@ -513,7 +515,7 @@ def assemble(trainer: Trainer, meta: RunMeta) -> RunResults:
         if trainer.protocol == "cyclic" and plan.learns:
             extra["libero"] = libero_curves(main_m, n_tasks, trainer.epochs)
         if "llftc" in policies and "pi" in policies:
-            extra["combined"] = combined_vs_pi(trainer.episodes, rows[-1], n_tasks, trainer.max_actions)
+            extra["combined"] = combined_vs_pi(trainer.episodes, rows[-1], n_tasks, trainer.test_max_actions)
     main = policies[plan.main]
     return RunResults(
         meta=meta, status="finished" if finished else "running", steps_done=trainer.cursor,

@@ -25,7 +25,7 @@ from llftc_bench.protocol.plan import FIXED_POLICIES, TestPlan
 
 PROTOCOLS = ("cyclic", "sequential")
 #: where the plan's learned policies other than the main one are tested: row 0 and the last row, or every row
-SIDE_ROWS = ("ends", "every")
+SIDE_ROWS = ("ends", "every", "none")
 
 
 @dataclass(frozen=True)
@@ -118,9 +118,10 @@ def build_schedule(n_tasks: int, protocol: str, epochs: int, plan: TestPlan, tes
     continual-evaluation curve) and every task of the last pass (so the summary metrics
     come from the last pass), else ``final`` only. The main policy (``plan.main``) is
     tested in every row; the plan's other learned policies (the LLfTC combined test) in
-    row 0 and the last row only (``side_rows="ends"``) or in every row (``"every"``); a
-    policy of :data:`~llftc_bench.protocol.plan.FIXED_POLICIES` in row 0 only. A plan that
-    does not learn has row 0 only.
+    row 0 and the last row only (``side_rows="ends"``), in every row (``"every"``) or not at
+    all (``"none"``: pi_theta alone, for suites that measure only the learned policy); a
+    policy of :data:`~llftc_bench.protocol.plan.FIXED_POLICIES` in row 0 only (not with
+    ``"none"``, unless it is the plan's main policy). A plan that does not learn has row 0 only.
     """
     if protocol not in PROTOCOLS:
         raise ValueError(f"protocol={protocol!r}: expected one of {list(PROTOCOLS)}")
@@ -154,7 +155,7 @@ def build_schedule(n_tasks: int, protocol: str, epochs: int, plan: TestPlan, tes
             for p in plan.policies:
                 if p in FIXED_POLICIES and item != TestRow.before_training():
                     continue  # not learned: tested once, repeated in every row
-                if p != plan.main and side_rows == "ends" and item not in ends:
+                if p != plan.main and (side_rows == "none" or (side_rows == "ends" and item not in ends)):
                     continue
                 for i in range(test_episodes):
                     steps.append(TestStep(item, j, p, i))

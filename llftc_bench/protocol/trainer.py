@@ -111,7 +111,8 @@ class Trainer:
             episode starts (``lattice``: anywhere on the reachable lattice, objects varied;
             ``jitter``: the training start; :mod:`llftc_bench.env.start`); train_start: how a
             training episode starts (default ``jitter``, the paper's); cut_loops: end a
-            pi_theta test episode whose state repeats (``run_episode``).
+            pi_theta test episode whose state repeats (``run_episode``); test_max_actions: the
+            test episodes' budget (None: ``max_actions``).
         checkpoint_every: steps between two ``on_checkpoint`` calls.
         on_episode: called with each episode's record, the steps done and the total.
         on_checkpoint: called when a checkpoint is due.
@@ -121,7 +122,8 @@ class Trainer:
     def __init__(self, *, slots: list[TaskSlot], method: Method | None, plan: TestPlan, buffer: SharedBuffer,
                  make_pi: Callable[[], object], feature_set: str, protocol: str, epochs: int, max_actions: int,
                  seed: int, test_episodes: int, test_seed_offset: int, every_cycle: bool, checkpoint_every: int = 1,
-                 test_start: str = "lattice", train_start: str = "jitter", cut_loops: bool = True, pass_rows: bool = True, side_rows: str = "ends",
+                 test_start: str = "lattice", train_start: str = "jitter", cut_loops: bool = True,
+                 test_max_actions: int | None = None, pass_rows: bool = True, side_rows: str = "ends",
                  on_episode: Callable[[EpisodeRecord, int, int], None] | None = None,
                  on_checkpoint: Callable[[], None] | None = None,
                  test_hook: Callable[[TestStep], EpisodeHook | None] | None = None):
@@ -143,6 +145,7 @@ class Trainer:
         self.protocol, self.epochs, self.max_actions, self.seed = protocol, epochs, max_actions, seed
         self.test_episodes, self.test_seed_offset, self.test_start = test_episodes, test_seed_offset, test_start
         self.cut_loops, self.train_start = cut_loops, train_start
+        self.test_max_actions = test_max_actions or max_actions
         self.checkpoint_every = checkpoint_every
         self.on_episode, self.on_checkpoint, self.test_hook = on_episode, on_checkpoint, test_hook
         self.schedule: list[Step] = build_schedule(len(slots), protocol, epochs, plan, test_episodes, every_cycle,
@@ -210,7 +213,7 @@ class Trainer:
                 hook.on_step(env, n)
             return simulator_fault(env)
 
-        res = run_episode(self.slots[j].env, self._actor(step.policy, rng, j), seed, self.max_actions,
+        res = run_episode(self.slots[j].env, self._actor(step.policy, rng, j), seed, self.test_max_actions,
                           self.feature_set, on_step=on_step, start=self.test_start,
                           cut_loops=self.cut_loops and step.policy == "pi_theta")
         if hook is not None:
