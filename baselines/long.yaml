@@ -1,0 +1,19 @@
+# The reference comparison of suite `long` (multi-step tasks, README "Suites"): every
+# method of llftc_bench.methods.METHODS (single: a fresh network per task, the plasticity ceiling)
+# and the two baselines, 5 seeds x 2 task orders x the suite's sequential protocol = 10 x 5 x 2 = 100 runs.
+# Reproduce: python -m llftc_bench.compare baselines/long.yaml   (runs in leaderboards/runs/long/,
+# the leaderboard with the suite's learnability gates in leaderboards/long/)
+suite: long
+preset: configs/suites/long.yaml
+methods: [gem, agem, er, ewc, ewc_online, finetune, joint, single, pi_only, random]
+seeds: [0, 1, 2, 3, 4]
+protocols: [sequential]
+orders:
+  default:
+    scenes: [configs/scenes/variants/kitchen_fridge_apple.yaml, configs/scenes/variants/kitchen_fridge.yaml, configs/scenes/variants/kitchen_fridge.yaml]
+    tasks: [fridge_apple_to_kitchen_table, light_mug_to_counter, fridge_mug_to_counter]
+  reversed:
+    scenes: [configs/scenes/variants/kitchen_fridge.yaml, configs/scenes/variants/kitchen_fridge.yaml, configs/scenes/variants/kitchen_fridge_apple.yaml]
+    tasks: [fridge_mug_to_counter, light_mug_to_counter, fridge_apple_to_kitchen_table]
+flags:
+  wandb: disabled

@@ -1,0 +1,19 @@
+# The reference comparison of suite `paper` (the paper's setting, cyclic, 10 passes, README "Suites"): every
+# method of llftc_bench.methods.METHODS (single: a fresh network per task, the plasticity ceiling)
+# and the two baselines, 5 seeds x 2 task orders x the suite's cyclic protocol = 10 x 5 x 2 = 100 runs.
+# Reproduce: python -m llftc_bench.compare baselines/paper.yaml   (runs in leaderboards/runs/paper/,
+# the leaderboard with the suite's learnability gates in leaderboards/paper/)
+suite: paper
+preset: configs/suites/paper.yaml
+methods: [gem, agem, er, ewc, ewc_online, finetune, joint, single, pi_only, random]
+seeds: [0, 1, 2, 3, 4]
+protocols: [cyclic]
+orders:
+  default:
+    scenes: [kitchen, kitchen_island, configs/scenes/variants/dining_sideboard.yaml, living, studio]
+    tasks: [pickup_apple, pickup_apple, pickup_apple, pickup_apple, pickup_apple]
+  reversed:
+    scenes: [studio, living, configs/scenes/variants/dining_sideboard.yaml, kitchen_island, kitchen]
+    tasks: [pickup_apple, pickup_apple, pickup_apple, pickup_apple, pickup_apple]
+flags:
+  wandb: disabled
