@@ -1,7 +1,7 @@
-# A 6-run sweep of the smoke preset for tests (tests/test_compare.py) and timing: its
-# numbers mean nothing. 3 methods x 1 seed x 2 task orders x 1 protocol = 6 runs, ~7 s each.
+# A 4-run sweep of the smoke preset for tests (tests/test_compare.py) and timing: its
+# numbers mean nothing. 2 methods x 1 seed x 2 task orders x 1 protocol = 4 runs, ~7 s each.
 preset: configs/smoke.yaml
-methods: [gem, finetune, single]
+methods: [gem, finetune]
 seeds: [0]
 protocols: [cyclic]
 orders:

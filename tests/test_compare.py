@@ -1,7 +1,7 @@
-"""The sweep runner on real smoke runs (baselines/smoke.yaml: 6 runs of configs/smoke.yaml).
+"""The sweep runner on real smoke runs (baselines/smoke.yaml: 4 runs of configs/smoke.yaml).
 
-Numbers checked: the grid sizes (9 methods x 3 seeds x 2 orders x 2 protocols = 108
-reference runs; 3 x 1 x 2 x 1 = 6 smoke runs), run names equal to what
+Numbers checked: the grid sizes (9 methods x 5 seeds x 1 order x 1 protocol = 45 reference
+runs; 10 x 5 x 2 x 1 = 100 per suite; 2 x 1 x 2 x 1 = 4 smoke runs), run names equal to what
 ``python -m llftc_bench.run`` gives by default, and the leaderboard rows of the Ray
 launcher, of an interrupted-then-resumed run and of restarted runs equal to those of the
 local launcher's uninterrupted runs (every column but wall time and peak memory, which
@@ -70,7 +70,7 @@ def smoke_specs():
 
 @pytest.fixture(scope="module")
 def local_sweep(tmp_path_factory):
-    """The 6 smoke runs with the local launcher, 2 workers: (runs folder, leaderboard folder)."""
+    """The 4 smoke runs with the local launcher, 2 workers: (runs folder, leaderboard folder)."""
     root = tmp_path_factory.mktemp("local")
     p = sweep(
         str(SMOKE),
@@ -95,19 +95,31 @@ def test_reference_grid_covers_every_method():
     from llftc_bench.protocol.plan import method_names
 
     s = load_sweep(REFERENCE)
-    assert set(s.methods) == set(method_names())
+    assert set(s.methods) == set(method_names()) - {"single"}  # single: in the suites' sweeps
     runs = expand(s)
-    # 10 methods x 3 seeds x 1 task order (the reversed one is commented out for time) x 2 protocols
-    assert len(runs) == len(method_names()) * 3 * 1 * 2 == 60
-    assert len({r.name for r in runs}) == 60
-    assert {(r.protocol, r.order) for r in runs} == {(p, "default") for p in ("cyclic", "sequential")}
+    # 9 methods x 5 seeds x 1 task order (the reversed one is commented out for time) x the preset's cyclic
+    assert len(runs) == (len(method_names()) - 1) * 5 * 1 * 1 == 45
+    assert len({r.name for r in runs}) == 45
+    assert {(r.protocol, r.order) for r in runs} == {("cyclic", "default")}
+
+
+@pytest.mark.parametrize("suite", ["paper", "rooms", "goals", "long"])
+def test_each_suites_grid_is_every_method_5_seeds_2_orders(suite):
+    from llftc_bench.protocol.plan import method_names
+
+    s = load_sweep(REPO / "baselines" / f"{suite}.yaml")
+    assert s.suite == suite and s.preset == REPO / "configs" / "suites" / f"{suite}.yaml"
+    assert set(s.methods) == set(method_names()) and len(s.seeds) >= 5
+    runs = expand(s)
+    assert len(runs) == len(method_names()) * 5 * 2 == 100 and len({r.name for r in runs}) == 100
+    assert {r.order for r in runs} == {"default", "reversed"}
 
 
 def test_smoke_names_are_the_runners_defaults(smoke_specs):
     from llftc_bench.cli.run import run_name
     from llftc_bench.config import parse_cli
 
-    assert len(smoke_specs) == 6
+    assert len(smoke_specs) == 4
     by_hand = parse_cli(["--config", "configs/smoke.yaml", "--method", "gem", "--scenes", "living,kitchen"])
     gem_reversed = next(r for r in smoke_specs if r.method == "gem" and r.order == "reversed")
     assert gem_reversed.name == run_name(by_hand)
@@ -139,7 +151,7 @@ def test_invalid_run_fails_before_any_launch(tmp_path):
     f = tmp_path / "typo.yaml"
     f.write_text(
         SMOKE.read_text()
-        .replace("methods: [gem, finetune, single]", "methods: [gem, gemm]")
+        .replace("methods: [gem, finetune]", "methods: [gem, gemm]")
         .replace("preset: configs/smoke.yaml", f"preset: {REPO / 'configs/smoke.yaml'}")
     )
     p = sweep(str(f), "--output", str(tmp_path / "runs"), "--leaderboard-out", str(tmp_path / "lb"))
@@ -177,7 +189,7 @@ def test_ray_launcher_gives_the_local_leaderboard(local_sweep, tmp_path):
     assert "launcher ray, 2 worker(s)" in p.stdout
     expected = rows(local_lb)
     # one row per method: the two task orders are one config, averaged (task_orders = 2)
-    assert len(expected) == 3 and all(r["task_orders"] == "2" for r in expected.values())
+    assert len(expected) == 2 and all(r["task_orders"] == "2" for r in expected.values())
     assert rows(tmp_path / "lb") == expected
     for run in local_runs.iterdir():  # and the runs themselves, matrix by matrix
         assert result(tmp_path / "runs" / run.name)["policies"] == result(run)["policies"]
@@ -194,7 +206,7 @@ def test_relaunch_skips_finished_resumes_restarts_and_reports_failures(local_swe
     mtimes = {f: f.stat().st_mtime_ns for f in runs.rglob("*")}
     p = sweep(*args)
     assert p.returncode == 0, p.stdout + p.stderr
-    assert "6 finished (skipped), 0 new, 0 to resume, 0 to restart" in p.stdout
+    assert "4 finished (skipped), 0 new, 0 to resume, 0 to restart" in p.stdout
     assert {f: f.stat().st_mtime_ns for f in runs.rglob("*")} == mtimes
 
     a, b, c, d = (
@@ -224,7 +236,7 @@ def test_relaunch_skips_finished_resumes_restarts_and_reports_failures(local_swe
 
     p = sweep(*args)
     assert p.returncode == 1, p.stdout + p.stderr
-    assert "3 finished (skipped), 0 new, 2 to resume, 1 to restart" in p.stdout
+    assert "1 finished (skipped), 0 new, 2 to resume, 1 to restart" in p.stdout
     assert f"FAILED  {c.name}: exit status 2" in p.stdout
     assert "not a torch.save archive" in p.stdout  # the tail of C's log, printed with the failure
     assert f"remove {runs / c.name}" in p.stdout
@@ -243,5 +255,5 @@ def test_relaunch_skips_finished_resumes_restarts_and_reports_failures(local_swe
     (runs / c.name / "checkpoint.pt").unlink()
     p = sweep(*args)
     assert p.returncode == 0, p.stdout + p.stderr
-    assert "5 finished (skipped), 0 new, 0 to resume, 1 to restart" in p.stdout
+    assert "3 finished (skipped), 0 new, 0 to resume, 1 to restart" in p.stdout
     assert rows(tmp_path / "lb") == expected

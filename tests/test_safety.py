@@ -411,7 +411,7 @@ def _kill_a_run_mid_sweep(tmp_path: Path, *launcher: str) -> tuple[Path, tuple[s
 def _relaunch(args: tuple[str, ...], victim: str) -> subprocess.CompletedProcess:
     p = cli("compare", *args, timeout=300)
     assert p.returncode == 0, p.stdout + p.stderr
-    assert "5 finished (skipped), 0 new, 1 to resume, 0 to restart" in p.stdout, p.stdout
+    assert "3 finished (skipped), 0 new, 1 to resume, 0 to restart" in p.stdout, p.stdout
     return p
 
 

@@ -1,7 +1,7 @@
 """``python -m llftc_bench.compare SWEEP.yaml``: run a sweep of benchmark runs, then the leaderboard.
 
 A sweep file (``baselines/reference.yaml`` is the reference comparison,
-``baselines/smoke.yaml`` a 6-run one for tests) lists::
+``baselines/smoke.yaml`` a 4-run one for tests) lists::
 
     preset: configs/default.yaml      # the preset every run starts from
     methods: [gem, finetune]          # names in llftc_bench.methods.METHODS
