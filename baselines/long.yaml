@@ -1,7 +1,7 @@
 # The reference comparison of suite `long` (multi-step tasks, README "Suites"): every
 # method of llftc_bench.methods.METHODS (single: a fresh network per task, the plasticity ceiling)
 # and the two baselines, 5 seeds x 2 task orders x the suite's sequential protocol = 10 x 5 x 2 = 100 runs.
-# Reproduce: python -m llftc_bench.compare baselines/long.yaml   (runs in leaderboards/runs/long/,
+# Reproduce: python -m llftc_bench.compare baselines/long.yaml   (runs in leaderboards/long/runs/,
 # the leaderboard with the suite's learnability gates in leaderboards/long/)
 suite: long
 preset: configs/suites/long.yaml

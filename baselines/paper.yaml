@@ -1,7 +1,7 @@
 # The reference comparison of suite `paper` (the paper's setting, cyclic, 10 passes, README "Suites"): every
 # method of llftc_bench.methods.METHODS (single: a fresh network per task, the plasticity ceiling)
 # and the two baselines, 5 seeds x 2 task orders x the suite's cyclic protocol = 10 x 5 x 2 = 100 runs.
-# Reproduce: python -m llftc_bench.compare baselines/paper.yaml   (runs in leaderboards/runs/paper/,
+# Reproduce: python -m llftc_bench.compare baselines/paper.yaml   (runs in leaderboards/paper/runs/,
 # the leaderboard with the suite's learnability gates in leaderboards/paper/)
 suite: paper
 preset: configs/suites/paper.yaml

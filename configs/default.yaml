@@ -1,7 +1,8 @@
 # The default run: `python -m llftc_bench.run --method gem` loads this preset when no
 # --config is given. With 12 test episodes per cell and rows per pass it runs 1370 episodes
-# (1140 pi_theta tests, 120 LLfTC, 60 pi, 50 training): estimated 8 min on 2 idle CPU cores
-# from the per-episode times of the earlier protocol (which took 79 s for 125 episodes). It departs from the
+# (1140 pi_theta tests, 120 LLfTC, 60 pi, 50 training); pi_theta test episodes that cycle are
+# cut (eval.cut_loops). In the 5-seed comparison (baselines/reference.yaml, 2 runs at a time
+# on 2 cores that also ran the test suite) a gem run took 286 s on average. It departs from the
 # paper (configs/paper.yaml) only where noted. Fields left out keep the dataclass defaults
 # of llftc_bench/config/ (schema.py, sections.py).
 method: gem              # the paper's method

@@ -407,3 +407,20 @@ def test_suite_flag_writes_the_suites_gates_into_the_readme(tmp_path):
             "(sequential) 0.50 [0.50, 0.50]; no er row paired with finetune |") in text
     assert "| single-task | gate | not measured | no `single` rows |" in text
     assert "## Learnability gates" not in (write(aggregate(collect([tmp_path])), tmp_path / "plain")[1]).read_text()
+
+
+def test_libero_columns_are_the_seed_means_of_the_files(tmp_path):
+    for s, (f, n, a) in enumerate(((0.2, 0.1, 0.5), (0.4, 0.3, 0.7))):
+        res = with_episodes("gem", s, [[0, 0], [1, 1], [1, 1]])
+        res["libero"] = {"fwt": f, "nbt": n, "auc": a, "checkpoints": "one per pass"}
+        put(tmp_path, res)
+    res = with_episodes("finetune", 0, [[0, 0], [1, 0], [0, 1]])
+    res["libero"] = {"undefined": "needs a test row after every task of every pass (eval.every_cycle: true)"}
+    put(tmp_path, res)
+    rows = {r.method: r for r in aggregate(collect([tmp_path]))}
+    g = rows["gem"].stats
+    assert (g["libero_fwt"].mean, g["libero_nbt"].mean, g["libero_auc"].mean) == pytest.approx((0.3, 0.2, 0.6))
+    assert rows["finetune"].stats["libero_fwt"].n_defined == 0
+    _, readme = write(list(rows.values()), tmp_path / "out")
+    table = {r["method"]: r for r in _readme_table(readme.read_text())}
+    assert table["gem"]["LIBERO AUC"].startswith("0.60 [") and table["finetune"]["LIBERO FWT"] == "n/a"

@@ -45,7 +45,8 @@ leaderboard is made from OUT on the driver.
 At the end the leaderboard is regenerated from OUT into ``--leaderboard-out``
 (``llftc_bench.cli.leaderboard.main``, with ``--suite`` when the sweep names one) and the
 sweep's wall time is printed. With a ``suite:`` the defaults of OUT and ``--leaderboard-out``
-are ``leaderboards/runs/<suite>`` and ``leaderboards/<suite>``, so the suites' tables do not mix.
+are ``leaderboards/<suite>/runs`` and ``leaderboards/<suite>``, so the suites' runs and tables do
+not mix with the default preset's (``leaderboards/runs``, read by the plain ``llftc_bench.leaderboard``).
 """
 
 from __future__ import annotations
@@ -190,7 +191,7 @@ def _parser() -> argparse.ArgumentParser:
     )
     p.add_argument(
         "--output", type=Path, default=None,
-        help=f"folder of the run folders (default: {DEFAULT_OUTPUT}, or {DEFAULT_OUTPUT}/<suite> for a sweep with a suite)"
+        help=f"folder of the run folders (default: {DEFAULT_OUTPUT}, or {DEFAULT_LEADERBOARD_OUT}/<suite>/runs for a sweep with a suite)"
     )
     p.add_argument(
         "--leaderboard-out",
@@ -229,7 +230,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         print(f"llftc_bench.compare: error: {e}", file=sys.stderr)
         return 2
     if args.output is None:
-        args.output = DEFAULT_OUTPUT / sweep.suite if sweep.suite else DEFAULT_OUTPUT
+        args.output = DEFAULT_LEADERBOARD_OUT / sweep.suite / "runs" if sweep.suite else DEFAULT_OUTPUT
     if args.leaderboard_out is None:
         args.leaderboard_out = DEFAULT_LEADERBOARD_OUT / sweep.suite if sweep.suite else DEFAULT_LEADERBOARD_OUT
     output = args.output.resolve()

@@ -75,6 +75,9 @@ METRICS: tuple[tuple[str, str, int], ...] = (
     ("theta_acc", "pi_theta ACC (file metrics)", 2),
     ("theta_bwt", "pi_theta BWT (file metrics)", 2),
     ("theta_forgetting", "pi_theta forgetting (file metrics)", 2),
+    ("libero_fwt", "LIBERO FWT", 2),
+    ("libero_nbt", "LIBERO NBT", 2),
+    ("libero_auc", "LIBERO AUC", 2),
     ("wall_time_s", "wall time (s)", 1),
     ("peak_rss_mb", "peak memory (MB)", 0),
 )
@@ -207,6 +210,10 @@ def _numbers(res: RunResults) -> dict[str, float]:
         "theta_acc": _num(theta.get("acc")),
         "theta_bwt": _num(theta.get("bwt")),
         "theta_forgetting": _num(theta.get("forgetting")),
+        # LIBERO's curve metrics of the main policy (results.json "libero"; n/a unless every row was tested)
+        "libero_fwt": _num(res.libero.get("fwt")),
+        "libero_nbt": _num(res.libero.get("nbt")),
+        "libero_auc": _num(res.libero.get("auc")),
         "wall_time_s": _num(res.wall_time_s),
         "peak_rss_mb": _num(res.peak_rss_mb),
     }
@@ -411,7 +418,9 @@ def write(rows: Sequence[Row], out_dir: Path | str, command: str | None = None, 
         "test policy (GEM paper definitions, `llftc_bench/evaluation/metrics.py`; schema 1: LLfTC's combined "
         "test, rows 0..T); mean actions is the mean over "
         "tasks of the final row of the action matrix (failures count at max_actions); action ratio vs pi is "
-        "mean actions over pi alone's (below 1: fewer actions). `n/a`: undefined in every seed; `(k/n seeds)`: "
+        "mean actions over pi alone's (below 1: fewer actions); LIBERO FWT, NBT and AUC are LIBERO's curve "
+        "metrics of the main policy (`llftc_bench/evaluation/libero.py`, one checkpoint per pass: defined when a "
+        "cyclic run tested every task of every pass, `eval.every_cycle`). `n/a`: undefined in every seed; `(k/n seeds)`: "
         "defined in k of n seeds only. Sorted by protocol, then pi_theta ACC descending. Machine-readable numbers: "
         "`results.csv`.",
         "",
