@@ -215,7 +215,7 @@ class Trainer:
 
         res = run_episode(self.slots[j].env, self._actor(step.policy, rng, j), seed, self.test_max_actions,
                           self.feature_set, on_step=on_step, start=self.test_start,
-                          cut_loops=self.cut_loops and step.policy == "pi_theta")
+                          cut_loops=self.cut_loops)  # only the greedy actor has a decision_key
         if hook is not None:
             hook.finish()
         return self._record(j, "test", step.policy, seed, res, row=step.row)
