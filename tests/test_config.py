@@ -383,4 +383,4 @@ def test_hash_is_stable_across_sources(tmp_path):
     assert config_hash(from_yaml) == config_hash(from_py)
     assert config_hash(from_cli) == config_hash(dataclasses.replace(load_preset(DEFAULT), policy=from_py.policy))
     # pinned: a change to the hash's recipe splits the leaderboard's averages, so it must be deliberate
-    assert config_hash(Config()) == "ee8b8da00bc7"  # eval.cut_loops, env.train_start and eval.max_actions joined the config
+    assert config_hash(Config()) == "a468d326f174"  # eval.escape_loops joined the config (before: ee8b8da00bc7)

@@ -107,3 +107,38 @@ def test_cut_loops_ends_a_greedy_cycle_as_the_budget_and_keeps_a_non_cycle(env_c
     ahead = GreedyActor(_always(int(Action.MoveAhead)), "default")
     res = run_episode(env, ahead, seed=5, max_actions=6, feature_set="default", start="lattice", cut_loops=True)
     assert res.chosen_by == {"pi_theta": 6}
+
+
+def test_escape_loops_takes_the_next_best_verb_where_the_best_led_back(env_cache):
+    """Logits RotateLeft 3 > RotateRight 2 > MoveAhead 1 > the rest 0, on the real kitchen.
+    Four RotateLeft bring back the state of action 0; escaping, the actor avoids RotateLeft
+    there and turns right, which brings back the states of actions 3, 2, 1 (where only
+    RotateLeft was taken) and then of action 0 again, where RotateLeft and RotateRight were
+    both taken: MoveAhead. The plain cut ends the same episode at action 4."""
+    from llftc_bench.agents.actors import GreedyActor
+    from llftc_bench.agents.rollout import run_episode
+    from llftc_bench.sim.vocabulary import Action
+    env = env_cache("kitchen", navigation="teleport")
+    net = _always(int(Action.RotateLeft))
+    with torch.no_grad():
+        net.mlp[-1].bias[int(Action.RotateLeft)] = 3.0
+        net.mlp[-1].bias[int(Action.RotateRight)] = 2.0
+        net.mlp[-1].bias[int(Action.MoveAhead)] = 1.0
+    actor = GreedyActor(net, "default")
+    verbs: list[int] = []
+    propose = actor.propose
+
+    def recording(env_, last_success):
+        prop = propose(env_, last_success)
+        verbs.append(int(prop.verb))
+        return prop
+    actor.propose = recording
+    res = run_episode(env, actor, seed=5, max_actions=9, feature_set="default", start="lattice",
+                      cut_loops=True, escape_loops=True)
+    L, R, A = int(Action.RotateLeft), int(Action.RotateRight), int(Action.MoveAhead)
+    assert verbs == [L, L, L, L, R, R, R, R, A]
+    assert (res.success, res.actions, res.chosen_by) == (False, 9, {"pi_theta": 9})
+    verbs.clear()
+    cut = run_episode(env, actor, seed=5, max_actions=9, feature_set="default", start="lattice", cut_loops=True)
+    assert verbs == [L, L, L, L] and cut.actions == 9 and cut.reason.startswith("cycle: the state of action 4")
+    assert GreedyActor.can_avoid(set(range(1, 16))) is False and GreedyActor.can_avoid({L, R}) is True

@@ -104,19 +104,29 @@ class GreedyActor:
         self.net, self.feature_set = net, feature_set
         self.policy = pi_theta_policy(net, feature_set, mask_key=VALID, object_mask_key=None)
         self.failed: set[int] = set()
+        #: verbs not to choose at the next propose: those already taken from the same
+        #: decision key in this episode (``run_episode``'s ``escape_loops``; empty otherwise)
+        self.avoid: set[int] = set()
 
     def reset(self, env: LLfTCEnv) -> None:
-        self.failed = set()
+        self.failed, self.avoid = set(), set()
+
+    @staticmethod
+    def can_avoid(tried: set[int]) -> bool:
+        """Whether a verb is left to choose when ``tried`` are avoided (Done never is chosen)."""
+        return len(set(range(NUM_ACTIONS)) - {int(Action.Done)} - tried) > 0
 
     def propose(self, env: LLfTCEnv, last_success: bool) -> Proposal:
         if last_success:
             self.failed = set()
         valid = torch.ones(NUM_ACTIONS, dtype=torch.bool)
-        valid[list(self.failed)] = False
+        valid[list(self.failed | self.avoid)] = False
         valid[Action.Done] = False  # Done is for the policy to learn only via B; never greedy here
         if not valid.any():
             self.failed = set()
             valid = torch.ones(NUM_ACTIONS, dtype=torch.bool)
+            valid[list(self.avoid)] = False
+            valid[Action.Done] = False
         td = env.state.copy()
         td.set(VALID, valid)
         with torch.no_grad():

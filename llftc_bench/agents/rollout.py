@@ -118,7 +118,8 @@ def _torchrl_step(env, td: TensorDict, verb: int, obj: int) -> TensorDict:
 def run_episode(env, actor, seed: int, max_actions: int, feature_set: str,
                 keep_pairs: bool = False,
                 on_step: Callable[[LLfTCEnv, int], str | None] | None = None,
-                start: str = "jitter", fast: bool = False, cut_loops: bool = False) -> EpisodeResult:
+                start: str = "jitter", fast: bool = False, cut_loops: bool = False,
+                escape_loops: bool = False) -> EpisodeResult:
     """Reset ``env`` with ``seed`` (and ``start``, see :mod:`llftc_bench.env.start`) and act
     until the goal task holds or ``max_actions``.
 
@@ -145,6 +146,12 @@ def run_episode(env, actor, seed: int, max_actions: int, feature_set: str,
     action count (the default run: identical, README "Speed and memory"). A cut does change
     the scene's PhysX history (fewer actions before the next reset), so a later episode in
     that scene may choose differently where two choices tie.
+
+    ``escape_loops`` (with ``cut_loops``): a repeated key does not end the episode; the
+    actor then avoids the verbs it already took from that key in this episode (its
+    ``avoid`` set: a tabu memory of the episode's decisions, so the greedy policy takes its
+    next-best verb where its best one led back). The episode is cut as above only when every
+    verb has been taken from the key. Off, the actor's choices are those of the plain cut.
     """
     t0 = time.perf_counter()
     base = base_of(env)
@@ -156,21 +163,26 @@ def run_episode(env, actor, seed: int, max_actions: int, feature_set: str,
     actions = failed = 0
     last_success = True
     reason = ""
-    seen: set[tuple] | None = set() if cut_loops and hasattr(actor, "decision_key") else None
+    taken: dict[tuple, set[int]] | None = {} if cut_loops and hasattr(actor, "decision_key") else None
+    tried: set[int] = set()
     while not stop and not base.complete and actions < max_actions:
-        if seen is not None:
-            key = actor.decision_key(base, last_success)
-            if key in seen:
-                stop = f"cycle: the state of action {actions} repeated, cut and counted as the budget of {max_actions}"
+        if taken is not None:
+            tried = taken.setdefault(actor.decision_key(base, last_success), set())
+            if tried and not (escape_loops and actor.can_avoid(tried)):
+                stop = (f"cycle: the state of action {actions} repeated"
+                        + (", every verb taken from it" if escape_loops else "")
+                        + f", cut and counted as the budget of {max_actions}")
                 actions = max_actions
                 break
-            seen.add(key)
+            actor.avoid = tried
         before, goal = base.state, base.subgoal
         if isinstance(actor, LLfTCActor):
             choice, by = actor.choose(base, last_success)
             prop, success, why, b = choice.proposal, choice.result.success, choice.result.reason, choice.B
         else:
             prop = actor.propose(base, last_success)
+            if taken is not None:
+                tried.add(int(prop.verb))
             if fast:
                 result, completed = base.step_action(prop.verb, prop.obj)
                 success, why = result.success, result.reason

@@ -139,6 +139,7 @@ def build(cfg: Config, run_dir: Path, on_episode: Callable | None = None,
                       max_actions=e.max_actions, seed=cfg.seed, test_episodes=cfg.eval.test_episodes,
                       test_seed_offset=cfg.eval.seed_offset, every_cycle=cfg.eval.every_cycle,
                       test_start=cfg.eval.start, train_start=e.train_start, cut_loops=cfg.eval.cut_loops,
+                      escape_loops=cfg.eval.escape_loops,
                       test_max_actions=cfg.eval.max_actions, pass_rows=cfg.eval.pass_rows, side_rows=cfg.eval.side_rows,
                       checkpoint_every=cfg.checkpoint_every, on_episode=on_episode)
     if cfg.video:

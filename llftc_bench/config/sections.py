@@ -101,6 +101,7 @@ class EvalConfig:
     side_rows: str = setting("ends", "where the LLfTC combined test (and pi alone) run: ends (row 0 and the last row), every (every row) or none (pi_theta alone)")
     max_actions: int | None = setting(None, "test episodes' action budget (a failure counts this many actions); null: env.max_actions, the training budget")
     cut_loops: bool = setting(True, "end a pi_theta test episode as a failure at the budget when its state repeats (a greedy cycle; same success and actions, less time)")
+    escape_loops: bool = setting(False, "with cut_loops: at a repeated state pi_theta takes its best verb not yet taken from it in this episode (a tabu memory), cut only when every verb was")
     start: str = setting("lattice", "test episodes' start: lattice (anywhere on the reachable lattice, objects varied) or jitter (the training start)")
 
 

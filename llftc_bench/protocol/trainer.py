@@ -111,7 +111,8 @@ class Trainer:
             episode starts (``lattice``: anywhere on the reachable lattice, objects varied;
             ``jitter``: the training start; :mod:`llftc_bench.env.start`); train_start: how a
             training episode starts (default ``jitter``, the paper's); cut_loops: end a
-            pi_theta test episode whose state repeats (``run_episode``); test_max_actions: the
+            pi_theta test episode whose state repeats, escape_loops: take the next-best verb there
+            instead, until every verb was taken (``run_episode``); test_max_actions: the
             test episodes' budget (None: ``max_actions``).
         checkpoint_every: steps between two ``on_checkpoint`` calls.
         on_episode: called with each episode's record, the steps done and the total.
@@ -123,6 +124,7 @@ class Trainer:
                  make_pi: Callable[[], object], feature_set: str, protocol: str, epochs: int, max_actions: int,
                  seed: int, test_episodes: int, test_seed_offset: int, every_cycle: bool, checkpoint_every: int = 1,
                  test_start: str = "lattice", train_start: str = "jitter", cut_loops: bool = True,
+                 escape_loops: bool = False,
                  test_max_actions: int | None = None, pass_rows: bool = True, side_rows: str = "ends",
                  on_episode: Callable[[EpisodeRecord, int, int], None] | None = None,
                  on_checkpoint: Callable[[], None] | None = None,
@@ -144,7 +146,7 @@ class Trainer:
         self.make_pi, self.feature_set = make_pi, feature_set
         self.protocol, self.epochs, self.max_actions, self.seed = protocol, epochs, max_actions, seed
         self.test_episodes, self.test_seed_offset, self.test_start = test_episodes, test_seed_offset, test_start
-        self.cut_loops, self.train_start = cut_loops, train_start
+        self.cut_loops, self.escape_loops, self.train_start = cut_loops, escape_loops, train_start
         self.test_max_actions = test_max_actions or max_actions
         self.checkpoint_every = checkpoint_every
         self.on_episode, self.on_checkpoint, self.test_hook = on_episode, on_checkpoint, test_hook
@@ -215,7 +217,7 @@ class Trainer:
 
         res = run_episode(self.slots[j].env, self._actor(step.policy, rng, j), seed, self.test_max_actions,
                           self.feature_set, on_step=on_step, start=self.test_start,
-                          cut_loops=self.cut_loops)  # only the greedy actor has a decision_key
+                          cut_loops=self.cut_loops, escape_loops=self.escape_loops)  # only the greedy actor has a decision_key
         if hook is not None:
             hook.finish()
         return self._record(j, "test", step.policy, seed, res, row=step.row)
