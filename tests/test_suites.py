@@ -43,7 +43,7 @@ def test_paper_is_the_paper_preset_but_for_pis_one_heuristic_and_dinings_apple()
     assert suite.policy.initial == "rrt_paper" and paper.policy.initial == "rrt"
     assert suite.scenes[2] == "configs/scenes/variants/dining_sideboard.yaml" and paper.scenes[2] == "dining"
     same = dataclasses.replace(suite, policy=dataclasses.replace(suite.policy, initial="rrt"), scenes=paper.scenes,
-                               eval=paper.eval, wandb=paper.wandb, sources={})
+                               eval=paper.eval, wandb=paper.wandb, checkpoint_every=paper.checkpoint_every, sources={})
     assert same.to_dict() == dataclasses.replace(paper, sources={}).to_dict()
     assert suite.policy.features == "paper" and feature_dim("paper") == 3
 
