@@ -384,6 +384,8 @@ def test_pi_theta_columns_paired_differences_and_aggregates_from_episodes(tmp_pa
     assert acc.distinguishable and acc.seeds == 2 and acc.episodes == 2
     assert not e.vs_finetune["acc"].distinguishable and e.vs_finetune["acc"].value == pytest.approx(0.0)
     assert f.vs_finetune == {"acc": None, "bwt": None}
+    # every pair: ewc and finetune have the same outcomes, gem is 0.5 above both on every resample
+    assert (g.ties, e.ties, f.ties) == ([], ["finetune"], ["ewc"])
     # LLfTC (all succeed in the last row) - pi (episode 0 succeeds, 1 fails) = 1 - 0.5
     assert g.combined.value == pytest.approx(0.5) and g.combined.low <= 0.5 <= g.combined.high
     # IQM of the per-seed ACC (1, 1); P(gem > finetune) on the final row: task 0 1 vs 0 -> 1, task 1 tie -> 0.5
@@ -392,6 +394,8 @@ def test_pi_theta_columns_paired_differences_and_aggregates_from_episodes(tmp_pa
     table = {r["method"]: r for r in _readme_table(readme.read_text())}
     assert table["gem"]["ACC - finetune"] == "0.50 [0.50, 0.50]"
     assert table["ewc"]["ACC - finetune"] == "0.00 [0.00, 0.00] ≈"
+    assert (table["ewc"]["ACC not told apart from (paired)"], table["gem"]["ACC not told apart from (paired)"]) == \
+        ("finetune", "-")
     assert table["gem"]["test episodes per cell"] == "2" and table["gem"]["pi_theta ACC"] == "1.00 [1.00, 1.00]"
 
 

@@ -114,6 +114,28 @@ def paired_to(x: np.ndarray | None, seeds: list[int], y: np.ndarray | None, y_se
     return out
 
 
+def acc_ties(groups: Sequence[tuple[np.ndarray | None, list[str]]]) -> list[list[int]]:
+    """For each group (its outcomes and seed keys, as :func:`paired_to` takes them), the
+    indices of the other groups it cannot be told apart from on pi_theta's ACC: their paired
+    difference's interval holds 0. Each pair is bootstrapped once; unpaired groups (no common
+    seed) are never ties."""
+    out: list[list[int]] = [[] for _ in groups]
+    for i, (x, xs) in enumerate(groups):
+        for j in range(i + 1, len(groups)):
+            y, ys = groups[j]
+            common = [s for s in xs if s in ys]
+            if x is None or y is None or not common:
+                continue
+            a, b = x[[xs.index(s) for s in common]], y[[ys.index(s) for s in common]]
+            E = min(a.shape[-1], b.shape[-1])
+            if a[..., :E].shape != b[..., :E].shape:
+                continue
+            if not paired_difference(a[..., :E], b[..., :E], M.acc, n_resamples=RESAMPLES).distinguishable:
+                out[i].append(j)
+                out[j].append(i)
+    return out
+
+
 def last_row_of(res: RunResults, policy: str) -> TestRow | None:
     rows = [e.row for e in res.episodes if e.phase == "test" and e.policy == policy]
     return rows[-1] if rows else None

@@ -44,6 +44,7 @@ import numpy as np
 
 from llftc_bench.cli.episode_stats import (
     Aggregates,
+    acc_ties,
     aggregates,
     combined_difference,
     episode_array,
@@ -125,6 +126,7 @@ class Row:
     combined: Interval | None = None  # the LLfTC combined test minus pi alone, last row's success
     agg: Aggregates = field(default_factory=lambda: Aggregates(math.nan, math.nan))
     pairing: str = ""  # how the row pairs with finetune (its seeds and config minus the method)
+    ties: list[str] = field(default_factory=list)  # methods of its pairing it cannot be told from on ACC
     outcomes: np.ndarray | None = field(default=None, repr=False)
     seed_keys: list[str] = field(default_factory=list, repr=False)
 
@@ -307,6 +309,10 @@ def aggregate(results: Sequence[RunResults]) -> list[Row]:
         else:
             r.vs_finetune = paired_to(r.outcomes, r.seed_keys, base.outcomes, base.seed_keys)
             r.agg = aggregates(r.outcomes, base.outcomes)
+    for pairing in {r.pairing for r in rows}:  # every pair of methods, paired by seed and episode
+        same = [r for r in rows if r.pairing == pairing]
+        for r, tied in zip(same, acc_ties([(r.outcomes, r.seed_keys) for r in same]), strict=True):
+            r.ties = sorted(same[j].method for j in tied)
     return sorted(rows, key=_sort_key)
 
 
@@ -322,9 +328,13 @@ PAIRED_COLUMNS = (("acc_vs_finetune", "ACC - finetune"), ("bwt_vs_finetune", "BW
 CSV_COLUMNS = ["method", "protocol", "config_hash", "git_commit", "seeds", "task_orders", "episodes_per_cell"] + [
     f"theta_{key}_{part}" for key, _ in THETA_COLUMNS for part in ("mean", "low", "high")
 ] + [f"{key}_{part}" for key, _ in PAIRED_COLUMNS for part in ("mean", "low", "high")] + [
-    "iqm_acc", "p_improvement_vs_finetune"] + [
+    "iqm_acc", "p_improvement_vs_finetune", "acc_ties"] + [
     f"{key}_{part}" for key, _, _ in METRICS for part in ("mean", "low", "high")
 ]
+
+
+#: the README column of :attr:`Row.ties`
+TIES_HEADER = "ACC not told apart from (paired)"
 
 
 def _paired(r: Row) -> dict[str, Interval | None]:
@@ -357,7 +367,7 @@ def table_rows(rows: Sequence[Row]) -> tuple[list[str], list[list[str]]]:
     """The README table: header and formatted cells (also what goes to wandb)."""
     header = ["method", "protocol", "config hash", "commit", "seeds (n)", "task orders (n distinct)",
               "test episodes per cell"] + [h for _, h in THETA_COLUMNS] + [h for _, h in PAIRED_COLUMNS] + [
-        "IQM pi_theta ACC", "P(better than finetune)"] + [h for _, h, _ in METRICS]
+        "IQM pi_theta ACC", "P(better than finetune)", TIES_HEADER] + [h for _, h, _ in METRICS]
     cells = []
     for r in rows:
         fmt = lambda v: "n/a" if not math.isfinite(v) else f"{v:.2f}"  # noqa: E731
@@ -366,7 +376,7 @@ def table_rows(rows: Sequence[Row]) -> tuple[list[str], list[list[str]]]:
              str(r.episodes) if r.episodes else "n/a"]
             + [_iv(r.theta.get(k)) for k, _ in THETA_COLUMNS]
             + [_iv(_paired(r)[k], paired=True) for k, _ in PAIRED_COLUMNS]
-            + [fmt(r.agg.iqm_acc), fmt(r.agg.p_improvement)]
+            + [fmt(r.agg.iqm_acc), fmt(r.agg.p_improvement), ", ".join(r.ties) or "-"]
             + [r.stats[k].format(d) for k, _, d in METRICS]
         )
     return header, cells
@@ -388,7 +398,7 @@ def write(rows: Sequence[Row], out_dir: Path | str, command: str | None = None, 
                 [r.method, r.protocol, r.config_hash, r.git_commit, len(r.seeds), r.task_orders, r.episodes]
                 + [v for k, _ in THETA_COLUMNS for v in _iv_csv(r.theta.get(k))]
                 + [v for k, _ in PAIRED_COLUMNS for v in _iv_csv(_paired(r)[k])]
-                + [_csv_num(r.agg.iqm_acc), _csv_num(r.agg.p_improvement)]
+                + [_csv_num(r.agg.iqm_acc), _csv_num(r.agg.p_improvement), " ".join(r.ties)]
                 + [_csv_num(getattr(r.stats[k], part)) for k, _, _ in METRICS for part in ("mean", "low", "high")]
             )
     command = command or "python -m llftc_bench.leaderboard"
@@ -413,6 +423,8 @@ def write(rows: Sequence[Row], out_dir: Path | str, command: str | None = None, 
         "`LLfTC - pi`: the LLfTC combined test (Eq. 4) minus pi alone, success of the last row, paired on "
         "the same test seeds. IQM: rliable's interquartile mean of the per-seed pi_theta ACC; P(better "
         "than finetune): rliable's probability of improvement on the per-seed, per-task final success. "
+        f"`{TIES_HEADER}`: the methods of the same protocol, commit and config whose paired pi_theta ACC "
+        "difference to this row's holds 0 in its interval (every pair bootstrapped as the columns vs finetune). "
         "The columns after those are the per-seed metrics of the file (seed-level bootstrap, 4000 "
         "resamples, seed 0): ACC, BWT, FWT and forgetting are on the success matrix of the method's main "
         "test policy (GEM paper definitions, `llftc_bench/evaluation/metrics.py`; schema 1: LLfTC's combined "
