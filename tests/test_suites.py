@@ -83,3 +83,22 @@ def test_one_goal_network_input_for_every_goals_task():
         env.close()
     assert cfg.tasks[1] == "pickup_mug" and cfg.tasks[4] == "mug_to_counter" and codes[1] == codes[4]
     assert len(set(codes)) == 4 and all(torch.allclose(p, poses[0], atol=1e-6) for p in poses)
+
+
+def test_single_task_pi_theta_on_a_goals_task_reaches_the_gate_on_a_short_budget(tmp_path):
+    """The learnability gate (single-task pi_theta success >= 0.8) on the real kitchen_fridge:
+    `single` trained on PickUp mug alone for 8 training episodes (the suite's 40 cut to 8),
+    then 10 test episodes from lattice starts. Validation seed 1000 (seeds 1001 and 1002 gave
+    0.9 and 1.0 at this budget). Before training (row 0) the fresh network completes none."""
+    from llftc_bench.cli import run
+    cfg = parse_cli(["--suite", "goals", "--method", "single", "--seed", "1000", "--wandb", "disabled",
+                     "--scenes", "configs/scenes/variants/kitchen_fridge.yaml", "--tasks", "pickup_mug",
+                     "--epochs", "8"])
+    parts = run.build(cfg, tmp_path / "run")
+    try:
+        parts.trainer.run()
+    finally:
+        for env in parts.envs:
+            env.close()
+    success = parts.checkpoints.results().to_json()["policies"]["pi_theta"]["success"]
+    assert success[0] == [0.0] and success[1][0] >= 0.8, success
