@@ -29,6 +29,9 @@ def test_choose_is_the_first_largest_finite_mean():
     assert tune.choose([0.2, 0.5, 0.5, 0.1]) == 1
     assert tune.choose([math.nan, 0.0, -1.0]) == 1
     assert tune.choose([math.nan]) is None
+    # float noise is a tie: two means of per-seed ACCs printed as 0.83 and 0.8300000000000001
+    assert tune.choose([0.83, 0.8300000000000001]) == 0 and tune.choose([0.8300000000000001, 0.83]) == 0
+    assert tune.choose([0.83, 0.8300001]) == 1
 
 
 @pytest.mark.parametrize("argv, needles", [

@@ -74,10 +74,12 @@ def as_number(value: str) -> Any:
 
 
 def choose(means: Sequence[float]) -> int | None:
-    """The index of the largest finite mean, the first one on a tie; None when none is finite."""
+    """The index of the largest finite mean, the first one on a tie; None when none is finite.
+    Means within 1e-9 tie: a mean of per-seed ACCs carries float noise (0.94 and 0.72 give
+    0.8300000000000001, 0.88 and 0.78 give 0.83)."""
     best = None
     for i, m in enumerate(means):
-        if math.isfinite(m) and (best is None or m > means[best]):
+        if math.isfinite(m) and (best is None or m > means[best] + 1e-9):
             best = i
     return best
 
