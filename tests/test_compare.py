@@ -101,6 +101,8 @@ def test_reference_grid_covers_every_method():
     assert len(runs) == (len(method_names()) - 1) * 5 * 1 * 1 == 45
     assert len({r.name for r in runs}) == 45
     assert {(r.protocol, r.order) for r in runs} == {("cyclic", "default")}
+    # seed-major: every method of seed 0 comes before any of seed 1 (a part-way sweep pairs them)
+    assert [(r.seed, r.method) for r in runs[:10]] == [(0, m) for m in s.methods] + [(1, s.methods[0])]
 
 
 @pytest.mark.parametrize("suite", ["paper", "rooms", "goals", "long"])

@@ -203,8 +203,10 @@ def _flag_args(name: str, value: Any) -> list[str]:
 
 
 def expand(sweep: Sweep) -> list[RunSpec]:
-    """The sweep's runs in grid order (method, seed, order, protocol), each validated by
-    ``llftc_bench.config.parse_cli`` and named by ``llftc_bench.cli.run.run_name``.
+    """The sweep's runs in seed-major grid order (seed, order, protocol, method), each
+    validated by ``llftc_bench.config.parse_cli`` and named by ``llftc_bench.cli.run.run_name``.
+    Seed-major: a sweep stopped part-way has every method on the seeds it reached, so its
+    leaderboard already pairs them (method-major, it had the first methods only).
 
     Raises :class:`SweepError` listing every invalid run (with the config's own message) and
     any two runs that would share a folder. Imports the config registries (torch, SAPIEN):
@@ -217,7 +219,7 @@ def expand(sweep: Sweep) -> list[RunSpec]:
     problems: list[str] = []
     seen: dict[str, str] = {}
     extra = [a for k, v in sweep.flags.items() for a in _flag_args(k, v)]
-    for method, seed, order, protocol in itertools.product(sweep.methods, sweep.seeds, sweep.orders, sweep.protocols):
+    for seed, order, protocol, method in itertools.product(sweep.seeds, sweep.orders, sweep.protocols, sweep.methods):
         args = [
             "--config",
             str(sweep.preset),
