@@ -21,6 +21,8 @@ policy:
   features: goal
   optimizer: adam
   steps: 20
+ewc:
+  lambda: 10            # EWC's and online EWC's penalty weight, chosen on validation seeds 1000, 1001: python -m llftc_bench.tune --config configs/suites/goals.yaml --method ewc --param ewc.lambda --values 10,100,1000 --seeds 1000,1001 (pi_theta ACC 0.83, 0.83, 0.59; the tie goes to the first)
 buffer:
   capacity: 2000         # the paper's 300 kept too few pairs of each episode for pi_theta to learn from lattice starts
 eval:

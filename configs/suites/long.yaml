@@ -18,6 +18,8 @@ policy:
   features: goal
   optimizer: adam
   steps: 20
+ewc:
+  lambda: 10            # EWC's and online EWC's penalty weight, goals' value (chosen there on validation seeds 1000, 1001, see configs/suites/goals.yaml): the same household and features; long was not tuned itself
 buffer:
   capacity: 2000         # the paper's 300 kept too few pairs of each episode for pi_theta to learn from lattice starts
 eval:
