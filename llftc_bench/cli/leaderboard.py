@@ -6,20 +6,7 @@ Run ``python -m llftc_bench.leaderboard [--runs DIR ...] [--out leaderboards]
 committed result files) and nothing else, so the committed tables regenerate from the
 committed files alone.
 
-Grouping (decision): one row per ``(method, protocol, config_hash, git_commit)``. The
-commit is part of the key, so runs of different configs OR different code are never
-averaged together; the price is that re-running one seed on a newer commit makes a new
-row, which is the honest outcome (re-run all seeds of a row on one commit). Package
-versions are not in the key; when they differ inside a row the README lists a warning.
-Two results of one group with the same seed and task order are an error (a duplicate
-would count one seed twice).
-
-Numbers: each metric is the mean over the group's results (one per seed) and the 90%
-percentile-bootstrap interval of that mean (:func:`bootstrap_interval`, 4000 resamples,
-seed 0: deterministic). ``mean actions`` is, per result, the mean over tasks of
-``metrics.mean_actions``. A metric that is ``null`` in some results (undefined, e.g.
-BWT with one task, or no pi-alone run for the action ratio) is averaged over the results
-where it is defined and the cell says ``(k/n seeds)``; ``null`` everywhere shows ``n/a``.
+Rows (grouping, numbers): :mod:`llftc_bench.cli.leaderboard_rows`.
 
 Outputs: ``results.csv`` has machine-readable columns (``<metric>_mean``, ``_low``,
 ``_high``, full precision; empty = undefined) for plots and scripts; ``README.md`` has
@@ -32,288 +19,30 @@ from __future__ import annotations
 
 import argparse
 import csv
-import json
 import math
 import shlex
 import sys
 from collections.abc import Sequence
-from dataclasses import dataclass, field
 from pathlib import Path
 
-import numpy as np
-
-from llftc_bench.cli.episode_stats import (
-    Aggregates,
-    acc_ties,
-    aggregates,
-    combined_difference,
-    episode_array,
-    paired_to,
-    theta_stats,
-)
 from llftc_bench.cli.gates import SUITES, gate_lines
-from llftc_bench.config.validate import not_a_folder
-from llftc_bench.evaluation.statistics import Interval, bootstrap_interval
-from llftc_bench.protocol.results import RunResults, read_results
-
-__all__ = ["Row", "Stat", "METRICS", "collect", "aggregate", "write", "main", "DEFAULT_RUNS", "DEFAULT_OUT"]
-
-DEFAULT_RUNS = Path("leaderboards/runs")
-#: config keys that do not keep two rows from pairing (the method, and what does not change the numbers)
-UNPAIRED_KEYS = frozenset({"method", "run_name", "seed", "output", "wandb", "checkpoint_every", "video", "resume",
-                           "overwrite"})
-#: the method every other is compared with (paired differences, probability of improvement)
-BASELINE = "finetune"
-DEFAULT_OUT = Path("leaderboards")
-
-METRICS: tuple[tuple[str, str, int], ...] = (
-    ("acc", "ACC", 2),
-    ("bwt", "BWT", 2),
-    ("fwt", "FWT", 2),
-    ("forgetting", "forgetting", 2),
-    ("mean_actions", "mean actions", 1),
-    ("action_ratio_vs_pi", "action ratio vs pi", 2),
-    ("theta_acc", "pi_theta ACC (file metrics)", 2),
-    ("theta_bwt", "pi_theta BWT (file metrics)", 2),
-    ("theta_forgetting", "pi_theta forgetting (file metrics)", 2),
-    ("libero_fwt", "LIBERO FWT", 2),
-    ("libero_nbt", "LIBERO NBT", 2),
-    ("libero_auc", "LIBERO AUC", 2),
-    ("wall_time_s", "wall time (s)", 1),
-    ("peak_rss_mb", "peak memory (MB)", 0),
+from llftc_bench.cli.leaderboard_rows import (
+    BASELINE,
+    DEFAULT_RUNS,
+    METRICS,
+    UNPAIRED_KEYS,
+    Row,
+    Stat,
+    aggregate,
+    collect,
 )
-"""The leaderboard's metric columns: (key, README header, README decimals)."""
+from llftc_bench.config.validate import not_a_folder
+from llftc_bench.evaluation.statistics import Interval
 
+__all__ = ["Row", "Stat", "METRICS", "BASELINE", "UNPAIRED_KEYS", "collect", "aggregate", "write", "main",
+           "DEFAULT_RUNS", "DEFAULT_OUT"]
 
-@dataclass(frozen=True)
-class Stat:
-    """Mean and 90% bootstrap interval of one metric over a group's results.
-    ``n_defined`` of ``n`` results had the metric; all three numbers are nan when 0."""
-
-    mean: float
-    low: float
-    high: float
-    n_defined: int
-    n: int
-
-    def format(self, decimals: int) -> str:
-        if self.n_defined == 0:
-            return "n/a"
-        f = f"{{:.{decimals}f}}"
-        s = f"{f.format(self.mean)} [{f.format(self.low)}, {f.format(self.high)}]"
-        if self.n_defined < self.n:
-            s += f" ({self.n_defined}/{self.n} seeds)"
-        return s
-
-
-@dataclass
-class Row:
-    """One leaderboard row: a (method, protocol, config_hash, git_commit) group."""
-
-    method: str
-    protocol: str
-    config_hash: str
-    git_commit: str
-    seeds: list[int]
-    task_orders: int
-    stats: dict[str, Stat]
-    runs: list[str] = field(default_factory=list)
-    warnings: list[str] = field(default_factory=list)
-    #: pi_theta alone, from the per-episode records: two-level intervals (None: undefined)
-    theta: dict[str, Interval | None] = field(default_factory=dict)
-    episodes: int = 0  # test episodes per cell behind ``theta`` (0: no per-episode records)
-    vs_finetune: dict[str, Interval | None] = field(default_factory=dict)
-    combined: Interval | None = None  # the LLfTC combined test minus pi alone, last row's success
-    agg: Aggregates = field(default_factory=lambda: Aggregates(math.nan, math.nan))
-    pairing: str = ""  # how the row pairs with finetune (its seeds and config minus the method)
-    ties: list[str] = field(default_factory=list)  # methods of its pairing it cannot be told from on ACC
-    outcomes: np.ndarray | None = field(default=None, repr=False)
-    seed_keys: list[str] = field(default_factory=list, repr=False)
-
-    @property
-    def acc(self) -> float:
-        t = self.theta.get("acc")
-        return t.value if t is not None else self.stats["acc"].mean
-
-
-# --------------------------------------------------------------------------- collect
-
-
-def collect(paths: Sequence[Path | str]) -> list[RunResults]:
-    """Every finished result under each folder of ``paths`` (``**/results.json``), read by
-    :func:`llftc_bench.protocol.results.read_results` (schema 1 and 2; ``path`` is the file
-    as found under the given folder).
-
-    Results whose ``status`` is not ``"finished"`` are skipped. A folder that does not
-    exist, or holds no finished result, raises ``FileNotFoundError`` naming it; a file that
-    is not valid JSON or lacks a needed key raises ``ValueError`` naming it.
-    """
-    out: list[RunResults] = []
-    for folder in map(Path, paths):
-        if not folder.is_dir():
-            raise FileNotFoundError(
-                f"runs folder {str(folder)!r} does not exist or is not a folder; expected a folder holding "
-                f"<run>/results.json files. Fix: pass --runs with an existing folder (default {DEFAULT_RUNS})."
-            )
-        files = sorted(folder.rglob("results.json"))
-        found, skipped = [], 0
-        for f in files:
-            res = read_results(f)  # ResultsError is a ValueError naming the file
-            if not res.finished:
-                skipped += 1
-                continue
-            found.append(res)
-        if not found:
-            raise FileNotFoundError(
-                f"runs folder {str(folder)!r} holds no finished result: {len(files)} results.json file(s), "
-                f"{skipped} not finished (status != 'finished'). Expected at least one "
-                f"<run>/results.json with status 'finished'. Fix: let the runs finish, or pass another --runs folder."
-            )
-        out.extend(found)
-    return out
-
-
-# --------------------------------------------------------------------------- aggregate
-
-
-def _num(v) -> float:
-    """JSON number or null -> float (null -> nan)."""
-    if v is None:
-        return math.nan
-    return float(v)
-
-
-def _values(res: RunResults) -> dict[str, float]:
-    """The leaderboard's numbers of ``res``; ValueError naming its file when one is not a number."""
-    try:
-        return _numbers(res)
-    except (TypeError, ValueError, AttributeError) as e:
-        raise ValueError(f"{res.path}: a metric is not a number ({type(e).__name__}: {e}); expected a result "
-                         "file of llftc_bench.run. Fix: re-run or remove it") from None
-
-
-def _numbers(res: RunResults) -> dict[str, float]:
-    m = res.metrics
-    theta = res.metrics_by_policy.get("pi_theta") or {}
-    ma = m.get("mean_actions")
-    if isinstance(ma, list):
-        xs = [_num(v) for v in ma]
-        mean_actions = float(np.mean(xs)) if xs and all(math.isfinite(x) for x in xs) else math.nan
-    else:
-        mean_actions = _num(ma)
-    return {
-        "acc": _num(m.get("acc")),
-        "bwt": _num(m.get("bwt")),
-        "fwt": _num(m.get("fwt")),
-        "forgetting": _num(m.get("forgetting")),
-        "mean_actions": mean_actions,
-        "action_ratio_vs_pi": _num(m.get("action_ratio_vs_pi")),
-        # pi_theta alone (greedy), where forgetting shows: the main test also uses pi, which never forgets
-        "theta_acc": _num(theta.get("acc")),
-        "theta_bwt": _num(theta.get("bwt")),
-        "theta_forgetting": _num(theta.get("forgetting")),
-        # LIBERO's curve metrics of the main policy (results.json "libero"; n/a unless every row was tested)
-        "libero_fwt": _num(res.libero.get("fwt")),
-        "libero_nbt": _num(res.libero.get("nbt")),
-        "libero_auc": _num(res.libero.get("auc")),
-        "wall_time_s": _num(res.wall_time_s),
-        "peak_rss_mb": _num(res.peak_rss_mb),
-    }
-
-
-def _stat(values: list[float]) -> Stat:
-    defined = [v for v in values if math.isfinite(v)]
-    if not defined:
-        return Stat(math.nan, math.nan, math.nan, 0, len(values))
-    low, high = bootstrap_interval(defined)
-    return Stat(float(np.mean(defined)), low, high, len(defined), len(values))
-
-
-def _sort_key(row: Row):
-    acc = row.acc
-    return (
-        row.protocol,
-        0 if math.isfinite(acc) else 1,
-        -acc if math.isfinite(acc) else 0.0,
-        row.method,
-        row.config_hash,
-        row.git_commit,
-    )
-
-
-def aggregate(results: Sequence[RunResults]) -> list[Row]:
-    """Group results by (method, protocol, config_hash, git_commit); one :class:`Row` each,
-    sorted by protocol, then ACC descending. Raises ``ValueError`` on a duplicate
-    (same seed and task order twice in one group), naming both files."""
-    groups: dict[tuple[str, str, str, str], list[RunResults]] = {}
-    for res in results:
-        m = res.meta
-        groups.setdefault((m.method, m.protocol, m.config_hash, m.git_commit or "unknown"), []).append(res)
-
-    def path(r: RunResults) -> str:
-        return "?" if r.path is None else str(r.path)
-
-    def order(r: RunResults) -> str:
-        return json.dumps(r.meta.task_order)
-
-    rows = []
-    for (method, protocol, chash, commit), members in groups.items():
-        members = sorted(members, key=lambda r: (r.meta.seed, order(r), "" if r.path is None else str(r.path)))
-        seen: dict[tuple, str] = {}
-        for r in members:
-            k = (r.meta.seed, order(r))
-            if k in seen:
-                raise ValueError(
-                    f"{path(r)} and {seen[k]} are both method={method}, protocol={protocol}, "
-                    f"config_hash={chash}, commit={commit}, seed={k[0]}, task_order={k[1]}; a duplicate would count "
-                    f"one seed twice. Fix: remove one of the two result files."
-                )
-            seen[k] = path(r)
-        vals = [_values(r) for r in members]
-        stats = {key: _stat([v[key] for v in vals]) for key, _, _ in METRICS}
-        warnings = []
-        versions = {json.dumps(r.meta.versions, sort_keys=True) for r in members}
-        if len(versions) > 1:
-            warnings.append(
-                f"{method}/{protocol}/{chash}: package versions differ between its {len(members)} results "
-                f"({'; '.join(sorted(versions))})"
-            )
-        x = episode_array(members)
-        config = {k: v for k, v in members[0].meta.config.items() if k not in UNPAIRED_KEYS}
-        config["scenes"] = sorted(map(str, config.get("scenes") or []))  # a row holds every task order
-        config["tasks"] = sorted(map(str, config.get("tasks") or []))
-        rows.append(
-            Row(
-                method=method,
-                protocol=protocol,
-                config_hash=chash,
-                git_commit=commit,
-                seeds=[r.meta.seed for r in members],
-                task_orders=len({order(r) for r in members}),
-                stats=stats,
-                runs=[path(r) for r in members],
-                warnings=warnings,
-                theta=theta_stats(x),
-                episodes=0 if x is None else int(x.shape[-1]),
-                combined=combined_difference(members),
-                pairing=json.dumps([protocol, commit, config], sort_keys=True),
-                outcomes=x,
-                seed_keys=[f"{r.meta.seed}/{order(r)}" for r in members],
-            )
-        )
-    for r in rows:  # paired to finetune of the same protocol, commit and config but the method
-        base = next((b for b in rows if b.method == BASELINE and b.pairing == r.pairing), None)
-        if base is None or r is base:
-            r.vs_finetune = {"acc": None, "bwt": None}
-            r.agg = aggregates(r.outcomes, None)
-        else:
-            r.vs_finetune = paired_to(r.outcomes, r.seed_keys, base.outcomes, base.seed_keys)
-            r.agg = aggregates(r.outcomes, base.outcomes)
-    for pairing in {r.pairing for r in rows}:  # every pair of methods, paired by seed and episode
-        same = [r for r in rows if r.pairing == pairing]
-        for r, tied in zip(same, acc_ties([(r.outcomes, r.seed_keys) for r in same]), strict=True):
-            r.ties = sorted(same[j].method for j in tied)
-    return sorted(rows, key=_sort_key)
+DEFAULT_OUT = Path("leaderboards")
 
 
 # --------------------------------------------------------------------------- write
