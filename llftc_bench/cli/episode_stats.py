@@ -97,18 +97,26 @@ def theta_stats(x: np.ndarray | None) -> dict[str, Interval | None]:
     return out
 
 
+def _aligned(x: np.ndarray | None, seeds: list, y: np.ndarray | None, y_seeds: list
+             ) -> tuple[np.ndarray, np.ndarray] | None:
+    """``x`` and ``y`` on their common seeds (in ``seeds``' order) and common test episodes;
+    None when either is missing, no seed is common, or their matrices differ in shape."""
+    common = [s for s in seeds if s in y_seeds]
+    if x is None or y is None or not common:
+        return None
+    a, b = x[[seeds.index(s) for s in common]], y[[y_seeds.index(s) for s in common]]
+    E = min(a.shape[-1], b.shape[-1])
+    a, b = a[..., :E], b[..., :E]
+    return (a, b) if a.shape == b.shape else None
+
+
 def paired_to(x: np.ndarray | None, seeds: list[int], y: np.ndarray | None, y_seeds: list[int]
               ) -> dict[str, Interval | None]:
     """``x`` minus ``y`` on ACC and BWT over their common seeds (paired by seed and test episode)."""
-    common = [s for s in seeds if s in y_seeds]
-    if x is None or y is None or not common:
+    pair = _aligned(x, seeds, y, y_seeds)
+    if pair is None:
         return {"acc": None, "bwt": None}
-    a = x[[seeds.index(s) for s in common]]
-    b = y[[y_seeds.index(s) for s in common]]
-    E = min(a.shape[-1], b.shape[-1])
-    a, b = a[..., :E], b[..., :E]
-    if a.shape != b.shape:
-        return {"acc": None, "bwt": None}
+    a, b = pair
     out = {"acc": paired_difference(a, b, M.acc, n_resamples=RESAMPLES)}
     out["bwt"] = paired_difference(a, b, M.bwt, n_resamples=RESAMPLES) if a.shape[2] > 1 else None
     return out
@@ -122,15 +130,8 @@ def acc_ties(groups: Sequence[tuple[np.ndarray | None, list[str]]]) -> list[list
     out: list[list[int]] = [[] for _ in groups]
     for i, (x, xs) in enumerate(groups):
         for j in range(i + 1, len(groups)):
-            y, ys = groups[j]
-            common = [s for s in xs if s in ys]
-            if x is None or y is None or not common:
-                continue
-            a, b = x[[xs.index(s) for s in common]], y[[ys.index(s) for s in common]]
-            E = min(a.shape[-1], b.shape[-1])
-            if a[..., :E].shape != b[..., :E].shape:
-                continue
-            if not paired_difference(a[..., :E], b[..., :E], M.acc, n_resamples=RESAMPLES).distinguishable:
+            pair = _aligned(x, xs, *groups[j])
+            if pair is not None and not paired_difference(*pair, M.acc, n_resamples=RESAMPLES).distinguishable:
                 out[i].append(j)
                 out[j].append(i)
     return out
