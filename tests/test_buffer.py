@@ -44,6 +44,30 @@ def test_shrink_keeps_lowest_B_across_tasks_hand_example():
     assert set(kept.keys()) == set(ENTRY_KEYS)
 
 
+def test_per_task_shrink_keeps_capacity_of_each_task_hand_example():
+    """The same 7 entries as above with per_task and capacity 2: task 0 keeps its two lowest
+    (-1.0 seq 1, 0.5 seq 0), task 1 its two lowest (-0.2 seq 4, 0.0 seq 5); shared, the
+    same capacity would keep -1.0 and -0.2 only."""
+    buf = SharedBuffer(capacity=2, feature_dim=2, headroom=7, per_task=True, num_tasks=2)
+    buf.extend(rows([0.5, -1.0, math.inf], 0, start=0))            # seq 0, 1, 2
+    buf.extend(rows([2.0, -0.2, 0.0, 0.5], 1, start=10))           # seq 3, 4, 5, 6
+    assert buf.shrink() == 3
+    kept = buf.entries()
+    assert kept["seq"].tolist() == [0, 1, 4, 5] and kept["task"].tolist() == [0, 0, 1, 1]
+    assert kept["B"].tolist() == pytest.approx([0.5, -1.0, -0.2, 0.0])
+    assert buf.shrink() == 0 and len(buf) == 4
+    # room: 2 x 2 kept + 7 headroom; a third task id is refused
+    with pytest.raises(ValueError, match=r"task ids \[2\]: expected ids below num_tasks=2"):
+        buf.extend(rows([0.0], 2))
+    # a checkpoint of another buffer kind is refused, one of this kind loads
+    state = buf.state_dict()
+    with pytest.raises(ValueError, match="per_task=True but this buffer has per_task=False"):
+        SharedBuffer(capacity=2, feature_dim=2, headroom=7, num_tasks=2).load_state_dict(state)
+    twin = SharedBuffer(capacity=2, feature_dim=2, headroom=7, per_task=True, num_tasks=2)
+    twin.load_state_dict(state)
+    assert twin.entries()["seq"].tolist() == [0, 1, 4, 5]
+
+
 def test_shrink_ejects_inf_first_and_keeps_all_when_under_capacity():
     buf = SharedBuffer(capacity=3, feature_dim=2, headroom=2)
     buf.extend(rows([math.inf, 100.0, math.inf, -5.0], 0))
@@ -117,7 +141,7 @@ def test_bad_input_rows():
         buf.extend(bad)
     with pytest.raises(ValueError, match="missing keys"):
         buf.extend(rows([0.0], 0).exclude("episode"))
-    with pytest.raises(ValueError, match=r"exceed capacity \+ headroom = 3 \+ 1; call shrink"):
+    with pytest.raises(ValueError, match=r"exceed the kept entries \+ headroom = 3 \+ 1; call shrink"):
         buf.extend(rows([0.0] * 5, 0))
     assert len(buf) == 0
 

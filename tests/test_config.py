@@ -383,4 +383,4 @@ def test_hash_is_stable_across_sources(tmp_path):
     assert config_hash(from_yaml) == config_hash(from_py)
     assert config_hash(from_cli) == config_hash(dataclasses.replace(load_preset(DEFAULT), policy=from_py.policy))
     # pinned: a change to the hash's recipe splits the leaderboard's averages, so it must be deliberate
-    assert config_hash(Config()) == "a468d326f174"  # eval.escape_loops joined the config (before: ee8b8da00bc7)
+    assert config_hash(Config()) == "2026e3ee9c69"  # buffer.per_task joined the config (before: a468d326f174, ee8b8da00bc7)

@@ -61,6 +61,7 @@ class BufferConfig:
     """The one shared replay buffer of (s, a, B) entries."""
 
     capacity: int = setting(300, "entries kept after each episode, the lowest B across all tasks (paper: 300)")
+    per_task: bool = setting(False, "keep capacity entries of each task instead of across all tasks (the suites: a later task is not starved by the first ones' pairs)")
 
 
 @dataclass(frozen=True)

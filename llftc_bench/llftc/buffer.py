@@ -5,7 +5,11 @@ B (Eq. 2, LOWER is better), tagged with the task, epoch and episode it came from
 end of every episode the trainer calls :meth:`SharedBuffer.shrink`, which keeps the
 ``capacity`` (paper: 300) lowest-B entries across ALL tasks: the buffer is shared, not
 split per task, so its task mix is whatever the ranking leaves (the paper's section 4.1
-points out the bias this causes).
+points out the bias this causes). With ``per_task`` it keeps ``capacity`` entries of EACH
+task instead (the same ranking within each task): the suites' setting, where a shared
+2000 filled up with the first two tasks' pairs and a later task kept a few dozen of its
+own (pi_theta then memorised them: single-task success 0.0-0.4 on the last task of a
+`goals` order, 1.0 on the same task first).
 
 Entry keys (one TensorDict row each; the one place they are defined):
 
@@ -78,21 +82,28 @@ class SharedBuffer:
     """Replay buffer of (features, action, object, B, task, epoch, episode) rows, B-ranked.
 
     Args:
-        capacity: entries kept by :meth:`shrink`, across all tasks (paper: 300).
+        capacity: entries kept by :meth:`shrink`, across all tasks (paper: 300), or per task
+            with ``per_task``.
         feature_dim: width of ``features`` (pi_theta's input size).
         headroom: entries that may be added between two shrinks (an episode's
-            ``max_actions``, paper: 200). The storage holds ``capacity + headroom``.
+            ``max_actions``, paper: 200). The storage holds ``capacity + headroom``
+            (``capacity * num_tasks + headroom`` with ``per_task``).
         device: where the storage lives.
+        per_task: keep ``capacity`` entries of each task (task ids ``0 .. num_tasks - 1``).
+        num_tasks: the run's number of tasks (sizes the storage with ``per_task``).
     """
 
     def __init__(self, capacity: int, feature_dim: int, headroom: int = 200,
-                 device: torch.device | str = "cpu") -> None:
+                 device: torch.device | str = "cpu", per_task: bool = False, num_tasks: int = 1) -> None:
         self.capacity = _check_int("capacity", capacity, 1, "pass the number of entries to keep, e.g. 300 (paper)")
         self.feature_dim = _check_int("feature_dim", feature_dim, 1, "pass pi_theta's input width, e.g. 3 (paper) or 4")
         self.headroom = _check_int("headroom", headroom, 0,
                                    "pass the most pairs added between shrinks, e.g. max_actions=200")
+        self.num_tasks = _check_int("num_tasks", num_tasks, 1, "pass the run's number of tasks")
+        self.per_task = bool(per_task)
         self.device = torch.device(device)
-        self._rb = TensorDictReplayBuffer(storage=LazyTensorStorage(self.capacity + self.headroom, device=self.device))
+        self.kept = self.capacity * (self.num_tasks if self.per_task else 1)  # the most entries after a shrink
+        self._rb = TensorDictReplayBuffer(storage=LazyTensorStorage(self.kept + self.headroom, device=self.device))
         self._next_seq = 0
 
     # ------------------------------------------------------------------ writing
@@ -146,16 +157,20 @@ class SharedBuffer:
         if n == 0:
             return
         total = len(self) + n
-        if total > self.capacity + self.headroom:
-            raise ValueError(f"extend: {len(self)} + {n} = {total} entries exceed capacity + headroom = "
-                             f"{self.capacity} + {self.headroom}; call shrink() after each episode or make the buffer "
-                             f"with headroom >= {total - self.capacity}")
+        if total > self.kept + self.headroom:
+            raise ValueError(f"extend: {len(self)} + {n} = {total} entries exceed the kept entries + headroom = "
+                             f"{self.kept} + {self.headroom}; call shrink() after each episode or make the buffer "
+                             f"with headroom >= {total - self.kept}")
+        if self.per_task and (rows.get(TASK) >= self.num_tasks).any():
+            raise ValueError(f"extend: task ids {sorted(set(rows.get(TASK)[rows.get(TASK) >= self.num_tasks].tolist()))}"
+                             f": expected ids below num_tasks={self.num_tasks}; make the buffer with the run's task count")
         rows.set(SEQ, torch.arange(self._next_seq, self._next_seq + n, dtype=torch.int64, device=self.device))
         self._next_seq += n
         self._rb.extend(rows)
 
     def shrink(self) -> int:
-        """Keep exactly the ``capacity`` lowest-B entries (all of them if fewer); returns how many were ejected.
+        """Keep exactly the ``capacity`` lowest-B entries (all of them if fewer), of all tasks
+        or (``per_task``) of each task; returns how many were ejected.
 
         Order: B ascending, ties newest (largest ``seq``) first; the kept entries are stored
         back in insertion order, so :meth:`entries` stays in ``seq`` order.
@@ -166,15 +181,25 @@ class SharedBuffer:
         td = self._all()
         b = td.get(B_KEY).double()
         seq = td.get(SEQ)
-        # lexicographic sort: first by -seq (newest first), then a STABLE sort by B
-        order = torch.argsort(-seq, stable=True)
-        order = order[torch.argsort(b[order], stable=True)]
-        keep = order[: self.capacity]
+
+        def best(idx: torch.Tensor) -> torch.Tensor:
+            # lexicographic sort: first by -seq (newest first), then a STABLE sort by B
+            order = idx[torch.argsort(-seq[idx], stable=True)]
+            return order[torch.argsort(b[order], stable=True)][: self.capacity]
+
+        everything = torch.arange(n, device=seq.device)
+        if self.per_task:
+            task = td.get(TASK)
+            keep = torch.cat([best(everything[task == t]) for t in torch.unique(task)])
+        else:
+            keep = best(everything)
+        if keep.numel() == n:
+            return 0
         keep = keep[torch.argsort(seq[keep])]
         kept = td[keep].clone()
         self._rb.empty()
         self._rb.extend(kept)
-        return n - self.capacity
+        return n - int(keep.numel())
 
     # ------------------------------------------------------------------ reading
     def __len__(self) -> int:
@@ -214,14 +239,17 @@ class SharedBuffer:
         """Plain tensors and ints (loads with ``torch.load(weights_only=True)``)."""
         td = self._all()
         return {"capacity": self.capacity, "feature_dim": self.feature_dim, "headroom": self.headroom,
+                "per_task": self.per_task, "num_tasks": self.num_tasks,
                 "next_seq": self._next_seq, "entries": {k: td.get(k).cpu() for k in ENTRY_KEYS}}
 
     def load_state_dict(self, state: dict) -> None:
         """Replace the contents with a :meth:`state_dict`; the shape arguments must match."""
-        for name in ("capacity", "feature_dim", "headroom"):
-            if state[name] != getattr(self, name):
-                raise ValueError(f"load_state_dict: checkpoint {name}={state[name]} but this buffer has "
-                                 f"{name}={getattr(self, name)}; make the buffer with {name}={state[name]}")
+        defaults = {"per_task": False, "num_tasks": self.num_tasks}  # checkpoints written before per_task
+        for name in ("capacity", "feature_dim", "headroom", "per_task", "num_tasks"):
+            if state.get(name, defaults.get(name)) != getattr(self, name):
+                raise ValueError(f"load_state_dict: checkpoint {name}={state.get(name, defaults.get(name))} but this "
+                                 f"buffer has {name}={getattr(self, name)}; make the buffer with "
+                                 f"{name}={state.get(name, defaults.get(name))}")
         ent = state["entries"]
         n = int(ent[SEQ].shape[0])
         td = TensorDict({k: ent[k].to(self.device) for k in ENTRY_KEYS}, batch_size=[n], device=self.device)
@@ -231,5 +259,6 @@ class SharedBuffer:
         self._next_seq = int(state["next_seq"])
 
     def __repr__(self) -> str:
-        return (f"SharedBuffer(len={len(self)}, capacity={self.capacity}, feature_dim={self.feature_dim}, "
+        return (f"SharedBuffer(len={len(self)}, capacity={self.capacity}{' per task' if self.per_task else ''}, "
+                f"feature_dim={self.feature_dim}, "
                 f"headroom={self.headroom}, tasks={self.tasks_present()})")
