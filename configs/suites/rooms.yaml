@@ -21,6 +21,7 @@ policy:
   steps: 20
 buffer:
   capacity: 2000         # the paper's 300 kept too few pairs of each episode for pi_theta to learn from lattice starts
+  per_task: true         # 2000 of EACH task: shared, the first two tasks' pairs filled it and a later task kept a few dozen of its own (single-task pi_theta on the last task of a goals order: 0.0-0.4, the same task first: 1.0)
 eval:
   test_episodes: 10
   side_rows: none       # pi_theta alone: the suite measures the learned policy (the LLfTC test is the paper suite's)
