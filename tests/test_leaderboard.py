@@ -428,3 +428,19 @@ def test_libero_columns_are_the_seed_means_of_the_files(tmp_path):
     _, readme = write(list(rows.values()), tmp_path / "out")
     table = {r["method"]: r for r in _readme_table(readme.read_text())}
     assert table["gem"]["LIBERO AUC"].startswith("0.60 [") and table["finetune"]["LIBERO FWT"] == "n/a"
+
+
+def test_orders_of_one_scene_with_other_tasks_are_two_orders_not_duplicates(tmp_path):
+    """The goals suite: one scene, tasks in two orders. Seed 0 of each order is one run of the
+    row (not a duplicate), and the gates name each slot scene:task, mapped back per order."""
+    from llftc_bench.cli.gates import per_task_plasticity
+    for tasks, R in ((["mug", "light"], [[0, 0], [1, 0], [1, 1]]), (["light", "mug"], [[0, 0], [0, 0], [0, 1]])):
+        res = with_episodes("single", 0, R)
+        res["task_order"], res["tasks"] = ["kitchen_fridge"] * 2, tasks
+        res["run"] += "-" + tasks[0]
+        put(tmp_path, res)
+    (row,) = aggregate(collect([tmp_path]))
+    assert row.task_orders == 2 and len(row.seeds) == 2
+    # R[j, j]: mug 1 (first order, slot 0) and 1 (second order, slot 1); light 1 and 0
+    got = {t: iv.value for t, iv in per_task_plasticity(row).items()}
+    assert got == {"kitchen_fridge:light": pytest.approx(0.5), "kitchen_fridge:mug": pytest.approx(1.0)}
