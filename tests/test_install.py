@@ -195,3 +195,24 @@ def test_shipped_path_finds_the_repositorys_spelling_from_anywhere(tmp_path, mon
     assert resources.shipped_path("my.yaml") == Path("my.yaml")
     # in this clone, the clone's own configs/
     assert resources.SOURCE_ROOT == REPO and resources.CONFIG_DIR == REPO / "configs"
+
+
+def test_git_commit_is_dirty_for_code_changes_not_for_result_files(tmp_path, monkeypatch):
+    """A sweep's clone holds result files under leaderboards/: they do not make the commit
+    -dirty; a changed tracked code file does."""
+    import subprocess
+
+    from llftc_bench.cli import build
+    git = ["git", "-C", str(tmp_path), "-c", "user.email=t@t", "-c", "user.name=t"]
+    subprocess.run([*git, "init", "-q"], check=True)
+    (tmp_path / "code.py").write_text("a = 1\n")
+    (tmp_path / "leaderboards").mkdir()
+    (tmp_path / "leaderboards" / "results.csv").write_text("x\n")
+    subprocess.run([*git, "add", "."], check=True)
+    subprocess.run([*git, "commit", "-qm", "c"], check=True)
+    head = subprocess.run([*git, "rev-parse", "HEAD"], capture_output=True, text=True, check=True).stdout.strip()
+    monkeypatch.setattr(build, "REPO", tmp_path)
+    (tmp_path / "leaderboards" / "results.csv").unlink()
+    assert build.git_commit() == head
+    (tmp_path / "code.py").write_text("a = 2\n")
+    assert build.git_commit() == head + "-dirty"

@@ -25,12 +25,20 @@ from llftc_bench.resources import SOURCE_ROOT
 REPO = SOURCE_ROOT  # the clone llftc_bench runs from; None when installed from a wheel (commit "unknown")
 
 
+#: paths whose changes do not make a checkout ``-dirty``: result data, not code (a sweep in a
+#: clean clone writes its runs and leaderboard there; a run in a clone that holds another
+#: sweep's result files runs the commit's code all the same)
+NOT_CODE = ("leaderboards",)
+
+
 def git_commit() -> str:
+    """HEAD of the clone, with ``-dirty`` when a tracked file other than :data:`NOT_CODE` differs from it."""
     if REPO is None:  # not a clone: the git repository around site-packages (if any) is not this code's
         return "unknown"
     try:
         out = subprocess.run(["git", "-C", str(REPO), "rev-parse", "HEAD"], capture_output=True, text=True, timeout=5)
-        dirty = subprocess.run(["git", "-C", str(REPO), "status", "--porcelain", "--untracked-files=no"],
+        dirty = subprocess.run(["git", "-C", str(REPO), "status", "--porcelain", "--untracked-files=no", "--", ".",
+                                *(f":(exclude){p}" for p in NOT_CODE)],
                                capture_output=True, text=True, timeout=5).stdout.strip()
         return out.stdout.strip() + ("-dirty" if dirty else "") if out.returncode == 0 else "unknown"
     except (OSError, subprocess.SubprocessError):
