@@ -444,3 +444,11 @@ def test_orders_of_one_scene_with_other_tasks_are_two_orders_not_duplicates(tmp_
     # R[j, j]: mug 1 (first order, slot 0) and 1 (second order, slot 1); light 1 and 0
     got = {t: iv.value for t, iv in per_task_plasticity(row).items()}
     assert got == {"kitchen_fridge:light": pytest.approx(0.5), "kitchen_fridge:mug": pytest.approx(1.0)}
+
+
+def test_csv_column_names_are_unique():
+    """A CSV reader takes the last of two equal names: pi_theta's two-level columns and the
+    file metrics of the same name once shadowed each other."""
+    from llftc_bench.cli.leaderboard import CSV_COLUMNS
+    assert len(CSV_COLUMNS) == len(set(CSV_COLUMNS))
+    assert {"theta_acc_mean", "theta_acc_file_mean", "acc_mean"} <= set(CSV_COLUMNS)

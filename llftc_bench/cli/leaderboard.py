@@ -54,11 +54,18 @@ THETA_COLUMNS = (("acc", "pi_theta ACC"), ("bwt", "pi_theta BWT"), ("plasticity"
 PAIRED_COLUMNS = (("acc_vs_finetune", "ACC - finetune"), ("bwt_vs_finetune", "BWT - finetune"),
                   ("llftc_vs_pi", "LLfTC - pi (success)"))
 
+def _file_key(key: str) -> str:
+    """A file metric's CSV name: ``theta_acc`` -> ``theta_acc_file``, apart from the two-level
+    ``theta_acc_*`` columns of the same name (before, both were ``theta_acc_mean``, and a
+    reader of the CSV got the file metric where it asked for the two-level one)."""
+    return f"{key}_file" if key.startswith("theta_") else key
+
+
 CSV_COLUMNS = ["method", "protocol", "config_hash", "git_commit", "seeds", "task_orders", "episodes_per_cell"] + [
     f"theta_{key}_{part}" for key, _ in THETA_COLUMNS for part in ("mean", "low", "high")
 ] + [f"{key}_{part}" for key, _ in PAIRED_COLUMNS for part in ("mean", "low", "high")] + [
     "iqm_acc", "p_improvement_vs_finetune", "acc_ties"] + [
-    f"{key}_{part}" for key, _, _ in METRICS for part in ("mean", "low", "high")
+    f"{_file_key(key)}_{part}" for key, _, _ in METRICS for part in ("mean", "low", "high")
 ]
 
 
