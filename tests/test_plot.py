@@ -224,3 +224,17 @@ def test_curve_lines_are_the_curve_of_the_result_file(runs, tmp_path, monkeypatc
     assert captured["xticks"] == ["0", "5", "final"]
     res.curve = []
     assert plot.plot_curve(res, tmp_path / "none.png") is None and not (tmp_path / "none.png").exists()
+
+
+def test_slot_names_are_scenes_tasks_or_both():
+    """Tables and plots name a slot by what tells it apart: the paper's rooms by scene, the
+    goals suite's one kitchen by task, a repeat of both by scene:task."""
+    from llftc_bench.protocol.results import RunMeta
+
+    def meta(scenes, tasks):
+        return RunMeta(run="r", method="gem", protocol="sequential", seed=0, task_order=scenes, tasks=tasks,
+                       config={}, config_hash="h")
+    assert meta(["kitchen", "living"], ["pickup_apple"] * 2).slot_names() == ["kitchen", "living"]
+    assert meta(["kf", "kf"], ["pickup_mug", "light_on"]).slot_names() == ["pickup_mug", "light_on"]
+    assert meta(["kf", "kf", "x"], ["a", "a", "a"]).slot_names() == ["kf:a", "kf:a", "x:a"]
+    assert meta(["kf", "kf"], []).slot_names() == ["kf", "kf"]  # schema 1: no tasks

@@ -74,7 +74,7 @@ def _title(res: RunResults) -> str:
 
 
 def _task_names(res: RunResults, T: int) -> list[str]:
-    order = res.meta.task_order
+    order = res.meta.slot_names()
     if len(order) == T:
         return [str(t) for t in order]
     return [f"task {j}" for j in range(T)]
@@ -124,7 +124,7 @@ def plot_actions_over_training(res: RunResults, path: Path | str) -> Path:
             f"run {res.meta.run!r}: results.json has no training episodes (phase 'train') with actions. "
             f"Fix: plot a run that trained (not a test-only or pi-only run without training episodes)."
         )
-    order = res.meta.task_order
+    order = res.meta.slot_names()
     with plt.rc_context({"font.size": FONT_SIZE}):
         fig, ax = plt.subplots(figsize=(10.5, 4.8))
         by_task: dict[int, list[tuple[int, float]]] = {}
@@ -132,7 +132,7 @@ def plot_actions_over_training(res: RunResults, path: Path | str) -> Path:
         for idx, e in enumerate(train):
             t = e.task
             by_task.setdefault(t, []).append((idx, float(e.actions)))
-            names.setdefault(t, str(e.scene or (order[t] if 0 <= t < len(order) else f"task {t}")))
+            names.setdefault(t, str(order[t] if 0 <= t < len(order) else e.scene or f"task {t}"))
         marker = "o" if len(train) <= 200 else None
         for t in sorted(by_task):
             # A line only joins consecutive episodes of the task: in the cyclic protocol other

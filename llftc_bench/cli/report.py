@@ -11,13 +11,13 @@ def _unique(names: list[str]) -> list[str]:
 
 def tables(results: RunResults) -> str:
     """The paper's Table 2 (test) and Table 3 (training) for a run, as text."""
-    order = results.meta.task_order
+    order = results.meta.slot_names()
     pol = results.policies
     main = "llftc" if "llftc" in pol else next(iter(pol))
     final_s, final_a = pol[main].final
     pi_final_a = pol.get("pi", pol[main]).final[1]
     lines = [f"Table 2 (test, after all training; {main} vs pi alone)",
-             f"{'#':>2} {'scene':16s} {'completed':>9s} {'actions ' + main:>14s} {'actions pi':>11s}"]
+             f"{'#':>2} {'scene or task':16s} {'completed':>9s} {'actions ' + main:>14s} {'actions pi':>11s}"]
     for j, scene in enumerate(order):
         s = final_s[j]
         lines.append(f"{j + 1:>2} {scene:16s} {('T' if s and s >= 0.5 else 'F') + f' ({s:.2f})':>9s} "
@@ -82,7 +82,7 @@ def matrix_rows(n_tasks: int, schedule: list[Step]) -> list[TestRow]:
 
 def log_results(logger, results: RunResults, rows: list[TestRow]) -> None:
     """Every tested policy's success and action matrices as tables, and the summary."""
-    cols = _unique(list(results.meta.task_order))
+    cols = _unique(results.meta.slot_names())
     labels = [r.label(cols) for r in rows]
     T = len(cols)
     for policy, m in results.policies.items():

@@ -162,6 +162,16 @@ class RunMeta:
     versions: dict[str, str] = field(default_factory=dict)
     schema: int = SCHEMA
 
+    def slot_names(self) -> list[str]:
+        """A display name per (scene, task) slot: the scene where scenes differ (the paper's
+        five rooms), else the task where tasks differ (the goals suite's one kitchen), else
+        ``scene:task``."""
+        if len(set(self.task_order)) == len(self.task_order) or len(self.tasks) != len(self.task_order):
+            return list(self.task_order)
+        if len(set(self.tasks)) == len(self.tasks):
+            return list(self.tasks)
+        return [f"{s}:{t}" for s, t in zip(self.task_order, self.tasks, strict=True)]
+
     def to_json(self) -> dict[str, Any]:
         return {"schema": self.schema, "run": self.run, "method": self.method, "protocol": self.protocol,
                 "seed": self.seed, "task_order": self.task_order, "tasks": self.tasks, "config": self.config,
