@@ -92,6 +92,15 @@ class PiActor(ExploreActor):
     """Test with pi alone (the paper's RRT column): same as exploring, nothing learned."""
 
 
+def _allowed(blocked: set[int]) -> torch.Tensor:
+    """The greedy actor's mask: every verb but ``blocked`` and Done (Done is for the policy to
+    learn only via B; never greedy here)."""
+    valid = torch.ones(NUM_ACTIONS, dtype=torch.bool)
+    valid[list(blocked)] = False
+    valid[Action.Done] = False
+    return valid
+
+
 class GreedyActor:
     """Test with pi_theta alone: the highest-logit verb that has not failed in this state.
 
@@ -114,19 +123,15 @@ class GreedyActor:
     @staticmethod
     def can_avoid(tried: set[int]) -> bool:
         """Whether a verb is left to choose when ``tried`` are avoided (Done never is chosen)."""
-        return len(set(range(NUM_ACTIONS)) - {int(Action.Done)} - tried) > 0
+        return bool(_allowed(tried).any())
 
     def propose(self, env: LLfTCEnv, last_success: bool) -> Proposal:
         if last_success:
             self.failed = set()
-        valid = torch.ones(NUM_ACTIONS, dtype=torch.bool)
-        valid[list(self.failed | self.avoid)] = False
-        valid[Action.Done] = False  # Done is for the policy to learn only via B; never greedy here
+        valid = _allowed(self.failed | self.avoid)
         if not valid.any():
             self.failed = set()
-            valid = torch.ones(NUM_ACTIONS, dtype=torch.bool)
-            valid[list(self.avoid)] = False
-            valid[Action.Done] = False
+            valid = _allowed(self.avoid)
         td = env.state.copy()
         td.set(VALID, valid)
         with torch.no_grad():

@@ -223,16 +223,6 @@ def _sort_key(row: Row):
     )
 
 
-def slot_labels(res: RunResults) -> list[str]:
-    """The run's (scene, task) slots in training order, each as ``scene:task``: a task order
-    is the order of the pairs, not of the scenes alone (the goals suite has one scene, five
-    tasks); result files without ``tasks`` (schema 1) give the scenes."""
-    m = res.meta
-    if len(m.tasks) != len(m.task_order):
-        return list(m.task_order)
-    return [f"{s}:{t}" for s, t in zip(m.task_order, m.tasks, strict=True)]
-
-
 def aggregate(results: Sequence[RunResults]) -> list[Row]:
     """Group results by (method, protocol, config_hash, git_commit); one :class:`Row` each,
     sorted by protocol, then ACC descending. Raises ``ValueError`` on a duplicate
@@ -246,7 +236,7 @@ def aggregate(results: Sequence[RunResults]) -> list[Row]:
         return "?" if r.path is None else str(r.path)
 
     def order(r: RunResults) -> str:
-        return json.dumps(slot_labels(r))
+        return json.dumps(r.meta.slots())
 
     rows = []
     for (method, protocol, chash, commit), members in groups.items():

@@ -162,15 +162,22 @@ class RunMeta:
     versions: dict[str, str] = field(default_factory=dict)
     schema: int = SCHEMA
 
+    def slots(self) -> list[str]:
+        """The (scene, task) slots in training order, each ``scene:task``: a task order is the
+        order of the pairs, not of the scenes alone (the goals suite has one scene, five tasks);
+        without ``tasks`` (schema 1), the scenes."""
+        if len(self.tasks) != len(self.task_order):
+            return list(self.task_order)
+        return [f"{s}:{t}" for s, t in zip(self.task_order, self.tasks, strict=True)]
+
     def slot_names(self) -> list[str]:
-        """A display name per (scene, task) slot: the scene where scenes differ (the paper's
-        five rooms), else the task where tasks differ (the goals suite's one kitchen), else
-        ``scene:task``."""
+        """A display name per slot: the scene where scenes differ (the paper's five rooms),
+        else the task where tasks differ (the goals suite's one kitchen), else :meth:`slots`."""
         if len(set(self.task_order)) == len(self.task_order) or len(self.tasks) != len(self.task_order):
             return list(self.task_order)
         if len(set(self.tasks)) == len(self.tasks):
             return list(self.tasks)
-        return [f"{s}:{t}" for s, t in zip(self.task_order, self.tasks, strict=True)]
+        return self.slots()
 
     def to_json(self) -> dict[str, Any]:
         return {"schema": self.schema, "run": self.run, "method": self.method, "protocol": self.protocol,
