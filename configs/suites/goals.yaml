@@ -10,7 +10,7 @@ epochs: 40               # training episodes per task (sequential); single-task 
 scenes: [configs/scenes/variants/kitchen_fridge.yaml, configs/scenes/variants/kitchen_fridge.yaml, configs/scenes/variants/kitchen_fridge.yaml, configs/scenes/variants/kitchen_fridge.yaml, configs/scenes/variants/kitchen_fridge.yaml]
 tasks: [pickup_apple, pickup_mug, open_fridge, light_on, mug_to_counter]
 wandb: disabled
-checkpoint_every: 25    # episodes between checkpoints: each rewrites results.json whole (57 ms; at every episode 40% of a goals run under cProfile); a crash loses at most 25 episodes
+checkpoint_every: 25    # episodes between checkpoints: each rewrites results.json whole (57 ms; at every episode 28.8 s of a goals run's 98 s trainer loop under cProfile); a crash loses at most 25 episodes
 env:
   navigation: teleport
   grasp: magic

@@ -33,4 +33,4 @@ gem:
 eval:
   test_episodes: 10
 wandb: disabled
-checkpoint_every: 25    # episodes between checkpoints: each rewrites results.json whole (57 ms; at every episode 40% of a goals run under cProfile); a crash loses at most 25 episodes
+checkpoint_every: 25    # episodes between checkpoints: each rewrites results.json whole (57 ms; at every episode 28.8 s of a goals run's 98 s trainer loop under cProfile); a crash loses at most 25 episodes

@@ -8,7 +8,7 @@ epochs: 40               # training episodes per task (sequential); single-task 
 scenes: [kitchen, kitchen_island, configs/scenes/variants/dining_sideboard.yaml, living, configs/scenes/variants/studio_desk.yaml]
 tasks: [pickup_apple, pickup_apple, pickup_apple, pickup_apple, pickup_apple]
 wandb: disabled
-checkpoint_every: 25    # episodes between checkpoints: each rewrites results.json whole (57 ms; at every episode 40% of a goals run under cProfile); a crash loses at most 25 episodes
+checkpoint_every: 25    # episodes between checkpoints: each rewrites results.json whole (57 ms; at every episode 28.8 s of a goals run's 98 s trainer loop under cProfile); a crash loses at most 25 episodes
 env:
   navigation: teleport
   grasp: magic
