@@ -15,8 +15,9 @@ ORDER_AB, ORDER_BA = json.dumps(["a", "b"]), json.dumps(["b", "a"])
 
 def row(method: str, outcomes: np.ndarray, protocol: str = "sequential", keys=None, **kw) -> Row:
     S = outcomes.shape[0]
+    kw.setdefault("stats", {})
     return Row(method=method, protocol=protocol, config_hash="h", git_commit="c", seeds=list(range(S)),
-               task_orders=1, stats={}, outcomes=outcomes, pairing=json.dumps([protocol, "c", {}]),
+               task_orders=1, outcomes=outcomes, pairing=json.dumps([protocol, "c", {}]),
                seed_keys=keys or [f"{s}/{ORDER_AB}" for s in range(S)], **kw)
 
 
@@ -79,3 +80,43 @@ def test_gate_lines_are_a_table_with_one_line_per_gate():
     assert [ln.split(" | ")[0][2:] for ln in table] == ["single-task", "joint on top", "finetune forgets",
                                                         "GEM, ER beat finetune"]
     assert table[0].split(" | ")[1:3] == ["gate", "pass"] and table[2].split(" | ")[1:3] == ["reported", "not measured"]
+
+
+def test_table2_counts_llftc_tasks_at_half_success_and_divides_its_actions_by_pi_alones():
+    from types import SimpleNamespace
+
+    from llftc_bench.cli.report import table2
+    from llftc_bench.protocol.results import PolicyResults
+    from llftc_bench.protocol.schedule import TestRow
+
+    def pol(success, actions):
+        return PolicyResults([], [], later={TestRow.after_all_training(): (success, actions)})
+
+    llftc = pol([0.5, 0.4, 1.0, 0.0], [40.0, 100.0, 20.0, 200.0])  # 0.5 counts, 0.4 does not: 2 of 4
+    pi = pol([0.6, 0.6, 0.6, 0.6], [80.0, 120.0, 100.0, 200.0])
+    got = table2(SimpleNamespace(policies={"llftc": llftc, "pi": pi}))
+    assert got["completed"] == 2.0
+    assert got["action_ratio"] == pytest.approx(360.0 / 500.0)
+    no_pi = table2(SimpleNamespace(policies={"llftc": llftc}))
+    assert no_pi["completed"] == 2.0 and np.isnan(no_pi["action_ratio"])
+    assert all(np.isnan(v) for v in table2(SimpleNamespace(policies={"pi_theta": pi})).values())
+
+
+def test_claim_lines_say_reproduced_only_where_the_interval_clears_the_papers_value():
+    from llftc_bench.cli.gates import claim_lines
+    from llftc_bench.cli.leaderboard_rows import Stat
+
+    def gem(completed: Stat, ratio: Stat) -> Row:
+        return row("gem", filled(2, 0.5), protocol="cyclic",
+                   stats={"llftc_completed": completed, "llftc_action_ratio": ratio})
+
+    good = claim_lines([gem(Stat(3.4, 3.0, 3.8, 5, 5), Stat(0.4, 0.3, 0.49, 5, 5))])
+    assert "| tasks completed at test | 3 of 5 | cyclic | 5 | 3.40 [3.00, 3.80] | reproduced (low end >= 3) |" in good
+    assert any(ln.startswith("| LLfTC's actions / pi alone's |") and "| reproduced" in ln for ln in good)
+    bad = claim_lines([gem(Stat(3.4, 2.8, 3.8, 5, 5), Stat(0.6, 0.5, 0.7, 5, 5))])
+    assert sum("not reproduced" in ln for ln in bad) == 2
+    nan = float("nan")
+    absent = claim_lines([gem(Stat(nan, nan, nan, 0, 5), Stat(nan, nan, nan, 0, 5))])
+    assert sum(ln.endswith("| not measured | not measured |") for ln in absent) == 2
+    assert any("paper's claims" in ln for ln in gate_lines([], "paper"))
+    assert not any("paper's claims" in ln for ln in gate_lines([], "rooms"))

@@ -131,7 +131,8 @@ def evaluate(rows: Sequence, suite: str) -> list[Gate]:
 
 
 def gate_lines(rows: Sequence, suite: str) -> list[str]:
-    """The leaderboard README's gate section for ``suite``: a Markdown table."""
+    """The leaderboard README's gate section for ``suite``: a Markdown table (and, for
+    ``paper``, the paper's claims: :func:`claim_lines`)."""
     lines = ["## Learnability gates", "",
              f"Suite `{suite}`, measured on the rows above by `llftc_bench/cli/gates.py` (pi_theta alone, 90% "
              "two-level intervals). `gate`: a gate of this suite; `reported`: measured, not a gate here.", "",
@@ -139,7 +140,43 @@ def gate_lines(rows: Sequence, suite: str) -> list[str]:
     for g in evaluate(rows, suite):
         outcome = "not measured" if g.passed is None else "pass" if g.passed else "FAIL"
         lines.append(f"| {g.name} | {'gate' if g.gated else 'reported'} | {outcome} | {g.detail} |")
+    if suite == "paper":
+        lines += [""] + claim_lines(rows)
     return lines
 
 
-__all__ = ["GATED", "SUITES", "Gate", "NOT_LEARNING", "SINGLE_TASK_MIN", "evaluate", "gate_lines", "per_task_plasticity"]
+#: the paper's Table 2 claims: (row stat key, claim, the paper's value, reproduced when the interval ...)
+CLAIMS = (
+    ("llftc_completed", "tasks completed at test", "3 of 5", lambda st: st.low >= 3.0, "low end >= 3"),
+    ("llftc_action_ratio", "LLfTC's actions / pi alone's", "below 0.5 (more than 2x fewer)",
+     lambda st: st.high < 0.5, "high end < 0.5"),
+)
+
+
+def claim_lines(rows: Sequence, method: str = "gem") -> list[str]:
+    """The paper's two test claims re-measured on the ``method`` rows (LLfTC is GEM on
+    pi's successes): each the mean over runs [90% bootstrap over runs] of the per-run value
+    of :func:`llftc_bench.cli.report.table2` (LLfTC's final row)."""
+    lines = ["## The paper's claims", "",
+             f"LLfTC (`{method}` rows), after all training, per run: the tasks whose LLfTC success is >= 0.5, "
+             "and LLfTC's mean actions over pi alone's on the same test seeds; mean over runs [90% bootstrap "
+             "over runs]. `reproduced`: the interval clears the paper's value.", "",
+             "| claim | paper | protocol | runs | measured | outcome |", "|---|---|---|---|---|---|"]
+    found = [r for r in rows if r.method == method and r.stats.get("llftc_completed") is not None
+             and r.stats["llftc_completed"].n_defined]
+    if not found:
+        return lines + [f"| {c} | {paper} | - | 0 | not measured | not measured |" for _, c, paper, _, _ in CLAIMS]
+    for r in found:
+        for key, claim, paper, ok, rule in CLAIMS:
+            st = r.stats[key]
+            if not st.n_defined:
+                lines.append(f"| {claim} | {paper} | {r.protocol} | 0 | n/a | not measured |")
+                continue
+            verdict = "reproduced" if ok(st) else "not reproduced"
+            lines.append(f"| {claim} | {paper} | {r.protocol} | {st.n_defined} | {st.format(2)} | "
+                         f"{verdict} ({rule}) |")
+    return lines
+
+
+__all__ = ["CLAIMS", "GATED", "SUITES", "Gate", "NOT_LEARNING", "SINGLE_TASK_MIN", "claim_lines", "evaluate", "gate_lines",
+           "per_task_plasticity"]

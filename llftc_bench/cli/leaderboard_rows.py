@@ -36,6 +36,7 @@ from llftc_bench.cli.episode_stats import (
     paired_to,
     theta_stats,
 )
+from llftc_bench.cli.report import table2
 from llftc_bench.evaluation.statistics import Interval, bootstrap_interval
 from llftc_bench.protocol.results import RunResults, read_results
 
@@ -55,6 +56,8 @@ METRICS: tuple[tuple[str, str, int], ...] = (
     ("forgetting", "forgetting", 2),
     ("mean_actions", "mean actions", 1),
     ("action_ratio_vs_pi", "action ratio vs pi", 2),
+    ("llftc_completed", "LLfTC tasks completed", 1),
+    ("llftc_action_ratio", "LLfTC / pi actions", 2),
     ("theta_acc", "pi_theta ACC (file metrics)", 2),
     ("theta_bwt", "pi_theta BWT (file metrics)", 2),
     ("theta_forgetting", "pi_theta forgetting (file metrics)", 2),
@@ -190,6 +193,8 @@ def _numbers(res: RunResults) -> dict[str, float]:
         "forgetting": _num(m.get("forgetting")),
         "mean_actions": mean_actions,
         "action_ratio_vs_pi": _num(m.get("action_ratio_vs_pi")),
+        # the paper's Table 2 claims, on LLfTC's final row (n/a where LLfTC was not tested)
+        **{f"llftc_{k}": v for k, v in table2(res).items()},
         # pi_theta alone (greedy), where forgetting shows: the main test also uses pi, which never forgets
         "theta_acc": _num(theta.get("acc")),
         "theta_bwt": _num(theta.get("bwt")),
