@@ -19,6 +19,8 @@ policy:
   features: egocentric
   optimizer: adam
   steps: 20
+ewc:
+  lambda: 10            # EWC's and online EWC's penalty weight, chosen on validation seeds 1000, 1001 (this preset): python -m llftc_bench.tune --config configs/suites/rooms.yaml --method ewc --param ewc.lambda --values 1,10,100,1000 --seeds 1000,1001 (pi_theta ACC 0.76, 0.81, 0.61, 0.57; baselines/tuning/rooms-ewc-lambda.json)
 buffer:
   capacity: 2000         # the paper's 300 kept too few pairs of each episode for pi_theta to learn from lattice starts
   per_task: true         # 2000 of EACH task: shared, the first two tasks' pairs filled it and a later task kept a few dozen of its own (single-task pi_theta on the last task of a goals order: 0.0-0.4, the same task first: 1.0)
