@@ -111,10 +111,12 @@ def test_claim_lines_say_reproduced_only_where_the_interval_clears_the_papers_va
                    stats={"llftc_completed": completed, "llftc_action_ratio": ratio})
 
     good = claim_lines([gem(Stat(3.4, 3.0, 3.8, 5, 5), Stat(0.4, 0.3, 0.49, 5, 5))])
-    assert "| tasks completed at test | 3 of 5 | cyclic | 5 | 3.40 [3.00, 3.80] | reproduced (low end >= 3) |" in good
-    assert any(ln.startswith("| LLfTC's actions / pi alone's |") and "| reproduced" in ln for ln in good)
-    bad = claim_lines([gem(Stat(3.4, 2.8, 3.8, 5, 5), Stat(0.6, 0.5, 0.7, 5, 5))])
-    assert sum("not reproduced" in ln for ln in bad) == 2
+    assert "| tasks completed at test | 3 of 5 | cyclic | 5 | 3.40 [3.00, 3.80] | reproduced |" in good
+    assert "| LLfTC's actions / pi alone's | below 0.5 (more than 2x fewer) | cyclic | 5 | 0.40 [0.30, 0.49] | reproduced |" in good
+    bad = claim_lines([gem(Stat(2.4, 1.6, 2.9, 5, 5), Stat(0.9, 0.5, 1.0, 5, 5))])
+    assert sum(ln.endswith("| not reproduced |") for ln in bad) == 2
+    between = claim_lines([gem(Stat(2.4, 1.6, 3.2, 5, 5), Stat(0.6, 0.45, 0.7, 5, 5))])
+    assert sum(ln.endswith("| not told apart |") for ln in between) == 2
     nan = float("nan")
     absent = claim_lines([gem(Stat(nan, nan, nan, 0, 5), Stat(nan, nan, nan, 0, 5))])
     assert sum(ln.endswith("| not measured | not measured |") for ln in absent) == 2

@@ -145,12 +145,22 @@ def gate_lines(rows: Sequence, suite: str) -> list[str]:
     return lines
 
 
-#: the paper's Table 2 claims: (row stat key, claim, the paper's value, reproduced when the interval ...)
+#: the paper's Table 2 claims: (row stat key, claim, the paper's words, its value, True: at least it, False: below it)
 CLAIMS = (
-    ("llftc_completed", "tasks completed at test", "3 of 5", lambda st: st.low >= 3.0, "low end >= 3"),
-    ("llftc_action_ratio", "LLfTC's actions / pi alone's", "below 0.5 (more than 2x fewer)",
-     lambda st: st.high < 0.5, "high end < 0.5"),
+    ("llftc_completed", "tasks completed at test", "3 of 5", 3.0, True),
+    ("llftc_action_ratio", "LLfTC's actions / pi alone's", "below 0.5 (more than 2x fewer)", 0.5, False),
 )
+
+
+def claim_verdict(low: float, high: float, value: float, at_least: bool) -> str:
+    """``reproduced`` when the interval [low, high] clears the paper's ``value`` on the
+    claimed side (``at_least``: low >= value; else: high < value), ``not reproduced`` when
+    it lies wholly on the other side, ``not told apart`` when it holds the value."""
+    if (low >= value) if at_least else (high < value):
+        return "reproduced"
+    if (high < value) if at_least else (low >= value):
+        return "not reproduced"
+    return "not told apart"
 
 
 def claim_lines(rows: Sequence, method: str = "gem") -> list[str]:
@@ -160,23 +170,23 @@ def claim_lines(rows: Sequence, method: str = "gem") -> list[str]:
     lines = ["## The paper's claims", "",
              f"LLfTC (`{method}` rows), after all training, per run: the tasks whose LLfTC success is >= 0.5, "
              "and LLfTC's mean actions over pi alone's on the same test seeds; mean over runs [90% bootstrap "
-             "over runs]. `reproduced`: the interval clears the paper's value.", "",
+             "over runs]. `reproduced`: the interval clears the paper's value on its side; `not reproduced`: "
+             "it lies wholly on the other side; `not told apart`: it holds the paper's value.", "",
              "| claim | paper | protocol | runs | measured | outcome |", "|---|---|---|---|---|---|"]
     found = [r for r in rows if r.method == method and r.stats.get("llftc_completed") is not None
              and r.stats["llftc_completed"].n_defined]
     if not found:
         return lines + [f"| {c} | {paper} | - | 0 | not measured | not measured |" for _, c, paper, _, _ in CLAIMS]
     for r in found:
-        for key, claim, paper, ok, rule in CLAIMS:
+        for key, claim, paper, value, at_least in CLAIMS:
             st = r.stats[key]
             if not st.n_defined:
                 lines.append(f"| {claim} | {paper} | {r.protocol} | 0 | n/a | not measured |")
                 continue
-            verdict = "reproduced" if ok(st) else "not reproduced"
             lines.append(f"| {claim} | {paper} | {r.protocol} | {st.n_defined} | {st.format(2)} | "
-                         f"{verdict} ({rule}) |")
+                         f"{claim_verdict(st.low, st.high, value, at_least)} |")
     return lines
 
 
-__all__ = ["CLAIMS", "GATED", "SUITES", "Gate", "NOT_LEARNING", "SINGLE_TASK_MIN", "claim_lines", "evaluate", "gate_lines",
+__all__ = ["CLAIMS", "GATED", "SUITES", "Gate", "NOT_LEARNING", "SINGLE_TASK_MIN", "claim_lines", "claim_verdict", "evaluate", "gate_lines",
            "per_task_plasticity"]
