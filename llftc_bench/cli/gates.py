@@ -188,5 +188,5 @@ def claim_lines(rows: Sequence, method: str = "gem") -> list[str]:
     return lines
 
 
-__all__ = ["CLAIMS", "GATED", "SUITES", "Gate", "NOT_LEARNING", "SINGLE_TASK_MIN", "claim_lines", "claim_verdict", "evaluate", "gate_lines",
-           "per_task_plasticity"]
+__all__ = ["CLAIMS", "GATED", "SUITES", "Gate", "NOT_LEARNING", "SINGLE_TASK_MIN", "claim_lines", "claim_verdict",
+           "evaluate", "gate_lines", "per_task_plasticity"]
