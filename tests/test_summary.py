@@ -31,12 +31,14 @@ def test_table_has_a_cell_per_method_and_suite_and_names_what_is_missing(tmp_pat
     board(tmp_path, "rooms", [theta("finetune", (0.4, 0.3, 0.5), (-0.2, -0.3, -0.1)),
                               theta("gem", (0.6, 0.5, 0.7), (0.0, -0.1, 0.1)),
                               theta("gem", (0.9, 0.9, 0.9), (0.0, 0.0, 0.0), seeds=1)])  # fewer seeds: not shown
-    board(tmp_path, "goals", [theta("gem", (0.5, 0.4, 0.6), ("", "", ""))])
+    board(tmp_path, "goals", [{"method": "pi_only", "protocol": "sequential", "seeds": 5, "episodes_per_cell": 0},
+                              theta("gem", (0.5, 0.4, 0.6), ("", "", ""))])
     lines = summary.table(tmp_path)
     assert lines[0] == "| method | rooms: ACC / BWT | goals: ACC / BWT |"
     assert lines[2] == "| gem | 0.60 [0.50, 0.70] / 0.00 [-0.10, 0.10] | 0.50 [0.40, 0.60] / n/a |"
     assert lines[3] == "| finetune | 0.40 [0.30, 0.50] / -0.20 [-0.30, -0.10] | - |"
-    assert "rooms: sequential, 5 runs per method" in lines[5] and lines[6] == "Not measured yet: paper, long."
+    assert "rooms: sequential, 5 runs per method" in lines[-2] and lines[-1] == "Not measured yet: paper, long."
+    assert "goals: sequential, 5 runs per method (seeds x task orders), 10 test episodes per cell" in lines[-2]
 
 
 def test_write_replaces_only_the_block(tmp_path):

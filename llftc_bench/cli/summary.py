@@ -75,9 +75,10 @@ def table(root: Path) -> list[str]:
     sizes = []
     for s in names:
         rows = list(suites[s].values())
+        episodes = max(int(r["episodes_per_cell"] or 0) for r in rows)  # pi_only, random: 0 (no pi_theta test)
         sizes.append(f"{s}: {rows[0]['protocol']}, {max(int(r['seeds']) for r in rows)} runs per method "
-                     f"(seeds x task orders), {rows[0]['episodes_per_cell']} test episodes per cell")
-    lines += ["", "pi_theta alone, mean over runs [90% two-level interval]; " + "; ".join(sizes) + "."]
+                     f"(seeds x task orders), {episodes} test episodes per cell")
+    lines += ["", "pi_theta alone, mean over runs [90% two-level interval]; `-`: not run; " + "; ".join(sizes) + "."]
     missing = [s for s in SUITES if s not in suites]
     if missing:
         lines.append(f"Not measured yet: {', '.join(missing)}.")
