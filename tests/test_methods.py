@@ -135,7 +135,7 @@ def linear_net(seed=0):
     return torch.nn.Linear(FEAT, NUM_ACTIONS)
 
 
-def test_gem_update_applies_projected_step_and_counts_fallbacks():
+def test_gem_update_applies_projected_step_and_counts_fallbacks(monkeypatch):
     # same features, different actions: for a linear net the gradients conflict exactly:
     # (p - e_1).(p - e_0) (|x|^2 + 1) < 0 whenever p_0 + p_1 > |p|^2
     x = rows(0, 6, action=0, seed=3)
@@ -159,7 +159,16 @@ def test_gem_update_applies_projected_step_and_counts_fallbacks():
     torch.testing.assert_close(params_of(net), before - 0.1 * expected, atol=1e-6, rtol=0)
     assert stats["projections"] == 1 and stats["fallbacks"] == 0 and stats["past_tasks"] == 2
 
-    # eps = 0 with the two identical memories: the QP fails, the step uses A-GEM's, and it is counted
+    # a failed QP solve: the step uses A-GEM's, and it is counted. The failure is quadprog's own error
+    # for a singular P, raised here by hand: with these rounded gradient rows, whether G G^T (eps = 0)
+    # comes out singular depends on the CPU's rounding (it did on one machine and not on another);
+    # test_project_gem_failed_solve_falls_back_to_agem makes quadprog itself fail on exact rows
+    import llftc_bench.methods.gem as gem_module
+
+    def singular(*args):
+        raise ValueError("matrix G is not positive definite")
+
+    monkeypatch.setattr(gem_module.quadprog, "solve_qp", singular)
     net2 = linear_net()
     gem0 = make_method("gem", net2, lr=0.1, eps=0.0)
     stats = gem0.update(1, buf)
