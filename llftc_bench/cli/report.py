@@ -13,24 +13,28 @@ def _unique(names: list[str]) -> list[str]:
 COMPLETED_MIN = 0.5
 
 
+def _completed(success) -> int:
+    """Table 2's count: the tasks of a final row with success >= :data:`COMPLETED_MIN`."""
+    return sum(1 for v in success if v is not None and v >= COMPLETED_MIN)
+
+
 def table2(results: RunResults) -> dict[str, float]:
     """The paper's two test claims of one run, from LLfTC's final row (after all training):
     ``completed``, the tasks with success >= :data:`COMPLETED_MIN` (paper: 3 of 5), and
     ``action_ratio``, LLfTC's mean actions over the tasks / pi alone's on the same tasks
     (paper: below 1/2; failures count at the budget). nan when the run did not test LLfTC
     (and the ratio also when it did not test pi, or pi's mean is 0)."""
-    pol = results.policies
+    final = {p: r.later.get(TestRow.after_all_training()) for p, r in results.policies.items()}
     nan = float("nan")
-    if "llftc" not in pol or TestRow.after_all_training() not in pol["llftc"].later:
+    if final.get("llftc") is None:
         return {"completed": nan, "action_ratio": nan}
-    s, a = pol["llftc"].final
-    done = float(sum(1 for v in s if v is not None and v >= COMPLETED_MIN))
+    s, a = final["llftc"]
     ratio = nan
-    if "pi" in pol and TestRow.after_all_training() in pol["pi"].later:
-        pa = pol["pi"].final[1]
+    if final.get("pi") is not None:
+        pa = final["pi"][1]
         if all(v is not None for v in (*a, *pa)) and sum(pa) > 0:
             ratio = float(sum(a) / sum(pa))
-    return {"completed": done, "action_ratio": ratio}
+    return {"completed": float(_completed(s)), "action_ratio": ratio}
 
 
 def tables(results: RunResults) -> str:
@@ -46,7 +50,7 @@ def tables(results: RunResults) -> str:
         s = final_s[j]
         lines.append(f"{j + 1:>2} {scene:16s} {('T' if s is not None and s >= COMPLETED_MIN else 'F') + f' ({s:.2f})':>9s} "
                      f"{final_a[j]:>14.1f} {pi_final_a[j]:>11.1f}")
-    done = sum(1 for s in final_s if s is not None and s >= COMPLETED_MIN)
+    done = _completed(final_s)
     fmt = lambda v: "n/a" if v is None or v != v else f"{v:.2f}"  # noqa: E731  (None or NaN: undefined)
     lines.append(f"completed {done} of {len(order)} after all training")
     for p, mp in results.metrics_by_policy.items():
