@@ -2,7 +2,9 @@
 from __future__ import annotations
 
 import io
+import math
 
+import numpy as np
 import pytest
 import torch
 
@@ -142,3 +144,24 @@ def test_escape_loops_takes_the_next_best_verb_where_the_best_led_back(env_cache
     cut = run_episode(env, actor, seed=5, max_actions=9, feature_set="default", start="lattice", cut_loops=True)
     assert verbs == [L, L, L, L] and cut.actions == 9 and cut.reason.startswith("cycle: the state of action 4")
     assert GreedyActor.can_avoid(set(range(1, 16))) is False and GreedyActor.can_avoid({L, R}) is True
+
+
+def test_loop_erasure_keeps_every_sub_goal_of_a_multi_step_task(env_cache):
+    """pi on the real kitchen's light -> mug -> counter task (seed 2: 47 actions). After the
+    toggle the robot acts again from the same pose; a pose key without the sub-goal index
+    read that as a loop and erased the toggle, so pi_theta never saw the first sub-goal's
+    action (suite long: 0.0 test success on every task). With the index, all three
+    completing pairs (B = -inf) survive, in order."""
+    from llftc_bench.agents.actors import ExploreActor
+    from llftc_bench.agents.rollout import run_episode
+    from llftc_bench.llftc.initial_policy import FocusedRRTPolicy
+    from llftc_bench.sim.vocabulary import Action
+    env = env_cache("configs/scenes/variants/kitchen_fridge.yaml", "teleport", task="light_mug_to_counter")
+    res = run_episode(env, ExploreActor(FocusedRRTPolicy(), np.random.default_rng(2)), 2, 200, "default",
+                      keep_pairs=True, start="lattice")
+    assert res.success and res.actions == 47
+    done = [Action(p.verb) for p in erase_loops(res.pairs) if p.B == -math.inf]
+    assert done == [Action.ToggleObjectOn, Action.PickupObject, Action.PutObject]
+    # the same pairs keyed by pose alone (the old key) lose the toggle
+    posed = [Pair(p.features, p.verb, p.obj, p.B, p.pose[:-1]) for p in res.pairs]
+    assert [Action(p.verb) for p in erase_loops(posed) if p.B == -math.inf] == [Action.PickupObject, Action.PutObject]

@@ -81,11 +81,16 @@ def buffer_entries(pairs: Sequence[Pair], task: int, epoch: int, episode: int) -
     }, batch_size=[n])
 
 
-def pose_key(state: TensorDict) -> tuple:
-    """Where the robot is, as a hashable key: position (5 cm), heading (5 degrees), held object."""
+def pose_key(state: TensorDict, subgoal: int = 0) -> tuple:
+    """Where the robot is, as a hashable key: position (5 cm), heading (5 degrees), held
+    object, and ``subgoal``, the index of the sub-goal it was working on. A pose revisited
+    after a sub-goal was completed is not a loop: without the index, a multi-step task's
+    walk back past where it toggled the light erased the toggle itself, and single-task
+    pi_theta of suite ``long`` never learned its first sub-goal (0.0 test success on every
+    task). A one-goal task's index is always 0, so its keys and loops are as before."""
     x, y = (float(v) for v in state["agent_pos"][:2])
     return (round(x / 0.05), round(y / 0.05), round(math.degrees(float(state["heading"][0])) / 5) % 72,
-            tuple(state["held"].nonzero().flatten().tolist()))
+            tuple(state["held"].nonzero().flatten().tolist()), subgoal)
 
 
 def erase_loops(pairs: Sequence[Pair]) -> list[Pair]:
@@ -175,7 +180,7 @@ def run_episode(env, actor, seed: int, max_actions: int, feature_set: str,
                 actions = max_actions
                 break
             actor.avoid = tried
-        before, goal = base.state, base.subgoal
+        before, goal, stage = base.state, base.subgoal, base.subgoal_index
         if isinstance(actor, LLfTCActor):
             choice, by = actor.choose(base, last_success)
             prop, success, why, b = choice.proposal, choice.result.success, choice.result.reason, choice.B
@@ -202,7 +207,7 @@ def run_episode(env, actor, seed: int, max_actions: int, feature_set: str,
             failed += 1
             reason = why
         elif keep_pairs:
-            pairs.append(Pair(features(before, feature_set), int(prop.verb), int(prop.obj), float(b), pose_key(before)))
+            pairs.append(Pair(features(before, feature_set), int(prop.verb), int(prop.obj), float(b), pose_key(before, stage)))
         if on_step is not None:
             stop = on_step(base, actions)
     done = base.complete and not stop
