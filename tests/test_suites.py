@@ -12,6 +12,8 @@ from llftc_bench.config.presets import suite_preset, suites
 from llftc_bench.env.goals import Status, goal_file, load_goal
 from llftc_bench.env.llftc_env import LLfTCEnv
 from llftc_bench.llftc.features import feature_dim, features, needs_extras
+from llftc_bench.resources import CONFIG_DIR
+from llftc_bench.sim.layout import load_layout
 
 SUITES = ("goals", "long", "paper", "rooms")
 
@@ -102,3 +104,33 @@ def test_single_task_pi_theta_on_a_goals_task_reaches_the_gate_on_a_short_budget
             env.close()
     success = parts.checkpoints.results().to_json()["policies"]["pi_theta"]["success"]
     assert success[0] == [0.0] and success[1][0] >= 0.8, success
+
+
+_FRIDGE_HOLDS = [str(p.relative_to(CONFIG_DIR.parent)) for p in sorted(CONFIG_DIR.glob("scenes/**/*.yaml"))
+                 if any(o.support == "fridge" for o in load_layout(p).objects.values())]
+
+
+@pytest.mark.parametrize("scene", _FRIDGE_HOLDS)
+def test_an_open_fridge_door_clears_the_walls_where_the_fridge_holds_an_object(scene):
+    """The open door of a fridge with an object inside stays inside the room, on the real scene
+    (the door's collision box, 4 cm thick, at OpenObject's angle). kitchen_fridge_apple's fridge
+    stood where kitchen_fridge's does, hinge on the east wall: the open door lay 2 cm in the wall,
+    and PhysX pushed the apple off the shelf in some runs (long suite: pi completed the task in
+    7 of 40 training episodes, finetune, validation seed 1000)."""
+    import numpy as np
+    import sapien
+
+    from llftc_bench.sim.assets import DOOR_OPEN_ANGLE, FRIDGE_W
+    assert {"configs/scenes/dining.yaml", "configs/scenes/variants/kitchen_fridge_apple.yaml"} <= set(_FRIDGE_HOLDS)
+    env = LLfTCEnv(scene, "pickup_apple", navigation="teleport")
+    try:
+        env.reset(seed=0)
+        env.sim_env.set_door_angle(DOOR_OPEN_ANGLE)
+        door = env.sim_env._door_link_px.entity_pose
+        corners = np.array([np.asarray((door * sapien.Pose([dx, dy, 0])).p)[:2]
+                            for dx in (-0.02, 0.02) for dy in (-FRIDGE_W, 0.0)])
+        x0, y0, x1, y1 = env.room_bounds
+        assert (corners[:, 0] > x0).all() and (corners[:, 0] < x1).all(), corners
+        assert (corners[:, 1] > y0).all() and (corners[:, 1] < y1).all(), corners
+    finally:
+        env.close()
