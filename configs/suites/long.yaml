@@ -3,7 +3,7 @@
 # active sub-goal is pi_theta's input (features: goal).
 method: gem
 protocol: sequential
-epochs: 40               # training episodes per task (sequential), as in the goals suite (not measured here)
+epochs: 40               # training episodes per task (sequential), as in the goals suite; validation seed 1000 (10 test episodes per cell): single-task pi_theta 1.0 on each task, finetune ACC 0.47 (BWT -0.80), gem ACC 1.00
 scenes: [configs/scenes/variants/kitchen_fridge_apple.yaml, configs/scenes/variants/kitchen_fridge.yaml, configs/scenes/variants/kitchen_fridge.yaml]
 tasks: [fridge_apple_to_kitchen_table, light_mug_to_counter, fridge_mug_to_counter]
 wandb: disabled
@@ -26,6 +26,6 @@ buffer:
 eval:
   test_episodes: 10
   side_rows: none       # pi_theta alone: the suite measures the learned policy (the LLfTC test is the paper suite's)
-  max_actions: 150      # test budget: pi_theta's successes took at most 174 actions, mean 63, in the single-task validation runs (seed 1000)
+  max_actions: 150      # test budget, goals' value: pi_theta's successes took at most 143 actions, mean 60, in the gem and finetune validation runs (seed 1000)
   start: lattice
   escape_loops: true    # at a repeated state pi_theta takes its next-best verb (an episode's tabu memory): single-task pi_theta on validation seed 1000, rooms 0.7/0.4/0.3/0.9/0.8 with the plain cut, 0.8/0.6/0.9/1.0/0.8 with it; goals' mug_to_counter 0.2 -> 0.7; untrained nets stay at 0.1/0/0/0/0
