@@ -30,14 +30,16 @@ def theta(method, acc, bwt, seeds=5, protocol="sequential"):
 def test_table_has_a_cell_per_method_and_suite_and_names_what_is_missing(tmp_path):
     board(tmp_path, "rooms", [theta("finetune", (0.4, 0.3, 0.5), (-0.2, -0.3, -0.1)),
                               theta("gem", (0.6, 0.5, 0.7), (0.0, -0.1, 0.1)),
-                              theta("gem", (0.9, 0.9, 0.9), (0.0, 0.0, 0.0), seeds=1)])  # fewer seeds: not shown
+                              theta("gem", (0.9, 0.9, 0.9), (0.0, 0.0, 0.0), seeds=1),  # fewer seeds: not shown
+                              theta("er", (0.7, 0.6, 0.8), (0.0, 0.0, 0.0), seeds=2)])  # a sweep part-way
     board(tmp_path, "goals", [{"method": "pi_only", "protocol": "sequential", "seeds": 5, "episodes_per_cell": 0},
                               theta("gem", (0.5, 0.4, 0.6), ("", "", ""))])
     lines = summary.table(tmp_path)
     assert lines[0] == "| method | rooms: ACC / BWT | goals: ACC / BWT |"
     assert lines[2] == "| gem | 0.60 [0.50, 0.70] / 0.00 [-0.10, 0.10] | 0.50 [0.40, 0.60] / n/a |"
-    assert lines[3] == "| finetune | 0.40 [0.30, 0.50] / -0.20 [-0.30, -0.10] | - |"
-    assert "rooms: sequential, 5 runs per method" in lines[-2] and lines[-1] == "Not measured yet: paper, long."
+    assert lines[3] == "| er | 0.70 [0.60, 0.80] / 0.00 [0.00, 0.00] | - |"
+    assert lines[4] == "| finetune | 0.40 [0.30, 0.50] / -0.20 [-0.30, -0.10] | - |"
+    assert "rooms: sequential, 2-5 runs per method" in lines[-2] and lines[-1] == "Not measured yet: paper, long."
     assert "goals: sequential, 5 runs per method (seeds x task orders), 10 test episodes per cell" in lines[-2]
 
 

@@ -76,7 +76,9 @@ def table(root: Path) -> list[str]:
     for s in names:
         rows = list(suites[s].values())
         episodes = max(int(r["episodes_per_cell"] or 0) for r in rows)  # pi_only, random: 0 (no pi_theta test)
-        sizes.append(f"{s}: {rows[0]['protocol']}, {max(int(r['seeds']) for r in rows)} runs per method "
+        runs = sorted({int(r["seeds"]) for r in rows})  # a suite part-way through its sweep: "1-5"
+        count = str(runs[0]) if len(runs) == 1 else f"{runs[0]}-{runs[-1]}"
+        sizes.append(f"{s}: {rows[0]['protocol']}, {count} runs per method "
                      f"(seeds x task orders), {episodes} test episodes per cell")
     lines += ["", "pi_theta alone, mean over runs [90% two-level interval]; `-`: not run; " + "; ".join(sizes) + "."]
     missing = [s for s in SUITES if s not in suites]
