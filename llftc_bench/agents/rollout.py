@@ -84,10 +84,12 @@ def buffer_entries(pairs: Sequence[Pair], task: int, epoch: int, episode: int) -
 def pose_key(state: TensorDict, subgoal: int = 0) -> tuple:
     """Where the robot is, as a hashable key: position (5 cm), heading (5 degrees), held
     object, and ``subgoal``, the index of the sub-goal it was working on. A pose revisited
-    after a sub-goal was completed is not a loop: without the index, a multi-step task's
-    walk back past where it toggled the light erased the toggle itself, and single-task
-    pi_theta of suite ``long`` never learned its first sub-goal (0.0 test success on every
-    task). A one-goal task's index is always 0, so its keys and loops are as before."""
+    after a sub-goal was completed is not a loop: without the index, the action taken next
+    from the pose where the robot had toggled the light or opened the fridge (nothing held
+    changes there) read as a loop back and erased the toggle or open itself, and
+    single-task pi_theta of suite ``long`` never learned its first sub-goal (0.0 test
+    success on every task). A one-goal task's index is always 0, so its keys and loops are
+    as before."""
     x, y = (float(v) for v in state["agent_pos"][:2])
     return (round(x / 0.05), round(y / 0.05), round(math.degrees(float(state["heading"][0])) / 5) % 72,
             tuple(state["held"].nonzero().flatten().tolist()), subgoal)
