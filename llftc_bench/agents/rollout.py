@@ -81,7 +81,7 @@ def buffer_entries(pairs: Sequence[Pair], task: int, epoch: int, episode: int) -
     }, batch_size=[n])
 
 
-def pose_key(state: TensorDict, subgoal: int = 0) -> tuple:
+def pose_key(state: TensorDict, subgoal: int) -> tuple:
     """Where the robot is, as a hashable key: position (5 cm), heading (5 degrees), held
     object, and ``subgoal``, the index of the sub-goal it was working on. A pose revisited
     after a sub-goal was completed is not a loop: without the index, the action taken next

@@ -13,9 +13,14 @@ def _unique(names: list[str]) -> list[str]:
 COMPLETED_MIN = 0.5
 
 
+def _is_completed(v) -> bool:
+    """Whether a task's final-row success counts as completed in Table 2 (>= :data:`COMPLETED_MIN`)."""
+    return v is not None and v >= COMPLETED_MIN
+
+
 def _completed(success) -> int:
-    """Table 2's count: the tasks of a final row with success >= :data:`COMPLETED_MIN`."""
-    return sum(1 for v in success if v is not None and v >= COMPLETED_MIN)
+    """Table 2's count: the tasks of a final row that :func:`_is_completed`."""
+    return sum(1 for v in success if _is_completed(v))
 
 
 def table2(results: RunResults) -> dict[str, float]:
@@ -48,7 +53,7 @@ def tables(results: RunResults) -> str:
              f"{'#':>2} {'scene or task':16s} {'completed':>9s} {'actions ' + main:>14s} {'actions pi':>11s}"]
     for j, scene in enumerate(order):
         s = final_s[j]
-        lines.append(f"{j + 1:>2} {scene:16s} {('T' if s is not None and s >= COMPLETED_MIN else 'F') + f' ({s:.2f})':>9s} "
+        lines.append(f"{j + 1:>2} {scene:16s} {('T' if _is_completed(s) else 'F') + f' ({s:.2f})':>9s} "
                      f"{final_a[j]:>14.1f} {pi_final_a[j]:>11.1f}")
     done = _completed(final_s)
     fmt = lambda v: "n/a" if v is None or v != v else f"{v:.2f}"  # noqa: E731  (None or NaN: undefined)
