@@ -10,10 +10,10 @@ seeds: [0, 1, 2, 3, 4]
 protocols: [cyclic]
 orders:
   default:
-    scenes: [kitchen, kitchen_island, configs/scenes/variants/dining_sideboard.yaml, living, studio]
+    scenes: [configs/scenes/variants/kitchen_paper.yaml, kitchen_island, configs/scenes/variants/dining_paper.yaml, living, configs/scenes/variants/studio_paper.yaml]
     tasks: [pickup_apple, pickup_apple, pickup_apple, pickup_apple, pickup_apple]
   reversed:
-    scenes: [studio, living, configs/scenes/variants/dining_sideboard.yaml, kitchen_island, kitchen]
+    scenes: [configs/scenes/variants/studio_paper.yaml, living, configs/scenes/variants/dining_paper.yaml, kitchen_island, configs/scenes/variants/kitchen_paper.yaml]
     tasks: [pickup_apple, pickup_apple, pickup_apple, pickup_apple, pickup_apple]
 flags:
   wandb: disabled

@@ -3,6 +3,8 @@ on the real scene and task files, and each has the shape README "Suites" documen
 from __future__ import annotations
 
 import dataclasses
+import importlib.util
+from pathlib import Path
 
 import pytest
 import torch
@@ -16,6 +18,7 @@ from llftc_bench.resources import CONFIG_DIR
 from llftc_bench.sim.layout import load_layout
 
 SUITES = ("goals", "long", "paper", "rooms")
+REPO = Path(__file__).resolve().parents[1]
 
 
 def test_the_shipped_suites():
@@ -33,6 +36,18 @@ def test_each_suite_loads_and_validates(name):
         assert needs_extras(cfg.policy.features)
 
 
+@pytest.mark.parametrize("name", SUITES)
+def test_no_task_of_a_suite_is_dead(name):
+    # benchmarks/pi_success.py on the real scenes: pi completes each task in most of the
+    # suite's first 10 training episodes (the trainer's seeds and starts) within the budget
+    spec = importlib.util.spec_from_file_location("pi_success", REPO / "benchmarks" / "pi_success.py")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    rates = {(scene, task): rate for scene, task, rate, _, _ in module.pi_success(name, 10)}
+    assert len(rates) == len(set(zip(load_preset(suite_preset(name)).scenes, load_preset(suite_preset(name)).tasks)))
+    assert min(rates.values()) > 0.5, rates
+
+
 def test_an_unknown_suite_lists_the_suites():
     with pytest.raises(ConfigError, match=r"--suite 'nope': no such suite; the suites are \['goals', 'long', 'paper', 'rooms'\]"):
         parse_cli(["--suite", "nope"])
@@ -40,10 +55,12 @@ def test_an_unknown_suite_lists_the_suites():
         parse_cli(["--suite", "rooms", "--config", "configs/smoke.yaml"])
 
 
-def test_paper_is_the_paper_preset_but_for_pis_one_heuristic_and_dinings_apple():
+def test_paper_is_the_paper_preset_but_for_pis_one_heuristic_and_three_apples():
     suite, paper = load_preset(suite_preset("paper")), load_preset("configs/paper.yaml")
     assert suite.policy.initial == "rrt_paper" and paper.policy.initial == "rrt"
-    assert suite.scenes[2] == "configs/scenes/variants/dining_sideboard.yaml" and paper.scenes[2] == "dining"
+    assert list(paper.scenes) == ["kitchen", "kitchen_island", "dining", "living", "studio"]
+    assert list(suite.scenes) == [f"configs/scenes/variants/{s}_paper.yaml" if s in ("kitchen", "dining", "studio") else s
+                            for s in paper.scenes]
     same = dataclasses.replace(suite, policy=dataclasses.replace(suite.policy, initial="rrt"), scenes=paper.scenes,
                                eval=paper.eval, wandb=paper.wandb, checkpoint_every=paper.checkpoint_every, sources={})
     assert same.to_dict() == dataclasses.replace(paper, sources={}).to_dict()
