@@ -43,8 +43,9 @@ def test_no_task_of_a_suite_is_dead(name):
     spec = importlib.util.spec_from_file_location("pi_success", REPO / "benchmarks" / "pi_success.py")
     module = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(module)
+    cfg = load_preset(suite_preset(name))
     rates = {(scene, task): rate for scene, task, rate, _, _ in module.pi_success(name, 10)}
-    assert len(rates) == len(set(zip(load_preset(suite_preset(name)).scenes, load_preset(suite_preset(name)).tasks)))
+    assert set(rates) == set(zip(cfg.scenes, cfg.tasks, strict=True))  # every task of the suite, once
     assert min(rates.values()) > 0.5, rates
 
 
@@ -59,8 +60,8 @@ def test_paper_is_the_paper_preset_but_for_pis_one_heuristic_and_three_apples():
     suite, paper = load_preset(suite_preset("paper")), load_preset("configs/paper.yaml")
     assert suite.policy.initial == "rrt_paper" and paper.policy.initial == "rrt"
     assert list(paper.scenes) == ["kitchen", "kitchen_island", "dining", "living", "studio"]
-    assert list(suite.scenes) == [f"configs/scenes/variants/{s}_paper.yaml" if s in ("kitchen", "dining", "studio") else s
-                            for s in paper.scenes]
+    assert list(suite.scenes) == [f"configs/scenes/variants/{s}_paper.yaml" if s in ("kitchen", "dining", "studio")
+                                  else s for s in paper.scenes]
     same = dataclasses.replace(suite, policy=dataclasses.replace(suite.policy, initial="rrt"), scenes=paper.scenes,
                                eval=paper.eval, wandb=paper.wandb, checkpoint_every=paper.checkpoint_every, sources={})
     assert same.to_dict() == dataclasses.replace(paper, sources={}).to_dict()
