@@ -19,7 +19,7 @@ policy:
   optimizer: adam
   steps: 20
 ewc:
-  lambda: 10            # EWC's and online EWC's penalty weight, goals' value (chosen there on validation seeds 1000, 1001, see configs/suites/goals.yaml): the same household and features; long was not tuned itself
+  lambda: 10            # EWC's and online EWC's penalty weight, goals' value (chosen there on validation seeds 1000, 1001, see configs/suites/goals.yaml): the same household and features, fixed before long's sweep. Tuned after the sweep on long's own validation seeds 1000, 1001 (python -m llftc_bench.tune --config configs/suites/long.yaml --method ewc --param ewc.lambda --values 1,10,100,1000 --seeds 1000,1001; baselines/tuning/long-ewc-lambda.json): pi_theta ACC 0.85, 0.73, 0.63, 0.57, per seed 0.70/1.00, 0.93/0.53, 0.37/0.90, 0.57/0.57, so the rule would take 1; the committed runs are at 10
 buffer:
   capacity: 2000         # the paper's 300 kept too few pairs of each episode for pi_theta to learn from lattice starts
   per_task: true         # 2000 of EACH task: shared, the first two tasks' pairs filled it and a later task kept a few dozen of its own (single-task pi_theta on the last task of a goals order: 0.0-0.4, the same task first: 1.0)
