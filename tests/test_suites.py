@@ -36,15 +36,21 @@ def test_each_suite_loads_and_validates(name):
         assert needs_extras(cfg.policy.features)
 
 
-@pytest.mark.parametrize("name", SUITES)
-def test_no_task_of_a_suite_is_dead(name):
-    # benchmarks/pi_success.py on the real scenes: pi completes each task in most of the
-    # suite's first 10 training episodes (the trainer's seeds and starts) within the budget
+@pytest.fixture(scope="module")
+def pi_success():
+    """benchmarks/pi_success.py's ``pi_success`` (a script, not a package module), loaded once."""
     spec = importlib.util.spec_from_file_location("pi_success", REPO / "benchmarks" / "pi_success.py")
     module = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(module)
+    return module.pi_success
+
+
+@pytest.mark.parametrize("name", SUITES)
+def test_no_task_of_a_suite_is_dead(name, pi_success):
+    # benchmarks/pi_success.py on the real scenes: pi completes each task in most of the
+    # suite's first 10 training episodes (the trainer's seeds and starts) within the budget
     cfg = load_preset(suite_preset(name))
-    rates = {(scene, task): rate for scene, task, rate, _, _ in module.pi_success(name, 10)}
+    rates = {(scene, task): rate for scene, task, rate, _, _ in pi_success(name, 10)}
     assert set(rates) == set(zip(cfg.scenes, cfg.tasks, strict=True))  # every task of the suite, once
     assert min(rates.values()) > 0.5, rates
 
