@@ -2,14 +2,16 @@
 
 The robot adds each executed (state, action) pair of an episode, with its optimality cost
 B (Eq. 2, LOWER is better), tagged with the task, epoch and episode it came from. At the
-end of every episode the trainer calls :meth:`SharedBuffer.shrink`, which keeps the
-``capacity`` (paper: 300) lowest-B entries across ALL tasks: the buffer is shared, not
-split per task, so its task mix is whatever the ranking leaves (the paper's section 4.1
-points out the bias this causes). With ``per_task`` it keeps ``capacity`` entries of EACH
-task instead (the same ranking within each task): the suites' setting, where a shared
-2000 filled up with the first two tasks' pairs and a later task kept a few dozen of its
-own (pi_theta then memorised them: single-task success 0.0-0.4 on the last task of a
-`goals` order, 1.0 on the same task first).
+end of every episode the trainer calls :meth:`SharedBuffer.shrink`, which keeps
+``capacity`` (paper: 300) entries across ALL tasks, chosen by the buffer's selection rule
+(:mod:`llftc_bench.llftc.selection`; default ``b``, the paper's: the lowest B, so the task
+mix is whatever the ranking leaves, the bias the paper's section 4.1 points out). With
+``per_task`` it keeps ``capacity`` entries of EACH task instead (the same rule within each
+task), so a later task is not starved by the earlier tasks' pairs.
+
+:attr:`SharedBuffer.offered` counts, per task, every pair ever offered to :meth:`extend`;
+with the entries held at the end it gives a run's ``buffer_stats`` (kept / offered per task:
+whether the memory binds).
 
 Entry keys (one TensorDict row each; the one place they are defined):
 
@@ -54,6 +56,8 @@ import torch
 from tensordict import TensorDict
 from torchrl.data import LazyTensorStorage, TensorDictReplayBuffer
 
+from llftc_bench.llftc.selection import make_selection
+
 FEATURES = "features"
 ACTION = "action"
 OBJECT = "object"
@@ -90,11 +94,16 @@ class SharedBuffer:
             (``capacity * num_tasks + headroom`` with ``per_task``).
         device: where the storage lives.
         per_task: keep ``capacity`` entries of each task (task ids ``0 .. num_tasks - 1``).
-        num_tasks: the run's number of tasks (sizes the storage with ``per_task``).
+        num_tasks: the run's number of tasks (sizes the storage with ``per_task``, and counts
+            :attr:`offered`).
+        selection: the rule :meth:`shrink` keeps entries by, a key of
+            :data:`~llftc_bench.llftc.selection.SELECTIONS` (default ``b``, the paper's).
+        seed: seeds a random rule (``reservoir``'s tags).
     """
 
     def __init__(self, capacity: int, feature_dim: int, headroom: int = 200,
-                 device: torch.device | str = "cpu", per_task: bool = False, num_tasks: int = 1) -> None:
+                 device: torch.device | str = "cpu", per_task: bool = False, num_tasks: int = 1,
+                 selection: str = "b", seed: int = 0) -> None:
         self.capacity = _check_int("capacity", capacity, 1, "pass the number of entries to keep, e.g. 300 (paper)")
         self.feature_dim = _check_int("feature_dim", feature_dim, 1, "pass pi_theta's input width, e.g. 3 (paper) or 4")
         self.headroom = _check_int("headroom", headroom, 0,
@@ -102,7 +111,14 @@ class SharedBuffer:
         self.num_tasks = _check_int("num_tasks", num_tasks, 1, "pass the run's number of tasks")
         self.per_task = bool(per_task)
         self.device = torch.device(device)
+        self.selection = make_selection(selection, seed)
+        if self.selection.balanced and not self.per_task and self.capacity < self.num_tasks:
+            raise ValueError(f"capacity={self.capacity} with selection {selection!r}: a balanced rule gives each of the "
+                             f"{self.num_tasks} tasks an equal quota, so the capacity must be at least {self.num_tasks}; "
+                             f"raise buffer.capacity or use selection 'b' or 'reservoir'")
         self.kept = self.capacity * (self.num_tasks if self.per_task else 1)  # the most entries after a shrink
+        #: pairs offered to :meth:`extend`, per task id (0 .. num_tasks - 1), over the buffer's life
+        self.offered = [0] * self.num_tasks
         self._rb = TensorDictReplayBuffer(storage=LazyTensorStorage(self.kept + self.headroom, device=self.device))
         self._next_seq = 0
 
@@ -164,35 +180,28 @@ class SharedBuffer:
         if self.per_task and (rows.get(TASK) >= self.num_tasks).any():
             raise ValueError(f"extend: task ids {sorted(set(rows.get(TASK)[rows.get(TASK) >= self.num_tasks].tolist()))}"
                              f": expected ids below num_tasks={self.num_tasks}; make the buffer with the run's task count")
+        ids = rows.get(TASK)
+        if (ids >= self.num_tasks).any():
+            self.offered += [0] * (int(ids.max()) + 1 - self.num_tasks)
+        for t, c in zip(*torch.unique(ids, return_counts=True), strict=True):
+            self.offered[int(t)] += int(c)
         rows.set(SEQ, torch.arange(self._next_seq, self._next_seq + n, dtype=torch.int64, device=self.device))
         self._next_seq += n
         self._rb.extend(rows)
 
     def shrink(self) -> int:
-        """Keep exactly the ``capacity`` lowest-B entries (all of them if fewer), of all tasks
-        or (``per_task``) of each task; returns how many were ejected.
+        """Keep ``capacity`` entries (all of them if fewer) of all tasks or (``per_task``) of
+        each task, chosen by the selection rule; returns how many were ejected.
 
-        Order: B ascending, ties newest (largest ``seq``) first; the kept entries are stored
-        back in insertion order, so :meth:`entries` stays in ``seq`` order.
+        Rule ``b``: B ascending, ties newest (largest ``seq``) first. The kept entries are
+        stored back in insertion order, so :meth:`entries` stays in ``seq`` order.
         """
         n = len(self)
         if n <= self.capacity:
             return 0
         td = self._all()
-        b = td.get(B_KEY).double()
         seq = td.get(SEQ)
-
-        def best(idx: torch.Tensor) -> torch.Tensor:
-            # lexicographic sort: first by -seq (newest first), then a STABLE sort by B
-            order = idx[torch.argsort(-seq[idx], stable=True)]
-            return order[torch.argsort(b[order], stable=True)][: self.capacity]
-
-        everything = torch.arange(n, device=seq.device)
-        if self.per_task:
-            task = td.get(TASK)
-            keep = torch.cat([best(everything[task == t]) for t in torch.unique(task)])
-        else:
-            keep = best(everything)
+        keep = self.selection.keep(td.get(B_KEY).double(), td.get(TASK), seq, self.capacity, self.per_task)
         if keep.numel() == n:
             return 0
         keep = keep[torch.argsort(seq[keep])]
@@ -230,6 +239,17 @@ class SharedBuffer:
         """Sorted task ids with at least one entry."""
         return sorted(set(self._all().get(TASK).tolist()))
 
+    def kept_per_task(self) -> list[int]:
+        """Entries held now, per task id (0 .. num_tasks - 1, as :attr:`offered`)."""
+        counts = [0] * len(self.offered)
+        for t in self._all().get(TASK).tolist():
+            counts[t] += 1
+        return counts
+
+    def stats(self) -> dict[str, list[int]]:
+        """``{"offered": [...], "kept": [...]}`` per task id: pairs offered over the buffer's life, entries held now."""
+        return {"offered": list(self.offered), "kept": self.kept_per_task()}
+
     def min_B(self) -> float:
         """The lowest B held (``math.inf`` when empty); handy for logging."""
         return float(self._all().get(B_KEY).min()) if len(self) else math.inf
@@ -239,16 +259,18 @@ class SharedBuffer:
         """Plain tensors and ints (loads with ``torch.load(weights_only=True)``)."""
         td = self._all()
         return {"capacity": self.capacity, "feature_dim": self.feature_dim, "headroom": self.headroom,
-                "per_task": self.per_task, "num_tasks": self.num_tasks,
-                "next_seq": self._next_seq, "entries": {k: td.get(k).cpu() for k in ENTRY_KEYS}}
+                "per_task": self.per_task, "num_tasks": self.num_tasks, "selection": self.selection.name,
+                "next_seq": self._next_seq, "offered": list(self.offered),
+                "entries": {k: td.get(k).cpu() for k in ENTRY_KEYS}}
 
     def load_state_dict(self, state: dict) -> None:
         """Replace the contents with a :meth:`state_dict`; the shape arguments must match."""
-        defaults = {"per_task": False, "num_tasks": self.num_tasks}  # checkpoints written before per_task
-        for name in ("capacity", "feature_dim", "headroom", "per_task", "num_tasks"):
-            if state.get(name, defaults.get(name)) != getattr(self, name):
+        defaults = {"per_task": False, "num_tasks": self.num_tasks, "selection": "b"}  # older checkpoints
+        ours = {"selection": self.selection.name}
+        for name in ("capacity", "feature_dim", "headroom", "per_task", "num_tasks", "selection"):
+            if state.get(name, defaults.get(name)) != ours.get(name, getattr(self, name, None)):
                 raise ValueError(f"load_state_dict: checkpoint {name}={state.get(name, defaults.get(name))} but this "
-                                 f"buffer has {name}={getattr(self, name)}; make the buffer with "
+                                 f"buffer has {name}={ours.get(name, getattr(self, name, None))}; make the buffer with "
                                  f"{name}={state.get(name, defaults.get(name))}")
         ent = state["entries"]
         n = int(ent[SEQ].shape[0])
@@ -257,8 +279,10 @@ class SharedBuffer:
         if n:
             self._rb.extend(td)
         self._next_seq = int(state["next_seq"])
+        self.offered = [int(c) for c in state.get("offered", [0] * self.num_tasks)]
 
     def __repr__(self) -> str:
         return (f"SharedBuffer(len={len(self)}, capacity={self.capacity}{' per task' if self.per_task else ''}, "
+                f"selection={self.selection.name}, "
                 f"feature_dim={self.feature_dim}, "
                 f"headroom={self.headroom}, tasks={self.tasks_present()})")

@@ -14,7 +14,7 @@ the state dict.
 Balanced, with the others' update budget: ``steps`` steps of ``batch_size`` entries per update,
 like every method, and every task seen so far weighs the same in each step's loss:
 
-- the minibatch is stratified (:func:`stratified_sizes`): ``batch_size`` split as evenly as
+- the minibatch is stratified (:func:`~llftc_bench.llftc.selection.stratified_sizes`): ``batch_size`` split as evenly as
   possible over the archive's tasks, a task with fewer entries than its share giving all of
   them and the rest going to the others; within a task the rows are drawn uniformly without
   replacement by the method's generator (``batch_size`` None or not smaller than the
@@ -36,23 +36,8 @@ import torch
 from tensordict import TensorDict
 
 from llftc_bench.llftc.buffer import ENTRY_KEYS, SEQ, TASK, SharedBuffer
+from llftc_bench.llftc.selection import stratified_sizes
 from llftc_bench.methods.base import Method
-
-
-def stratified_sizes(counts: list[int], batch_size: int) -> list[int]:
-    """Rows per task of a balanced minibatch: ``batch_size`` split evenly over the tasks, capped by
-    each task's ``counts``, what a small task cannot give going to the others (water-filling); earlier
-    tasks take the remainder of an uneven split. E.g. counts [1, 9], batch 4 -> [1, 3]; [5, 5, 5], 4 -> [2, 1, 1]."""
-    sizes = [0] * len(counts)
-    left = min(batch_size, sum(counts))
-    while left > 0:
-        open_ = [k for k in range(len(counts)) if sizes[k] < counts[k]]
-        share, extra = divmod(left, len(open_))
-        for i, k in enumerate(open_):
-            take = min(counts[k] - sizes[k], share + (1 if i < extra else 0))
-            sizes[k] += take
-            left -= take
-    return sizes
 
 
 class Joint(Method):
