@@ -139,7 +139,7 @@ def build(cfg: Config, run_dir: Path, on_episode: Callable | None = None,
     if plan.learns:
         method = make_method(cfg.method, PolicyNet(dim, hidden=cfg.policy.hidden), **method_kwargs(cfg))
     buffer = SharedBuffer(cfg.buffer.capacity, dim, headroom=e.max_actions, per_task=cfg.buffer.per_task,
-                          num_tasks=len(cfg.scenes))
+                          num_tasks=len(cfg.scenes), selection=cfg.buffer.selection, seed=cfg.seed)
     meta = RunMeta(run=run_dir.name, method=cfg.method, protocol=cfg.protocol, seed=cfg.seed,
                    task_order=[s.scene for s in slots], tasks=list(cfg.tasks), config=recorded_config(cfg),
                    config_hash=config_hash(cfg), git_commit=git_commit(), versions=versions())

@@ -21,15 +21,20 @@ class ConfigError(ValueError):
         super().__init__(f"{n} config problem{'s' if n != 1 else ''}:\n  - " + "\n  - ".join(self.problems))
 
 
-def setting(default: Any, help: str, *, cli: str | None = None, results: bool = True, arg: str | None = None) -> Any:
+def setting(default: Any, help: str, *, cli: str | None = None, results: bool = True, arg: str | None = None,
+            hash_default: bool = True) -> Any:
     """A config dataclass field with its one-line docstring (``help``, shown by ``--help``).
 
     ``cli``: the external name when the attribute name cannot be used (``lambda``).
     ``results``: False for fields that cannot change a run's numbers (left out of the config hash).
     ``arg``: in a method's section, the method constructor's keyword when it is not the
     attribute name (``ewc.lambda_`` -> ``ewc_lambda``).
+    ``hash_default``: False for a field whose default reproduces what runs did before the
+    field existed: left out of the config hash while it holds its default, so result files
+    made before it keep their hash (and a sweep does not re-run them).
     """
-    return field(default=default, metadata={"help": help, "cli": cli, "results": results, "arg": arg})
+    return field(default=default, metadata={"help": help, "cli": cli, "results": results, "arg": arg,
+                                            "hash_default": hash_default})
 
 
 @dataclass(frozen=True)
@@ -42,6 +47,8 @@ class Leaf:
     type: Any
     help: str
     results: bool
+    default: Any = None
+    hash_default: bool = True
 
     @property
     def name(self) -> str:

@@ -137,11 +137,12 @@ def all_leaves() -> list[Leaf]:
     for f, tp in _fields_of(Config):
         if not dataclasses.is_dataclass(tp):
             top.append(Leaf("", f.name, f.metadata.get("cli") or f.name, tp, f.metadata["help"],
-                            f.metadata.get("results", True)))
+                            f.metadata.get("results", True), f.default, f.metadata.get("hash_default", True)))
     for section, cls in _sections():
         for g, gtp in _fields_of(cls):
             nested.append(Leaf(section, g.name, g.metadata.get("cli") or g.name, gtp,
-                               g.metadata["help"], g.metadata.get("results", True)))
+                               g.metadata["help"], g.metadata.get("results", True), g.default,
+                               g.metadata.get("hash_default", True)))
     return top + nested
 
 

@@ -60,8 +60,9 @@ class PolicyConfig:
 class BufferConfig:
     """The one shared replay buffer of (s, a, B) entries."""
 
-    capacity: int = setting(300, "entries kept after each episode, the lowest B across all tasks (paper: 300)")
-    per_task: bool = setting(False, "keep capacity entries of each task instead of across all tasks (the suites: a later task is not starved by the first ones' pairs)")
+    capacity: int = setting(300, "entries kept after each episode across all tasks, the memory budget (paper: 300)")
+    per_task: bool = setting(False, "keep capacity entries of each task instead of across all tasks (a later task is not starved by the first ones' pairs)")
+    selection: str = setting("b", "which entries the buffer keeps: b (lowest B over all tasks, the paper), b_balanced (lowest B within equal per-task quotas), reservoir (a uniform sample of every pair offered) or ring (each task's most recent, equal quotas)", hash_default=False)
 
 
 @dataclass(frozen=True)
@@ -70,6 +71,7 @@ class GEMConfig:
 
     memory_strength: float = setting(0.5, "QP margin, the weight of past tasks' gradients, >= 0 (paper: 0.5)")
     eps: float = setting(1e-3, "regularisation added to G G^T in the dual QP, >= 0 (GEM reference: 1e-3)")
+    memory_batch: int | None = setting(None, "entries of each past task's memory per gradient step of G, drawn anew each step; none = all of them", hash_default=False)
 
 
 @dataclass(frozen=True)
@@ -87,8 +89,15 @@ class AGEMConfig:
     sample_size: int = setting(256, "past-task entries sampled for the reference gradient (A-GEM paper: 256)")
 
 
+@dataclass(frozen=True)
+class ERConfig:
+    """Experience replay's memory batch (``llftc_bench.methods.er``)."""
+
+    replay_batch: int | None = setting(None, "past-task entries drawn per step beside the current task's (ER paper: a memory minibatch as large as the current one); none = train on every entry of the buffer", hash_default=False)
+
+
 #: method sections by name (the ``config_section`` of a method class), in file order
-METHOD_SECTIONS: dict[str, type] = {"gem": GEMConfig, "ewc": EWCConfig, "agem": AGEMConfig}
+METHOD_SECTIONS: dict[str, type] = {"gem": GEMConfig, "ewc": EWCConfig, "agem": AGEMConfig, "er": ERConfig}
 
 
 @dataclass(frozen=True)

@@ -33,6 +33,7 @@ def choices() -> dict[str, list[str]]:
     from llftc_bench.env.start import START_MODES
     from llftc_bench.llftc.features import FEATURE_SETS
     from llftc_bench.llftc.initial_policy import INITIAL_POLICIES
+    from llftc_bench.llftc.selection import SELECTIONS
     from llftc_bench.protocol.plan import method_names
     from llftc_bench.protocol.schedule import SIDE_ROWS
     from llftc_bench.sim.grasp import GRASP_MODES
@@ -43,7 +44,7 @@ def choices() -> dict[str, list[str]]:
             "policy.initial": list(INITIAL_POLICIES), "policy.features": list(FEATURE_SETS),
             "policy.optimizer": list(OPTIMIZERS), "eval.start": list(START_MODES),
             "env.train_start": list(START_MODES),
-            "eval.side_rows": list(SIDE_ROWS)}
+            "eval.side_rows": list(SIDE_ROWS), "buffer.selection": list(SELECTIONS)}
 
 
 def validate(config: Config) -> None:
@@ -114,7 +115,16 @@ def validate(config: Config) -> None:
     at_least("policy.steps", 1, " (gradient steps per update)")
     if config.policy.batch_size is not None and config.policy.batch_size < 1:
         bad("policy.batch_size", "expected an integer >= 1, or none for all entries")
-    at_least("buffer.capacity", 1, " (paper: 300)")
+    at_least("buffer.capacity", 1, ", a positive number of entries (paper: 300)")
+    from llftc_bench.llftc.selection import SELECTIONS
+    rule = SELECTIONS.get(config.buffer.selection)
+    if rule is not None and rule.balanced and not config.buffer.per_task and 1 <= config.buffer.capacity < len(config.scenes):
+        bad("buffer.capacity", f"selection {config.buffer.selection!r} splits the capacity into equal quotas over the "
+                               f"{len(config.scenes)} tasks, so it needs at least one entry per task: expected >= "
+                               f"{len(config.scenes)}; raise buffer.capacity, set buffer.per_task, or use selection b or reservoir")
+    for name, value in (("gem.memory_batch", config.gem.memory_batch), ("er.replay_batch", config.er.replay_batch)):
+        if value is not None and value < 1:
+            bad(name, "expected an integer >= 1, or none for every entry")
     at_least("gem.memory_strength", 0, ", i.e. in [0, inf) (paper: 0.5)")
     at_least("gem.eps", 0, " (GEM reference: 1e-3)")
     at_least("ewc.lambda", 0)

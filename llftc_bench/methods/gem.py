@@ -41,10 +41,13 @@ non-finite result) does not crash: the step falls back to A-GEM's projection aga
 g_ref = mean_k g_k (the gradient of the mean of the past tasks' losses), and the fallback is
 counted (``fallbacks`` in the stats, ``total_fallbacks`` in the state).
 
-Departures from the reference: memories are the past tasks' entries of the one B-ranked
-buffer (the paper's design), not per-task ring buffers of the most recent examples, so a
-task may have no memory left (it then imposes no constraint); g_k uses all of M_k, not a
-minibatch; "past" means every task present other than the current one (cyclic protocol).
+Departures from the reference: memories are the past tasks' entries of the one shared
+buffer (the paper's design; which entries it keeps is the buffer's selection rule, per-task
+rings like the reference's with ``buffer.selection: ring``), so a task may have no memory
+left (it then imposes no constraint); g_k uses all of M_k by default, or, with
+``memory_batch=k``, at most k entries of M_k drawn anew at every step (uniformly without
+replacement by the method's seeded generator), a minibatch estimate of g_k; "past" means
+every task present other than the current one (cyclic protocol).
 
 Cost: the memories are read from the buffer once per update (:mod:`.memories`) and all rows
 of G come from one batched forward and backward (:mod:`.gradients`), equal to one backward
@@ -100,14 +103,19 @@ def project_gem(g: torch.Tensor, G: torch.Tensor, margin: float = 0.5, eps: floa
 
 
 class GEM(Method):
-    """GEM over the shared buffer; ``memory_strength`` = the QP margin (paper: 0.5), ``eps`` = 1e-3."""
+    """GEM over the shared buffer; ``memory_strength`` = the QP margin (paper: 0.5), ``eps`` = 1e-3,
+    ``memory_batch`` = entries of each memory per step (None: all)."""
 
     name = "gem"
     config_section = "gem"
 
     def __init__(self, net: torch.nn.Module, *, memory_strength: float = 0.5, eps: float = 1e-3,
-                 **base: Any) -> None:
+                 memory_batch: int | None = None, **base: Any) -> None:
         super().__init__(net, **base)
+        if memory_batch is not None and (isinstance(memory_batch, bool) or not isinstance(memory_batch, int)
+                                         or memory_batch < 1):
+            raise ValueError(f"memory_batch={memory_batch!r}: expected an int >= 1, or None for all of each memory")
+        self.memory_batch = memory_batch
         if not memory_strength >= 0:
             raise ValueError(f"memory_strength={memory_strength!r}: expected >= 0 (paper: 0.5)")
         if not eps >= 0:
@@ -141,7 +149,8 @@ class GEM(Method):
             return [], torch.zeros(0, sum(p.numel() for p in self.params))
         if self._group_grads is None:
             self._group_grads = GroupGradients(self.net, self.params)
-        return past.tasks, self._group_grads(*past.grouped())
+        rows = past.grouped() if self.memory_batch is None else past.sampled(self.memory_batch, self.generator)
+        return past.tasks, self._group_grads(*rows)
 
     def after_backward(self, task: int, buffer: SharedBuffer) -> dict[str, float]:
         self._step = None

@@ -51,3 +51,18 @@ class PastMemories:
             self._grouped = (self.entries.get(FEATURES)[order], self.entries.get(ACTION)[order],
                              [len(r) for r in rows])
         return self._grouped
+
+    def sampled(self, k: int, generator: torch.Generator) -> tuple[torch.Tensor, torch.Tensor, list[int]]:
+        """As :meth:`grouped`, with at most ``k`` rows of each task drawn uniformly without replacement
+        by ``generator`` (one ``randperm`` per task with more than ``k`` rows, in :attr:`tasks` order)."""
+        feats, acts, sizes = self.grouped()
+        picked, out_sizes, start = [], [], 0
+        for n in sizes:
+            idx = torch.arange(start, start + n)
+            if n > k:
+                idx = idx[torch.randperm(n, generator=generator)[:k]]
+            picked.append(idx)
+            out_sizes.append(len(idx))
+            start += n
+        order = torch.cat(picked) if picked else torch.zeros(0, dtype=torch.int64)
+        return feats[order], acts[order], out_sizes
