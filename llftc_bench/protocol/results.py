@@ -14,7 +14,9 @@ File format (``schema`` :data:`SCHEMA`; rows become strings only here, see
 main test policy's rows 0..T), ``policies`` (per policy: ``success``, ``actions`` and one
 ``{success, actions}`` entry per later row, ``final`` always), ``metrics`` (the main
 policy's), ``metrics_by_policy``, ``cycle_metrics``, ``wall_time_s``, ``peak_rss_mb``,
-``method_stats``. Non-finite numbers are written as ``null``. Schema 1 has the same layout
+``method_stats``, ``buffer_stats`` (per task id: ``offered``, the pairs offered to the
+shared buffer over the run, and ``kept``, its entries of that task at the end; the memory
+binds where kept < offered). Non-finite numbers are written as ``null``. Schema 1 has the same layout
 (only the number differs); :func:`read_results` reads both, and tolerates missing optional
 keys (a file written by hand or by an older version).
 """
@@ -203,6 +205,8 @@ class RunResults:
     wall_time_s: float | None = None
     peak_rss_mb: float | None = None
     method_stats: dict[str, float] = field(default_factory=dict)
+    #: the shared buffer per task id: ``offered`` (pairs offered over the run), ``kept`` (entries held at the end)
+    buffer_stats: dict[str, list[int]] = field(default_factory=dict)
     #: the main test policy (schema 2: pi_theta for a learning rule; older files: llftc)
     main: str | None = None
     test_episodes: int | None = None  # per cell
@@ -233,7 +237,8 @@ class RunResults:
             "metrics_by_policy": self.metrics_by_policy, "cycle_metrics": self.cycle_metrics,
             "main_policy": self.main, "test_episodes": self.test_episodes, "curve": self.curve,
             "libero": self.libero, "combined": self.combined,
-            "wall_time_s": self.wall_time_s, "peak_rss_mb": self.peak_rss_mb, "method_stats": self.method_stats})
+            "wall_time_s": self.wall_time_s, "peak_rss_mb": self.peak_rss_mb, "method_stats": self.method_stats,
+            "buffer_stats": self.buffer_stats})
 
     @classmethod
     def from_json(cls, d: Any, source: str = "results") -> RunResults:
@@ -267,6 +272,7 @@ class RunResults:
                 metrics=dict(d.get("metrics") or {}), metrics_by_policy=dict(d.get("metrics_by_policy") or {}),
                 cycle_metrics=dict(d.get("cycle_metrics") or {}), wall_time_s=d.get("wall_time_s"),
                 peak_rss_mb=d.get("peak_rss_mb"), method_stats=dict(d.get("method_stats") or {}),
+                buffer_stats={k: list(v) for k, v in (d.get("buffer_stats") or {}).items()},
                 main=d.get("main_policy"), test_episodes=d.get("test_episodes"), curve=list(d.get("curve") or []),
                 libero=dict(d.get("libero") or {}), combined=dict(d.get("combined") or {}))
         except (TypeError, ValueError, KeyError, AttributeError, RecursionError) as e:
@@ -541,7 +547,7 @@ def assemble(trainer: Trainer, meta: RunMeta) -> RunResults:
         metrics=metrics_by_policy.get(plan.main, {}), metrics_by_policy=metrics_by_policy,
         cycle_metrics=series, wall_time_s=round(trainer.wall_time, 2),
         peak_rss_mb=round(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024, 1),
-        method_stats=dict(trainer.method_stats), main=plan.main, test_episodes=trainer.test_episodes,
+        method_stats=dict(trainer.method_stats), buffer_stats=trainer.buffer.stats(), main=plan.main, test_episodes=trainer.test_episodes,
         curve=extra.get("curve", []), libero=extra.get("libero", {}), combined=extra.get("combined", {}))
 
 
