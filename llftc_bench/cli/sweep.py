@@ -22,7 +22,9 @@ from llftc_bench.resources import shipped_path
 REPO = Path(__file__).resolve().parents[2]
 #: flags a sweep sets itself; a sweep file's ``flags`` may not set them
 MANAGED = ("method", "protocol", "seed", "scenes", "tasks", "output", "run_name", "resume", "overwrite")
-SWEEP_KEYS = ("preset", "methods", "seeds", "protocols", "orders", "flags", "suite")
+SWEEP_KEYS = ("preset", "methods", "seeds", "protocols", "orders", "flags", "suite", "variants")
+#: the keys of one entry of ``variants``
+VARIANT_KEYS = ("methods", "flags", "seeds")
 
 
 class SweepError(ValueError):
@@ -43,8 +45,19 @@ class Order:
 
 
 @dataclass(frozen=True)
+class Variant:
+    """More runs of a sweep: its ``methods`` on ``seeds`` (None: the sweep's) x the sweep's orders
+    and protocols, with ``flags`` set over the sweep's own (e.g. another buffer selection rule)."""
+
+    name: str
+    methods: tuple[str, ...]
+    flags: Mapping[str, Any]
+    seeds: tuple[int, ...] | None = None
+
+
+@dataclass(frozen=True)
 class Sweep:
-    """A parsed sweep file: the grid of runs is methods x seeds x orders x protocols."""
+    """A parsed sweep file: the grid of runs is methods x seeds x orders x protocols, plus each variant's."""
 
     path: Path
     preset: Path
@@ -54,6 +67,7 @@ class Sweep:
     orders: tuple[Order, ...]
     flags: Mapping[str, Any]
     suite: str | None = None  # the suite the sweep measures: its leaderboard gets the suite's gates
+    variants: tuple[Variant, ...] = ()
 
 
 @dataclass(frozen=True)
@@ -93,6 +107,57 @@ def _str_list(raw: Mapping, key: str, problems: list[str], where: str) -> tuple[
     return tuple(v)
 
 
+def _seed_list(raw: Mapping, problems: list[str], where: str) -> list[int]:
+    seeds = raw.get("seeds")
+    if (
+        not isinstance(seeds, list)
+        or not seeds
+        or not all(isinstance(s, int) and not isinstance(s, bool) for s in seeds)
+    ):
+        problems.append(f"{where}seeds = {seeds!r}: expected a non-empty list of integers, e.g. seeds: [0, 1, 2]")
+        return []
+    if len(set(seeds)) != len(seeds):
+        problems.append(f"{where}seeds = {seeds!r}: a seed is listed twice; list each once")
+    return seeds
+
+
+def _flags(raw: Mapping, problems: list[str], where: str) -> dict[str, Any]:
+    flags = raw.get("flags") or {}
+    if not isinstance(flags, dict):
+        problems.append(
+            f"{where}flags = {flags!r}: expected a mapping of config names to values, "
+            "e.g. flags: {{wandb: disabled, policy.lr: 0.01}}"
+        )
+        return {}
+    for k in flags:
+        if str(k).replace("-", "_") in MANAGED:
+            problems.append(
+                f"{where}flags.{k}: set by the sweep itself; use methods/seeds/protocols/orders "
+                f"or compare's --output instead (managed: {list(MANAGED)})"
+            )
+    return dict(flags)
+
+
+def _variants(raw: Any, problems: list[str], where: str) -> tuple[Variant, ...]:
+    if raw is None:
+        return ()
+    if not isinstance(raw, dict) or not raw:
+        problems.append(f"{where}variants = {raw!r}: expected a mapping of variant names to "
+                        "{methods: [...], flags: {...}, seeds: [...]}, e.g. variants: {reservoir: {methods: [er], "
+                        "flags: {buffer.selection: reservoir}}}")
+        return ()
+    out = []
+    for name, v in raw.items():
+        w = f"{where}variants.{name}."
+        if not isinstance(v, dict) or set(v) - set(VARIANT_KEYS) or "methods" not in v:
+            problems.append(f"{w[:-1]} = {v!r}: expected {{methods: [...]}} with optional flags: {{...}} and "
+                            f"seeds: [...] (keys {list(VARIANT_KEYS)})")
+            continue
+        seeds = tuple(_seed_list(v, problems, w)) if "seeds" in v else None
+        out.append(Variant(str(name), _str_list(v, "methods", problems, w), _flags(v, problems, w), seeds))
+    return tuple(out)
+
+
 def load_sweep(path: str | Path) -> Sweep:
     """Read and check a sweep file; :class:`SweepError` lists every problem, naming the file.
 
@@ -127,16 +192,7 @@ def load_sweep(path: str | Path) -> Sweep:
             )
     methods = _str_list(raw, "methods", problems, where)
     protocols = _str_list(raw, "protocols", problems, where)
-    seeds = raw.get("seeds")
-    if (
-        not isinstance(seeds, list)
-        or not seeds
-        or not all(isinstance(s, int) and not isinstance(s, bool) for s in seeds)
-    ):
-        problems.append(f"{where}seeds = {seeds!r}: expected a non-empty list of integers, e.g. seeds: [0, 1, 2]")
-        seeds = []
-    elif len(set(seeds)) != len(seeds):
-        problems.append(f"{where}seeds = {seeds!r}: a seed is listed twice; list each once")
+    seeds = _seed_list(raw, problems, where)
     orders: list[Order] = []
     raw_orders = raw.get("orders")
     if not isinstance(raw_orders, dict) or not raw_orders:
@@ -168,25 +224,14 @@ def load_sweep(path: str | Path) -> Sweep:
                     )
                     continue
             orders.append(Order(str(name), scenes, tasks))
-    flags = raw.get("flags") or {}
-    if not isinstance(flags, dict):
-        problems.append(
-            f"{where}flags = {flags!r}: expected a mapping of config names to values, "
-            "e.g. flags: {{wandb: disabled, policy.lr: 0.01}}"
-        )
-        flags = {}
-    for k in flags:
-        if str(k).replace("-", "_") in MANAGED:
-            problems.append(
-                f"{where}flags.{k}: set by the sweep itself; use methods/seeds/protocols/orders "
-                f"or compare's --output instead (managed: {list(MANAGED)})"
-            )
+    flags = _flags(raw, problems, where)
+    variants = _variants(raw.get("variants"), problems, where)
     suite = raw.get("suite")
     if suite is not None and (not isinstance(suite, str) or suite not in SUITES):
         problems.append(f"{where}suite = {suite!r}: expected one of {list(SUITES)} (or leave it out)")
     if problems:
         raise SweepError(problems)
-    return Sweep(path, preset_path, methods, tuple(seeds), protocols, tuple(orders), dict(flags), suite)
+    return Sweep(path, preset_path, methods, tuple(seeds), protocols, tuple(orders), dict(flags), suite, variants)
 
 
 def _flag_args(name: str, value: Any) -> list[str]:
@@ -203,7 +248,8 @@ def _flag_args(name: str, value: Any) -> list[str]:
 
 
 def expand(sweep: Sweep) -> list[RunSpec]:
-    """The sweep's runs in seed-major grid order (seed, order, protocol, method), each
+    """The sweep's runs in seed-major grid order (seed, order, protocol, method; each variant's after the
+    sweep's own methods of the same seed; a variant's seeds beyond the sweep's last), each
     validated by ``llftc_bench.config.parse_cli`` and named by ``llftc_bench.cli.run.run_name``.
     Seed-major: a sweep stopped part-way has every method on the seeds it reached, so its
     leaderboard already pairs them (method-major, it had the first methods only).
@@ -218,8 +264,14 @@ def expand(sweep: Sweep) -> list[RunSpec]:
     runs: list[RunSpec] = []
     problems: list[str] = []
     seen: dict[str, str] = {}
-    extra = [a for k, v in sweep.flags.items() for a in _flag_args(k, v)]
-    for seed, order, protocol, method in itertools.product(sweep.seeds, sweep.orders, sweep.protocols, sweep.methods):
+    grids = [("", sweep.methods, dict(sweep.flags), sweep.seeds)]
+    grids += [(v.name, v.methods, {**sweep.flags, **v.flags}, v.seeds or sweep.seeds) for v in sweep.variants]
+    cells = [(seed, order, protocol, method, variant, flags)
+             for variant, methods, flags, seeds in grids
+             for seed, order, protocol, method in itertools.product(seeds, sweep.orders, sweep.protocols, methods)]
+    cells.sort(key=lambda c: sweep.seeds.index(c[0]) if c[0] in sweep.seeds else len(sweep.seeds) + c[0])
+    for seed, order, protocol, method, variant, flags in cells:
+        extra = [a for k, v in flags.items() for a in _flag_args(k, v)]
         args = [
             "--config",
             str(sweep.preset),
@@ -235,7 +287,8 @@ def expand(sweep: Sweep) -> list[RunSpec]:
         if order.tasks is not None:
             args += ["--tasks", ",".join(order.tasks)]
         args += extra
-        label = f"method={method} seed={seed} order={order.name} protocol={protocol}"
+        label = f"method={method} seed={seed} order={order.name} protocol={protocol}" + (f" variant={variant}"
+                                                                                       if variant else "")
         try:
             cfg = parse_cli(args)
         except ConfigError as e:
