@@ -17,7 +17,7 @@ from llftc_bench.llftc.features import feature_dim, features, needs_extras
 from llftc_bench.resources import CONFIG_DIR
 from llftc_bench.sim.layout import load_layout
 
-SUITES = ("goals", "long", "paper", "rooms")
+SUITES = ("budget", "goals", "long", "paper", "rooms")
 REPO = Path(__file__).resolve().parents[1]
 
 
@@ -45,7 +45,7 @@ def pi_success():
     return module.pi_success
 
 
-@pytest.mark.parametrize("name", SUITES)
+@pytest.mark.parametrize("name", [s for s in SUITES if s != "budget"])  # budget: goals' tasks
 def test_no_task_of_a_suite_is_dead(name, pi_success):
     # benchmarks/pi_success.py on the real scenes: pi completes each task in most of the
     # suite's first 10 training episodes (the trainer's seeds and starts) within the budget
@@ -56,7 +56,7 @@ def test_no_task_of_a_suite_is_dead(name, pi_success):
 
 
 def test_an_unknown_suite_lists_the_suites():
-    with pytest.raises(ConfigError, match=r"--suite 'nope': no such suite; the suites are \['goals', 'long', 'paper', 'rooms'\]"):
+    with pytest.raises(ConfigError, match=r"--suite 'nope': no such suite; the suites are \['budget', 'goals', 'long', 'paper', 'rooms'\]"):
         parse_cli(["--suite", "nope"])
     with pytest.raises(ConfigError, match="give one of them"):
         parse_cli(["--suite", "rooms", "--config", "configs/smoke.yaml"])
@@ -86,6 +86,13 @@ def test_goals_is_one_household_with_five_kinds_of_goal():
     statuses = {g.status for t in cfg.tasks for g in load_goal(goal_file(t)).subgoals}
     assert {Status.PickUp, Status.Open, Status.ToggleOn, Status.Put} <= statuses
     assert cfg.policy.features == "goal"
+
+
+def test_budget_is_goals_under_the_papers_shared_300():
+    budget, goals = load_preset(suite_preset("budget")), load_preset(suite_preset("goals"))
+    assert (budget.buffer.capacity, budget.buffer.per_task, budget.buffer.selection) == (300, False, "b")
+    assert (goals.buffer.capacity, goals.buffer.per_task) == (2000, True)
+    assert dataclasses.replace(budget, buffer=goals.buffer, sources={}) == dataclasses.replace(goals, sources={})
 
 
 def test_long_is_multi_step():

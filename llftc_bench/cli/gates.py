@@ -36,7 +36,7 @@ SINGLE_TASK_MIN = 0.8
 #: methods that are references or baselines, not continual-learning methods
 NOT_LEARNING = frozenset({"single", "joint", "pi_only", "random"})
 #: the suites (``configs/suites/<name>.yaml``) whose leaderboards carry gates
-SUITES = ("paper", "rooms", "goals", "long")
+SUITES = ("paper", "rooms", "goals", "long", "budget")
 #: suites where each gate is a gate (elsewhere it is reported only)
 GATED: dict[str, frozenset[str]] = {
     "single-task": frozenset({"rooms", "goals"}),
