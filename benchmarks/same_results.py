@@ -11,7 +11,9 @@ run this script from there with ``cwd`` = that worktree), ``record`` at the comm
 design: wall times and memory (``wall_time``, ``wall_time_s``, ``peak_rss_mb``), the commit
 (``git_commit``), the result-file schema version (``schema``) and the package versions
 (``versions``, which name the package's own version too), and where the recording was
-written (``config.output``). Everything else -- every episode,
+written (``config.output``). Keys of :data:`ADDED` present only in the later recording are
+listed as added (a new result field, a new config field at the default that reproduces the
+old behaviour), not counted as differences. Everything else -- every episode,
 success, action count, loss, matrix and metric -- must be equal.
 
 The runs are subprocesses of ``python -m llftc_bench.run`` with the interpreter running this
@@ -29,6 +31,9 @@ from pathlib import Path
 
 #: result-file keys that may differ between two recordings (at any depth)
 IGNORED = frozenset({"wall_time", "wall_time_s", "peak_rss_mb", "git_commit", "schema", "versions", "output"})
+#: keys a later version adds to the result file by design (a new field, or a config field whose default is
+#: what runs did before): a key of these found only in AFTER is listed as added, not counted as a difference
+ADDED = frozenset({"buffer_stats", "selection", "memory_batch", "er"})
 #: the methods of the smoke recording: every CLI method name (fixed here, so that a registry
 #: change cannot silently shrink the comparison)
 METHODS = ("gem", "finetune", "ewc", "ewc_online", "agem", "er", "joint", "single", "pi_only", "random")
@@ -57,22 +62,25 @@ def record(out: Path, quick: bool) -> int:
     return 0
 
 
-def differences(a, b, path: str = "") -> list[str]:
-    """Every place where ``a`` and ``b`` differ, outside :data:`IGNORED` keys."""
+def differences(a, b, path: str = "", added: list[str] | None = None) -> list[str]:
+    """Every place where ``a`` and ``b`` differ, outside :data:`IGNORED` keys; the paths of
+    :data:`ADDED` keys found only in ``b`` go to ``added`` instead."""
     if isinstance(a, dict) and isinstance(b, dict):
         out = []
         for k in sorted(set(a) | set(b), key=str):
             if k in IGNORED:
                 continue
-            if k not in a or k not in b:
+            if k not in a and k in ADDED and added is not None:
+                added.append(f"{path}/{k}")
+            elif k not in a or k not in b:
                 out.append(f"{path}/{k}: only in {'after' if k not in a else 'before'}")
             else:
-                out += differences(a[k], b[k], f"{path}/{k}")
+                out += differences(a[k], b[k], f"{path}/{k}", added)
         return out
     if isinstance(a, list) and isinstance(b, list):
         if len(a) != len(b):
             return [f"{path}: {len(a)} items before, {len(b)} after"]
-        return [d for i, (x, y) in enumerate(zip(a, b, strict=True)) for d in differences(x, y, f"{path}[{i}]")]
+        return [d for i, (x, y) in enumerate(zip(a, b, strict=True)) for d in differences(x, y, f"{path}[{i}]", added)]
     return [] if a == b and type(a) is type(b) else [f"{path}: {a!r} before, {b!r} after"]
 
 
@@ -88,8 +96,11 @@ def compare(before: Path, after: Path) -> int:
             print(f"{name}: missing in {after}")
             bad += 1
             continue
-        diffs = differences(json.loads((before / name / "results.json").read_text()), json.loads(b.read_text()))
-        print(f"{name}: {'identical' if not diffs else f'{len(diffs)} difference(s)'}")
+        added: list[str] = []
+        diffs = differences(json.loads((before / name / "results.json").read_text()), json.loads(b.read_text()),
+                            added=added)
+        print(f"{name}: {'identical' if not diffs else f'{len(diffs)} difference(s)'}"
+              + (f" (added: {', '.join(added)})" if added else ""))
         for d in diffs[:20]:
             print(f"  {d}")
         bad += bool(diffs)
