@@ -122,3 +122,45 @@ def test_claim_lines_say_reproduced_only_where_the_interval_clears_the_papers_va
     assert sum(ln.endswith("| not measured | not measured |") for ln in absent) == 2
     assert any("paper's claims" in ln for ln in gate_lines([], "paper"))
     assert not any("paper's claims" in ln for ln in gate_lines([], "rooms"))
+
+
+# ----------------------------------------------------------------------------- the budget suite's gates
+
+
+def mem_row(method, value, capacity=300, per_task=False, selection="b", kept_offered=None, S=4):
+    from llftc_bench.cli.episode_stats import theta_stats
+    from llftc_bench.cli.leaderboard_rows import Memory
+
+    x = filled(S, 0.0)
+    x[:, :, :, : int(round(value * 4))] = 1.0   # every cell: value of its 4 test episodes succeed
+    return row(method, x, memory=Memory(capacity, per_task, selection), theta=theta_stats(x),
+               kept_offered=kept_offered if kept_offered is not None else [[0.2, 1.0]] * S)
+
+
+def test_budget_gates_by_hand():
+    rows = [mem_row("joint", 1.0, 2000, True, kept_offered=[[1.0, 1.0]] * 4),
+            mem_row("gem", 0.75, kept_offered=[[0.3, 1.0], [0.45, 0.9], [0.1, 1.0], [0.2, 1.0]]),
+            mem_row("er", 0.5), mem_row("agem", 0.5), mem_row("single", 1.0),
+            mem_row("er", 0.25, selection="reservoir"), mem_row("gem", 0.5, capacity=1000)]
+    g = gates_of(rows, "budget")
+    assert "joint on top" not in g and g["memory binds"].gated and g["headroom"].gated
+    # the largest past-task kept/offered of the bounded rows at 300 (joint and the 1000 row are not bounded at 300)
+    assert g["memory binds"].passed is True and "gem (300 b) 0.45" in g["memory binds"].detail
+    assert "1000" not in g["memory binds"].detail and "joint" not in g["memory binds"].detail
+    # joint 1.0 - gem 0.75 (the best bounded learner; single is a reference): +0.25, its interval above 0
+    assert g["headroom"].passed is True and "best bounded, gem (300 b, ACC 0.75): +0.25 [" in g["headroom"].detail
+    t = g["rehearsal told apart"]
+    assert t.passed is True and "gem - er +0.25 [" in t.detail and "er - agem +0.00 [+0.00, +0.00] ≈" in t.detail
+    assert "er: b - reservoir +0.25 [" in g["b vs reservoir"].detail and not g["b vs reservoir"].gated
+    assert "| b vs reservoir | reported | measured |" in "\n".join(gate_lines(rows, "budget"))
+
+
+def test_budget_gates_fail_where_memory_keeps_too_much_or_joint_has_no_headroom():
+    rows = [mem_row("joint", 0.75, 2000, True), mem_row("gem", 0.75, kept_offered=[[0.6, 1.0]] * 4),
+            mem_row("er", 0.75), mem_row("agem", 0.75)]
+    g = gates_of(rows, "budget")
+    assert g["memory binds"].passed is False and "gem (300 b) 0.60" in g["memory binds"].detail
+    assert g["headroom"].passed is False and "+0.00 [+0.00, +0.00]" in g["headroom"].detail
+    assert g["rehearsal told apart"].passed is False
+    assert g["b vs reservoir"].passed is None
+    assert gates_of(rows[1:], "budget")["headroom"].passed is None      # no joint row: not measured

@@ -261,3 +261,25 @@ def test_test_budget_and_pi_theta_alone(tmp_path):
     A = res["matrices"]["actions"]
     R = res["matrices"]["success"]
     assert all(a == 7 for row_a, row_r in zip(A, R, strict=True) for a, r in zip(row_a, row_r, strict=True) if r == 0)
+
+
+def test_buffer_stats_count_what_the_memory_was_offered_and_kept(reference, tmp_path):
+    """A real run under a binding budget (10 entries, reservoir) and the reference run (300, never full)."""
+    def train_of(r):
+        return [e for e in r["episodes"] if e["phase"] == "train"]
+
+    a = reference[0]
+    stats = a["buffer_stats"]
+    assert stats["kept"] == stats["offered"] and sum(stats["kept"]) == train_of(a)[-1]["buffer_size"] <= 300
+    res = cli(*SMOKE2, "--method", "er", "--buffer.capacity", "10", "--buffer.selection", "reservoir",
+              "--output", str(tmp_path))
+    assert res.returncode == 0, res.stderr
+    (run_dir,) = tmp_path.iterdir()
+    r = json.loads((run_dir / "results.json").read_text())
+    offered, kept = r["buffer_stats"]["offered"], r["buffer_stats"]["kept"]
+    assert r["config"]["buffer"]["selection"] == "reservoir" and len(offered) == len(kept) == 2
+    assert sum(offered) > 10 and sum(kept) == 10 == train_of(r)[-1]["buffer_size"]
+    assert all(0 <= k <= o for k, o in zip(kept, offered, strict=True))
+    for task in (0, 1):   # a task no training episode completed offered nothing
+        done = any(e["success"] for e in train_of(r) if e["task"] == task)
+        assert (offered[task] > 0) == done

@@ -15,6 +15,9 @@ pi_theta alone and each with its interval (the rows' two-level bootstrap, 90%):
   interval's high end < 0). A gate of ``goals``, where forgetting must live.
 - ``GEM, ER beat finetune``: the paired ACC difference to finetune has its low end > 0,
   for gem and for er.
+- a suite with a memory budget (:data:`BUDGET_SUITES`) has, instead of ``joint on top``, the
+  gates of :mod:`llftc_bench.cli.memory_gates`: ``memory binds``, ``headroom``, ``rehearsal
+  told apart``, and ``b vs reservoir`` reported.
 
 A gate whose rows are missing reads ``not measured`` (and fails); ``pass``/``FAIL`` come
 from the numbers only. :func:`gate_lines` writes the section that the leaderboard puts into
@@ -28,6 +31,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from llftc_bench.cli import memory_gates
 from llftc_bench.cli.episode_stats import RESAMPLES, paired_to
 from llftc_bench.evaluation.statistics import Interval, two_level_bootstrap
 
@@ -40,10 +44,19 @@ SUITES = ("paper", "rooms", "goals", "long", "budget")
 #: suites where each gate is a gate (elsewhere it is reported only)
 GATED: dict[str, frozenset[str]] = {
     "single-task": frozenset({"rooms", "goals"}),
-    "joint on top": frozenset(SUITES),
+    "joint on top": frozenset({"paper", "rooms", "goals", "long"}),
     "finetune forgets": frozenset({"goals"}),
     "GEM, ER beat finetune": frozenset(SUITES),
+    "memory binds": frozenset({"budget"}),
+    "headroom": frozenset({"budget"}),
+    "rehearsal told apart": frozenset({"budget"}),
+    "b vs reservoir": frozenset(),
 }
+#: suites with a memory budget: their gates of :mod:`llftc_bench.cli.memory_gates` replace ``joint on top``
+#: (joint keeps its own unbounded buffer there, so it shares no config with the bounded rows)
+BUDGET_SUITES = frozenset({"budget"})
+#: measurements that are reported whichever way they fall (outcome ``measured``, never pass or FAIL)
+REPORTED_ONLY = frozenset({"b vs reservoir"})
 
 
 @dataclass(frozen=True)
@@ -79,7 +92,7 @@ def per_task_plasticity(row) -> dict[str, Interval]:
 
 
 def evaluate(rows: Sequence, suite: str) -> list[Gate]:
-    """The four gates of ``suite`` on its leaderboard ``rows`` (see the module docstring)."""
+    """The gates of ``suite`` on its leaderboard ``rows`` (see the module docstring)."""
     out: list[Gate] = []
 
     def add(name: str, passed: bool | None, detail: str) -> None:
@@ -96,8 +109,12 @@ def evaluate(rows: Sequence, suite: str) -> list[Gate]:
                 parts.append(f"{task} ({r.protocol}) {_iv(iv)}")
         add("single-task", ok, f"R[j, j] of single, >= {SINGLE_TASK_MIN} each: " + "; ".join(parts))
 
+    if suite in BUDGET_SUITES:
+        from llftc_bench.config.presets import load_preset, suite_preset
+
+        memory_gates.evaluate(rows, load_preset(suite_preset(suite)).buffer.capacity, add)
     parts, ok, seen = [], True, False
-    for joint in _rows(rows, "joint"):
+    for joint in _rows(rows, "joint") if suite not in BUDGET_SUITES else []:
         for r in rows:
             if r.method in NOT_LEARNING or r.outcomes is None or r.pairing != joint.pairing:
                 continue
@@ -107,8 +124,10 @@ def evaluate(rows: Sequence, suite: str) -> list[Gate]:
             seen = True
             ok &= d.high >= 0.0
             parts.append(f"joint - {r.method} ({r.protocol}) {_iv(d)}")
-    add("joint on top", ok if seen else None,
-        "paired ACC difference, high end >= 0 each: " + "; ".join(parts) if seen else "no joint rows paired with a learning method")
+    if suite not in BUDGET_SUITES:
+        add("joint on top", ok if seen else None,
+            "paired ACC difference, high end >= 0 each: " + "; ".join(parts) if seen
+            else "no joint rows paired with a learning method")
 
     ft = _rows(rows, "finetune", "sequential")
     bwt = [r.theta.get("bwt") for r in ft if r.theta.get("bwt") is not None]
@@ -138,7 +157,8 @@ def gate_lines(rows: Sequence, suite: str) -> list[str]:
              "two-level intervals). `gate`: a gate of this suite; `reported`: measured, not a gate here.", "",
              "| gate | kind | outcome | measured |", "|---|---|---|---|"]
     for g in evaluate(rows, suite):
-        outcome = "not measured" if g.passed is None else "pass" if g.passed else "FAIL"
+        outcome = ("not measured" if g.passed is None else "measured" if g.name in REPORTED_ONLY
+                   else "pass" if g.passed else "FAIL")
         lines.append(f"| {g.name} | {'gate' if g.gated else 'reported'} | {outcome} | {g.detail} |")
     if suite == "paper":
         lines += [""] + claim_lines(rows)

@@ -66,7 +66,7 @@ CSV_COLUMNS = ["method", "protocol", "config_hash", "git_commit", "seeds", "task
 ] + [f"{key}_{part}" for key, _ in PAIRED_COLUMNS for part in ("mean", "low", "high")] + [
     "iqm_acc", "p_improvement_vs_finetune", "acc_ties"] + [
     f"{_file_key(key)}_{part}" for key, _, _ in METRICS for part in ("mean", "low", "high")
-]
+] + ["memory_capacity", "memory_per_task", "memory_selection", "kept_offered"]
 
 
 #: the README column of :attr:`Row.ties`
@@ -136,6 +136,8 @@ def write(rows: Sequence[Row], out_dir: Path | str, command: str | None = None, 
                 + [v for k, _ in PAIRED_COLUMNS for v in _iv_csv(_paired(r)[k])]
                 + [_csv_num(r.agg.iqm_acc), _csv_num(r.agg.p_improvement), " ".join(r.ties)]
                 + [_csv_num(getattr(r.stats[k], part)) for k, _, _ in METRICS for part in ("mean", "low", "high")]
+                + [r.memory.capacity, r.memory.per_task, r.memory.selection,
+                   " ".join(_csv_num(v) or "nan" for v in r.kept_offered_mean)]
             )
     command = command or "python -m llftc_bench.leaderboard"
     header, cells = table_rows(rows)

@@ -40,7 +40,7 @@ from llftc_bench.cli.report import table2
 from llftc_bench.evaluation.statistics import Interval, bootstrap_interval
 from llftc_bench.protocol.results import RunResults, read_results
 
-__all__ = ["BASELINE", "METRICS", "Row", "Stat", "UNPAIRED_KEYS", "aggregate", "collect"]
+__all__ = ["BASELINE", "METRICS", "Memory", "Row", "Stat", "UNPAIRED_KEYS", "aggregate", "collect", "kept_offered"]
 
 DEFAULT_RUNS = Path("leaderboards/runs")
 #: config keys that do not keep two rows from pairing (the method, and what does not change the numbers)
@@ -91,6 +91,33 @@ class Stat:
         return s
 
 
+@dataclass(frozen=True)
+class Memory:
+    """A row's shared buffer: ``capacity`` entries over all tasks (or of each, ``per_task``), kept by ``selection``."""
+
+    capacity: int
+    per_task: bool
+    selection: str
+
+    @property
+    def label(self) -> str:
+        """E.g. ``300 b``, ``2000/task b``."""
+        return f"{self.capacity}{'/task' if self.per_task else ''} {self.selection}"
+
+    @classmethod
+    def of(cls, res: RunResults) -> Memory:
+        buf = res.meta.config.get("buffer") or {}
+        return cls(int(buf.get("capacity", 0)), bool(buf.get("per_task", False)), str(buf.get("selection", "b")))
+
+
+def kept_offered(res: RunResults) -> list[float] | None:
+    """kept / offered per task position of ``res`` (nan where nothing was offered); None without ``buffer_stats``."""
+    stats = res.buffer_stats
+    if not stats or "kept" not in stats or "offered" not in stats:
+        return None
+    return [k / o if o else math.nan for k, o in zip(stats["kept"], stats["offered"], strict=True)]
+
+
 @dataclass
 class Row:
     """One leaderboard row: a (method, protocol, config_hash, git_commit) group."""
@@ -114,6 +141,19 @@ class Row:
     ties: list[str] = field(default_factory=list)  # methods of its pairing it cannot be told from on ACC
     outcomes: np.ndarray | None = field(default=None, repr=False)
     seed_keys: list[str] = field(default_factory=list, repr=False)
+    memory: Memory = field(default_factory=lambda: Memory(0, False, "b"))
+    #: per run (in ``runs`` order), kept / offered of each task position of its order (nan where nothing was
+    #: offered); empty for result files without ``buffer_stats``
+    kept_offered: list[list[float]] = field(default_factory=list, repr=False)
+
+    @property
+    def kept_offered_mean(self) -> list[float]:
+        """kept / offered per task position, the mean over the runs where it is defined (nan: none)."""
+        if not self.kept_offered:
+            return []
+        x = np.array(self.kept_offered, dtype=float)
+        with np.errstate(invalid="ignore"):
+            return [float(np.nanmean(c)) if np.isfinite(c).any() else math.nan for c in x.T]
 
     @property
     def acc(self) -> float:
@@ -286,6 +326,9 @@ def aggregate(results: Sequence[RunResults]) -> list[Row]:
                 pairing=json.dumps([protocol, commit, config], sort_keys=True),
                 outcomes=x,
                 seed_keys=[f"{r.meta.seed}/{order(r)}" for r in members],
+                memory=Memory.of(members[0]),
+                kept_offered=[] if any(kept_offered(r) is None for r in members)
+                else [kept_offered(r) for r in members],
             )
         )
     for r in rows:  # paired to finetune of the same protocol, commit and config but the method
