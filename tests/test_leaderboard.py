@@ -138,9 +138,18 @@ def _parse_cell(cell: str) -> tuple[float, float, float]:
 
 
 def _readme_table(readme: str) -> list[dict[str, str]]:
-    lines = [ln for ln in readme.splitlines() if ln.startswith("|")]
-    header = [c.strip() for c in lines[0].strip("|").split("|")]
-    return [dict(zip(header, [c.strip() for c in ln.strip("|").split("|")], strict=True)) for ln in lines[2:]]
+    """The first Markdown table of ``readme`` (the main table of README.md, the full table of
+    all-columns.md), one dict per row."""
+    lines = readme.splitlines()
+    start = next(i for i, ln in enumerate(lines) if ln.startswith("|"))
+    end = next((i for i in range(start, len(lines)) if not lines[i].startswith("|")), len(lines))
+    table = lines[start:end]
+    header = [c.strip() for c in table[0].strip("|").split("|")]
+    return [dict(zip(header, [c.strip() for c in ln.strip("|").split("|")], strict=True)) for ln in table[2:]]
+
+
+def _all_columns(out: Path) -> list[dict[str, str]]:
+    return _readme_table((out / "all-columns.md").read_text())
 
 
 def test_numbers_equal_hand_computed_means_and_intervals(three_runs, tmp_path):
@@ -188,27 +197,89 @@ def test_numbers_equal_hand_computed_means_and_intervals(three_runs, tmp_path):
             got = tuple(float(row[f"{key}_{p}"]) for p in ("mean", "low", "high"))
             assert got == pytest.approx((mean, low, high), abs=1e-12), (row["config_hash"], key)
 
-    # README: same numbers, formatted, one row per group, ACC descending within the protocol
+    # all-columns.md: same numbers, formatted, one row per group, ACC descending within the protocol
     readme = (out / "README.md").read_text()
-    table = _readme_table(readme)
+    table = _all_columns(out)
     assert [r["config hash"] for r in table] == ["aaaaaaaaaaaa", "bbbbbbbbbbbb"]
-    assert table[0]["seeds (n)"] == "2" and table[0]["task orders (n distinct)"] == "1"
+    assert table[0]["runs"] == "2" and table[0]["task orders (n distinct)"] == "1"
     assert table[0]["ACC"] == "0.70 [0.60, 0.80]"
     assert table[0]["BWT"] == "-0.10 [-0.20, 0.00]"
     assert _parse_cell(table[0]["mean actions"]) == (25.0, 20.0, 30.0)
     assert _parse_cell(table[0]["peak memory (MB)"]) == (620.0, 600.0, 640.0)
     assert table[1]["ACC"] == "0.30 [0.30, 0.30]"
     assert _parse_cell(table[1]["action ratio vs pi"]) == (0.9, 0.9, 0.9)
+    # the README's main table: the same rows and cells, two gem rows told apart by config and commit
+    main_rows = _readme_table(readme)
+    assert [r["method"] for r in main_rows] == ["gem (aaaaaaaaaaaa, cccccccccc)", "gem (bbbbbbbbbbbb, cccccccccc)"]
+    assert _parse_cell(main_rows[0]["mean actions"]) == (25.0, 20.0, 30.0) and main_rows[0]["runs"] == "2"
+    assert _parse_cell(main_rows[1]["wall time (s)"]) == (90.0, 90.0, 90.0)
     # how it was generated, and no date (regenerating is reproducible)
-    assert f"python -m llftc_bench.leaderboard --runs {three_runs} --out {out}" in readme
-    assert not re.search(r"\b20\d\d-\d\d-\d\d\b", readme)
-    assert "running" not in readme and "s2-" not in readme
+    for text in (readme, (out / "all-columns.md").read_text()):
+        assert f"python -m llftc_bench.leaderboard --runs {three_runs} --out {out}" in text
+        assert not re.search(r"\b20\d\d-\d\d-\d\d\b", text)
+        assert "running" not in text and "s2-" not in text
+    assert "-s0-aaaaaaaaaaaa/results.json`" in (out / "all-columns.md").read_text()
+
+
+def test_readme_is_the_main_table_figure_gates_and_provenance(tmp_path):
+    """README.md: title, command, ranking figure, a main table of MAIN_COLUMNS (at most 14),
+    the gates, then the provenance from the result files; every column in all-columns.md."""
+    runs = tmp_path / "runs"
+    for s, wall in ((0, 100.0), (1, 130.5)):
+        put(runs, with_episodes("gem", s, [[0, 0], [1, 1], [1, 1]]) | {"wall_time_s": wall})
+        put(runs, with_episodes("finetune", s, [[0, 0], [1, 0], [0, 1]]) | {"wall_time_s": 50.0})
+    out = tmp_path / "out"
+    (out / "plots").mkdir(parents=True)
+    (out / "plots" / "ranking.png").write_bytes(b"png")
+    assert main(["--runs", str(runs), "--out", str(out), "--suite", "goals"]) == 0
+    text = (out / "README.md").read_text()
+    lines = text.splitlines()
+    assert lines[0] == "# llftc_bench leaderboard: suite `goals`"
+    assert lines[5] == f"python -m llftc_bench.leaderboard --runs {runs} --out {out} --suite goals"
+    headings = [ln for ln in lines if ln.startswith("## ")]
+    assert headings == ["## Main table", "## Learnability gates", "## Provenance"]
+    figure = text.index("![pi_theta ACC per row with its 90% interval](plots/ranking.png)")
+    assert text.index("```") < figure < text.index("## Main table")
+    header = [c.strip() for c in next(ln for ln in lines if ln.startswith("|")).strip("|").split("|")]
+    assert header == list(leaderboard.MAIN_COLUMNS) and len(header) <= 14
+    assert {"pi_theta ACC", "pi_theta BWT", "ACC - finetune", leaderboard.TIES_HEADER} <= set(header)
+    main_rows = {r["method"]: r for r in _readme_table(text)}
+    assert main_rows["gem"]["pi_theta ACC"] == "1.00 [1.00, 1.00]" and main_rows["gem"]["runs"] == "2"
+    assert main_rows["gem"]["ACC - finetune"] == "0.50 [0.50, 0.50]"
+    assert _parse_cell(main_rows["gem"]["wall time (s)"]) == (115.2, 100.0, 130.5)
+    # every other column is in all-columns.md, with the same cells for the shared ones
+    every = {r["method"]: r for r in _all_columns(out)}
+    assert set(every["gem"]) > set(header) and "peak memory (MB)" not in header
+    assert all(every["gem"][c] == main_rows["gem"][c] for c in header)
+    assert "[all-columns.md](all-columns.md)" in text and "[results.csv](results.csv)" in text
+    # provenance: the commit, runs, wall time summed and per run, from the result files
+    prov = text[text.index("## Provenance"):]
+    assert f"Commit `{'c' * 40}`: 4 runs, wall time 330.5 s (5.5 min) summed." in prov
+    assert "| gem | 2 | 0, 1 | 1 | 230.5 | 115.2 | 100.0-130.5 |" in prov
+    assert "| finetune | 2 | 0, 1 | 1 | 100.0 | 50.0 | 50.0-50.0 |" in prov
+    assert "Package versions: llftc_bench 0.1.0, python 3.11.7, torch 2.13.0." in prov
+    # no ranking figure: no image link
+    main(["--runs", str(runs), "--out", str(tmp_path / "bare")])
+    assert "![" not in (tmp_path / "bare" / "README.md").read_text()
+
+
+def test_provenance_names_the_sweep_file_that_covers_the_runs(tmp_path):
+    sweeps = tmp_path / "baselines"
+    sweeps.mkdir()
+    (sweeps / "a_small.yaml").write_text("suite: goals\nmethods: [gem]\nseeds: [0]\nprotocols: [cyclic]\n")
+    (sweeps / "b_other_suite.yaml").write_text("suite: rooms\nmethods: [gem]\nseeds: [0, 1]\nprotocols: [cyclic]\n")
+    (sweeps / "c_goals.yaml").write_text("suite: goals\nmethods: [gem, er]\nseeds: [0, 1]\nprotocols: [cyclic]\n")
+    (sweeps / "d_broken.yaml").write_text("suite: [goals\n")
+    results = [RunResults.from_json(make_result(seed=s)) for s in (0, 1)]
+    lines = leaderboard.provenance_lines(results, "goals", sweeps)
+    assert "Sweep: `python -m llftc_bench.compare " + (sweeps / "c_goals.yaml").as_posix() + "`" in "\n".join(lines)
+    assert not any(ln.startswith("Sweep:") for ln in leaderboard.provenance_lines(results, "long", sweeps))
 
 
 def test_regenerating_gives_the_same_bytes(three_runs, tmp_path):
     main(["--runs", str(three_runs), "--out", str(tmp_path / "one")])
     main(["--runs", str(three_runs), "--out", str(tmp_path / "one")])
-    first = {p: (tmp_path / "one" / p).read_bytes() for p in ("results.csv", "README.md")}
+    first = {p: (tmp_path / "one" / p).read_bytes() for p in ("results.csv", "README.md", "all-columns.md")}
     write(aggregate(collect([three_runs])), tmp_path / "two", command="x")
     assert (tmp_path / "two" / "results.csv").read_bytes() == first["results.csv"]
     main(["--runs", str(three_runs), "--out", str(tmp_path / "one")])
@@ -268,7 +339,7 @@ def test_undefined_metrics_and_version_warning(tmp_path):
     put(runs, r1)
     out = tmp_path / "lb"
     main(["--runs", str(runs), "--out", str(out)])
-    (row,) = _readme_table((out / "README.md").read_text())
+    (row,) = _all_columns(out)
     assert row["BWT"] == "-0.30 [-0.30, -0.30] (1/2 seeds)"
     assert row["action ratio vs pi"] == "n/a"
     (crow,) = csv.DictReader((out / "results.csv").open())
@@ -390,8 +461,8 @@ def test_pi_theta_columns_paired_differences_and_aggregates_from_episodes(tmp_pa
     assert g.combined.value == pytest.approx(0.5) and g.combined.low <= 0.5 <= g.combined.high
     # IQM of the per-seed ACC (1, 1); P(gem > finetune) on the final row: task 0 1 vs 0 -> 1, task 1 tie -> 0.5
     assert g.agg.iqm_acc == pytest.approx(1.0) and g.agg.p_improvement == pytest.approx(0.75)
-    _, readme = write(list(rows.values()), tmp_path / "out")
-    table = {r["method"]: r for r in _readme_table(readme.read_text())}
+    write(list(rows.values()), tmp_path / "out")
+    table = {r["method"]: r for r in _all_columns(tmp_path / "out")}
     assert table["gem"]["ACC - finetune"] == "0.50 [0.50, 0.50]"
     assert table["ewc"]["ACC - finetune"] == "0.00 [0.00, 0.00] ≈"
     assert (table["ewc"]["ACC not told apart from (paired)"], table["gem"]["ACC not told apart from (paired)"]) == \
@@ -425,8 +496,8 @@ def test_libero_columns_are_the_seed_means_of_the_files(tmp_path):
     g = rows["gem"].stats
     assert (g["libero_fwt"].mean, g["libero_nbt"].mean, g["libero_auc"].mean) == pytest.approx((0.3, 0.2, 0.6))
     assert rows["finetune"].stats["libero_fwt"].n_defined == 0
-    _, readme = write(list(rows.values()), tmp_path / "out")
-    table = {r["method"]: r for r in _readme_table(readme.read_text())}
+    write(list(rows.values()), tmp_path / "out")
+    table = {r["method"]: r for r in _all_columns(tmp_path / "out")}
     assert table["gem"]["LIBERO AUC"].startswith("0.60 [") and table["finetune"]["LIBERO FWT"] == "n/a"
 
 

@@ -9,10 +9,15 @@ committed files alone.
 Rows (grouping, numbers): :mod:`llftc_bench.cli.leaderboard_rows`.
 
 Outputs: ``results.csv`` has machine-readable columns (``<metric>_mean``, ``_low``,
-``_high``, full precision; empty = undefined) for plots and scripts; ``README.md`` has
-the formatted table (``0.60 [0.40, 0.80]``), the command that generated it and no date,
-so regenerating from the same files gives the same bytes. Rows are sorted by protocol,
-then ACC descending (undefined last), then method, config hash, commit.
+``_high``, full precision; empty = undefined) for plots and scripts. ``README.md`` fits a
+screen: the command that generated it, the ranking figure (``plots/ranking.png`` beside it,
+when present), the main table (the columns of :data:`MAIN_COLUMNS`), the suite's gates and
+claims, and a provenance section computed from the result files (commit, sweep command,
+runs, summed and per-run wall time, package versions). ``all-columns.md`` beside it has
+every formatted column (:func:`table_rows`, ``0.60 [0.40, 0.80]``), their definitions and
+the result files of every row. No date is written, so regenerating from the same files gives
+the same bytes. Rows are sorted by protocol, then ACC descending (undefined last), then
+method, config hash, commit.
 """
 
 from __future__ import annotations
@@ -24,6 +29,8 @@ import shlex
 import sys
 from collections.abc import Sequence
 from pathlib import Path
+
+import yaml
 
 from llftc_bench.cli.gates import SUITES, gate_lines
 from llftc_bench.cli.leaderboard_rows import (
@@ -38,11 +45,16 @@ from llftc_bench.cli.leaderboard_rows import (
 )
 from llftc_bench.config.validate import not_a_folder
 from llftc_bench.evaluation.statistics import Interval
+from llftc_bench.protocol.results import RunResults
 
 __all__ = ["Row", "Stat", "METRICS", "BASELINE", "UNPAIRED_KEYS", "collect", "aggregate", "write", "main",
-           "DEFAULT_RUNS", "DEFAULT_OUT"]
+           "DEFAULT_RUNS", "DEFAULT_OUT", "MAIN_COLUMNS", "main_table", "provenance_lines", "table_rows"]
 
 DEFAULT_OUT = Path("leaderboards")
+#: where the sweep files are looked up for the provenance section's command (relative to the working directory)
+SWEEPS = Path("baselines")
+#: the ranking figure, relative to a leaderboard's folder (``python -m llftc_bench.plot``'s ``leaderboard.png``)
+RANKING = Path("plots/ranking.png")
 
 
 # --------------------------------------------------------------------------- write
@@ -71,6 +83,14 @@ CSV_COLUMNS = ["method", "protocol", "config_hash", "git_commit", "seeds", "task
 
 #: the README column of :attr:`Row.ties`
 TIES_HEADER = "ACC not told apart from (paired)"
+
+#: The README's main table: headers of :func:`table_rows`, in this order (at most 14, so it
+#: fits a screen). Every column, these included, is in ``all-columns.md`` and ``results.csv``.
+#: Add a column to :func:`table_rows` first, then name it here.
+MAIN_COLUMNS: tuple[str, ...] = (
+    "method", "protocol", "runs", "pi_theta ACC", "pi_theta BWT", "pi_theta plasticity", "pi_theta forgetting",
+    "ACC - finetune", TIES_HEADER, "LLfTC - pi (success)", "mean actions", "wall time (s)",
+)
 
 
 def _paired(r: Row) -> dict[str, Interval | None]:
@@ -101,7 +121,7 @@ def _csv_num(v: float) -> str:
 
 def table_rows(rows: Sequence[Row]) -> tuple[list[str], list[list[str]]]:
     """The README table: header and formatted cells (also what goes to wandb)."""
-    header = ["method", "protocol", "config hash", "commit", "seeds (n)", "task orders (n distinct)",
+    header = ["method", "protocol", "config hash", "commit", "runs", "task orders (n distinct)",
               "test episodes per cell"] + [h for _, h in THETA_COLUMNS] + [h for _, h in PAIRED_COLUMNS] + [
         "IQM pi_theta ACC", "P(better than finetune)", TIES_HEADER] + [h for _, h, _ in METRICS]
     cells = []
@@ -118,11 +138,144 @@ def table_rows(rows: Sequence[Row]) -> tuple[list[str], list[list[str]]]:
     return header, cells
 
 
-def write(rows: Sequence[Row], out_dir: Path | str, command: str | None = None, suite: str | None = None
-          ) -> tuple[Path, Path]:
-    """Write ``out_dir/results.csv`` and ``out_dir/README.md``; returns both paths.
-    ``command`` is the command line printed in the README (default: the default command);
-    ``suite`` adds that suite's learnability gates (:mod:`llftc_bench.cli.gates`)."""
+def main_table(rows: Sequence[Row]) -> tuple[list[str], list[list[str]]]:
+    """The README's main table: the :data:`MAIN_COLUMNS` of :func:`table_rows`. Where two rows
+    share a method and protocol (other configs or commits), their method cell names the
+    config hash and commit that tell them apart."""
+    header, cells = table_rows(rows)
+    missing = [c for c in MAIN_COLUMNS if c not in header]
+    if missing:
+        raise ValueError(f"MAIN_COLUMNS names {missing}, which table_rows does not have")
+    idx = [header.index(c) for c in MAIN_COLUMNS]
+    count: dict[tuple[str, str], int] = {}
+    for r in rows:
+        count[(r.method, r.protocol)] = count.get((r.method, r.protocol), 0) + 1
+    out = []
+    for r, c in zip(rows, cells, strict=True):
+        c = list(c)
+        if count[(r.method, r.protocol)] > 1:
+            c[header.index("method")] = f"{r.method} ({r.config_hash}, {_short(r.git_commit)})"
+        out.append([c[i] for i in idx])
+    return list(MAIN_COLUMNS), out
+
+
+def _md_table(header: Sequence[str], cells: Sequence[Sequence[str]]) -> list[str]:
+    return (["| " + " | ".join(header) + " |", "|" + "|".join("---" for _ in header) + "|"]
+            + ["| " + " | ".join(c) + " |" for c in cells])
+
+
+def _sweep_command(results: Sequence[RunResults], suite: str | None, sweeps: Path = SWEEPS) -> str | None:
+    """``python -m llftc_bench.compare <file>`` for the first sweep file under ``sweeps``
+    (sorted by name) that measures ``suite`` (its ``suite:`` key; none for the default preset)
+    and whose methods, seeds and protocols hold every one of ``results``; None when none does."""
+    methods = {r.meta.method for r in results}
+    seeds = {r.meta.seed for r in results}
+    protocols = {r.meta.protocol for r in results}
+    for f in sorted(sweeps.glob("*.yaml")) if sweeps.is_dir() else []:
+        try:
+            raw = yaml.safe_load(f.read_text())
+        except (OSError, UnicodeDecodeError, yaml.YAMLError):
+            continue
+        if not isinstance(raw, dict) or raw.get("suite") != suite:
+            continue
+        try:
+            if methods <= set(raw.get("methods") or ()) and seeds <= set(raw.get("seeds") or ()) \
+                    and protocols <= set(raw.get("protocols") or ()):
+                return f"python -m llftc_bench.compare {f.as_posix()}"
+        except TypeError:  # unhashable entries: not a sweep this leaderboard can name
+            continue
+    return None
+
+
+def _seconds(s: float) -> str:
+    return f"{s:.1f} s ({s / 3600:.2f} h)" if s >= 3600 else f"{s:.1f} s ({s / 60:.1f} min)"
+
+
+def provenance_lines(results: Sequence[RunResults], suite: str | None = None, sweeps: Path = SWEEPS) -> list[str]:
+    """The README's provenance section, from the result files alone: the sweep command (see
+    :func:`_sweep_command`), then per recorded commit the runs of each method with their
+    summed and per-run ``wall_time_s`` (mean, min-max), and the package versions recorded."""
+    lines = ["## Provenance", "",
+             "Computed from the result files (`git_commit`, `wall_time_s`, `versions` of each `results.json`). "
+             "Wall time is each run's own, summed over runs; runs that ran side by side overlap in time."]
+    command = _sweep_command(results, suite, sweeps)
+    if command is not None:
+        lines += ["", f"Sweep: `{command}` (`--dry-run` prints each run's `python -m llftc_bench.run` command)."]
+    by_commit: dict[str, list[RunResults]] = {}
+    for r in results:
+        by_commit.setdefault(r.meta.git_commit or "unknown", []).append(r)
+    for commit in sorted(by_commit):
+        members = by_commit[commit]
+        walls = [float(r.wall_time_s) for r in members if r.wall_time_s is not None]
+        lines += ["", f"Commit `{commit}`: {len(members)} runs, wall time {_seconds(sum(walls))} summed.", "",
+                  "| method | runs | seeds | task orders | wall time summed (s) | per run: mean (s) | per run: min-max (s) |",
+                  "|---|---|---|---|---|---|---|"]
+        methods: dict[str, list[RunResults]] = {}
+        for r in members:
+            methods.setdefault(r.meta.method, []).append(r)
+        for m in sorted(methods):
+            rs = methods[m]
+            w = [float(r.wall_time_s) for r in rs if r.wall_time_s is not None]
+            seeds = sorted({r.meta.seed for r in rs})
+            orders = len({tuple(r.meta.slots()) for r in rs})
+            timing = (f"{sum(w):.1f} | {sum(w) / len(w):.1f} | {min(w):.1f}-{max(w):.1f}" if w else "n/a | n/a | n/a")
+            lines.append(f"| {m} | {len(rs)} | {', '.join(map(str, seeds))} | {orders} | {timing} |")
+    versions = sorted({tuple(sorted((str(k), str(v)) for k, v in (r.meta.versions or {}).items())) for r in results})
+    if len(versions) == 1:
+        lines += ["", "Package versions: " + ", ".join(f"{k} {v}" for k, v in versions[0]) + "."]
+    elif versions:
+        lines += ["", f"Package versions: {len(versions)} different sets among the runs (see each `results.json`)."]
+    return lines
+
+
+#: the definitions of every column (all-columns.md)
+LEGEND = (
+    "One row per (method, protocol, config hash, git commit): runs of different configs or code are never "
+    "averaged together. `runs`: the row's result files (seeds x task orders). Main columns: pi_theta alone (the "
+    "learned policy), ACC, BWT, plasticity (mean "
+    "R[j, j]), forgetting and FWT of its summary matrix (the last pass of the cyclic protocol when every "
+    "row of it was tested, else rows 0..T), each the mean over runs [90% two-level bootstrap interval: "
+    "runs resampled, then test episodes within runs, 2000 resamples], with `test "
+    "episodes per cell` episodes each (result files of schema 1 have 1). `ACC - finetune`, `BWT - "
+    "finetune`: the paired difference to finetune of the same protocol, commit and config (same seeds "
+    "and test episodes), with its interval; `≈`: the interval holds 0, the two cannot be told apart. "
+    "`LLfTC - pi`: the LLfTC combined test (Eq. 4) minus pi alone, success of the last row, paired on "
+    "the same test seeds. IQM: rliable's interquartile mean of the per-seed pi_theta ACC; P(better "
+    "than finetune): rliable's probability of improvement on the per-seed, per-task final success. "
+    f"`{TIES_HEADER}`: the methods of the same protocol, commit and config whose paired pi_theta ACC "
+    "difference to this row's holds 0 in its interval (every pair bootstrapped as the columns vs finetune). "
+    "The columns after those are the per-seed metrics of the file (seed-level bootstrap, 4000 "
+    "resamples, seed 0): ACC, BWT, FWT and forgetting are on the success matrix of the method's main "
+    "test policy (GEM paper definitions, `llftc_bench/evaluation/metrics.py`; schema 1: LLfTC's combined "
+    "test, rows 0..T); mean actions is the mean over "
+    "tasks of the final row of the action matrix (failures count at max_actions); action ratio vs pi is "
+    "mean actions over pi alone's (below 1: fewer actions); LLfTC tasks completed and LLfTC / pi actions are "
+    "the paper's Table 2 claims on LLfTC's final row (tasks with success >= 0.5, paper: 3 of 5; LLfTC's "
+    "mean actions over pi alone's in the same run, paper: below 0.5); LIBERO FWT, NBT and AUC are LIBERO's curve "
+    "metrics of the main policy (`llftc_bench/evaluation/libero.py`, one checkpoint per pass: defined when a "
+    "cyclic run tested every task of every pass, `eval.every_cycle`); wall time and peak memory are each run's "
+    "own. `n/a`: undefined in every run; `(k/n seeds)`: defined in k of n runs only. Sorted by protocol, then "
+    "pi_theta ACC descending. Machine-readable numbers: `results.csv`."
+)
+
+#: the main table's legend (README.md)
+MAIN_LEGEND = (
+    "pi_theta alone (the learned policy): mean over runs (seeds x task orders) [90% two-level bootstrap "
+    "interval: runs, then test episodes]. `ACC - finetune`: paired difference to finetune on the same seeds and "
+    f"test episodes (`≈`: the interval holds 0). `{TIES_HEADER}`: the methods whose paired ACC difference to "
+    "this row holds 0. `LLfTC - pi`: the combined test (Eq. 4) minus pi alone, last row. `mean actions`: the "
+    "main test policy's final row (failures count at the budget). Every column and its definition: "
+    "[all-columns.md](all-columns.md); machine-readable: [results.csv](results.csv)."
+)
+
+
+def write(rows: Sequence[Row], out_dir: Path | str, command: str | None = None, suite: str | None = None,
+          results: Sequence[RunResults] | None = None) -> tuple[Path, Path]:
+    """Write ``out_dir/results.csv``, ``out_dir/README.md`` and ``out_dir/all-columns.md``;
+    returns the first two paths. ``command`` is the command line printed in both Markdown files
+    (default: the default command); ``suite`` adds that suite's learnability gates
+    (:mod:`llftc_bench.cli.gates`); ``results`` (the rows' result files) adds the provenance
+    section."""
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     csv_path = out_dir / "results.csv"
@@ -138,59 +291,35 @@ def write(rows: Sequence[Row], out_dir: Path | str, command: str | None = None, 
                 + [_csv_num(getattr(r.stats[k], part)) for k, _, _ in METRICS for part in ("mean", "low", "high")]
             )
     command = command or "python -m llftc_bench.leaderboard"
-    header, cells = table_rows(rows)
-    lines = [
-        "# llftc_bench leaderboard",
-        "",
-        "Generated by the command below from the finished result files listed at the end; do not edit by hand.",
-        "",
-        "```",
-        command,
-        "```",
-        "",
-        "One row per (method, protocol, config hash, git commit): runs of different configs or code are never "
-        "averaged together. Main columns: pi_theta alone (the learned policy), ACC, BWT, plasticity (mean "
-        "R[j, j]), forgetting and FWT of its summary matrix (the last pass of the cyclic protocol when every "
-        "row of it was tested, else rows 0..T), each the mean over seeds [90% two-level bootstrap interval: "
-        "seeds resampled, then test episodes within seeds, 2000 resamples], on `seeds (n)` seeds with `test "
-        "episodes per cell` episodes each (result files of schema 1 have 1). `ACC - finetune`, `BWT - "
-        "finetune`: the paired difference to finetune of the same protocol, commit and config (same seeds "
-        "and test episodes), with its interval; `≈`: the interval holds 0, the two cannot be told apart. "
-        "`LLfTC - pi`: the LLfTC combined test (Eq. 4) minus pi alone, success of the last row, paired on "
-        "the same test seeds. IQM: rliable's interquartile mean of the per-seed pi_theta ACC; P(better "
-        "than finetune): rliable's probability of improvement on the per-seed, per-task final success. "
-        f"`{TIES_HEADER}`: the methods of the same protocol, commit and config whose paired pi_theta ACC "
-        "difference to this row's holds 0 in its interval (every pair bootstrapped as the columns vs finetune). "
-        "The columns after those are the per-seed metrics of the file (seed-level bootstrap, 4000 "
-        "resamples, seed 0): ACC, BWT, FWT and forgetting are on the success matrix of the method's main "
-        "test policy (GEM paper definitions, `llftc_bench/evaluation/metrics.py`; schema 1: LLfTC's combined "
-        "test, rows 0..T); mean actions is the mean over "
-        "tasks of the final row of the action matrix (failures count at max_actions); action ratio vs pi is "
-        "mean actions over pi alone's (below 1: fewer actions); LLfTC tasks completed and LLfTC / pi actions are "
-        "the paper's Table 2 claims on LLfTC's final row (tasks with success >= 0.5, paper: 3 of 5; LLfTC's "
-        "mean actions over pi alone's in the same run, paper: below 0.5); LIBERO FWT, NBT and AUC are LIBERO's curve "
-        "metrics of the main policy (`llftc_bench/evaluation/libero.py`, one checkpoint per pass: defined when a "
-        "cyclic run tested every task of every pass, `eval.every_cycle`). `n/a`: undefined in every seed; `(k/n seeds)`: "
-        "defined in k of n seeds only. Sorted by protocol, then pi_theta ACC descending. Machine-readable numbers: "
-        "`results.csv`.",
-        "",
-        "| " + " | ".join(header) + " |",
-        "|" + "|".join("---" for _ in header) + "|",
-    ]
-    lines += ["| " + " | ".join(c) + " |" for c in cells]
+    title = "# llftc_bench leaderboard" + (f": suite `{suite}`" if suite else "")
+    head = [title, "", "Generated by the command below from the finished result files; do not edit by hand.", "",
+            "```", command, "```", ""]
+    lines = list(head)
+    if (out_dir / RANKING).is_file():
+        lines += [f"![pi_theta ACC per row with its 90% interval]({RANKING.as_posix()})", "",
+                  f"`{RANKING.as_posix()}`: pi_theta ACC per row with its interval (`leaderboard.png` of "
+                  "`python -m llftc_bench.plot <run> --leaderboard results.csv`).", ""]
+    lines += ["## Main table", "", MAIN_LEGEND, ""] + _md_table(*main_table(rows))
     if suite is not None:
         lines += [""] + gate_lines(rows, suite)
     warnings = [w for r in rows for w in r.warnings]
     if warnings:
         lines += ["", "## Warnings", ""] + [f"- {w}" for w in warnings]
-    lines += ["", "## Result files", ""]
+    if results is not None:
+        lines += [""] + provenance_lines(results, suite)
+    readme = out_dir / "README.md"
+    readme.write_text("\n".join(lines) + "\n")
+
+    title_all = "# llftc_bench leaderboard: every column" + (f", suite `{suite}`" if suite else "")
+    every = [title_all, "", "Generated by the command below beside [README.md](README.md), from the same rows; "
+             "do not edit by hand.", "", "```", command, "```", "", LEGEND, ""] + _md_table(*table_rows(rows))
+    every += ["", "## Result files", ""]
     for r in rows:
-        lines.append(
+        every.append(
             f"- {r.method} / {r.protocol} / {r.config_hash} / {_short(r.git_commit)}: "
             + ", ".join(f"`{p}`" for p in r.runs)
         )
-    readme = out_dir / "README.md"
-    readme.write_text("\n".join(lines) + "\n")
+    (out_dir / "all-columns.md").write_text("\n".join(every) + "\n")
     return csv_path, readme
 
 
@@ -200,7 +329,8 @@ def write(rows: Sequence[Row], out_dir: Path | str, command: str | None = None, 
 def _parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(
         prog="python -m llftc_bench.leaderboard",
-        description="Aggregate finished results.json files into leaderboards/results.csv and README.md.",
+        description="Aggregate finished results.json files into leaderboards/results.csv, README.md and "
+                    "all-columns.md.",
     )
     p.add_argument(
         "--runs",
@@ -239,7 +369,8 @@ def main(argv: Sequence[str] | None = None) -> int:
                   "folder (created when missing). Fix: pass another path", file=sys.stderr)
             return 2
     try:
-        rows = aggregate(collect(runs))
+        results = collect(runs)
+        rows = aggregate(results)
     except (TypeError, KeyError, IndexError, AttributeError) as err:  # a result file of odd values
         print(f"llftc_bench.leaderboard: error: a result file under {' '.join(map(str, runs))} holds values of "
               f"the wrong type ({type(err).__name__}: {err}); expected result files of llftc_bench.run. Fix: "
@@ -249,7 +380,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         print(f"llftc_bench.leaderboard: error: {err}", file=sys.stderr)
         return 2
     command = " ".join(["python -m llftc_bench.leaderboard", *map(shlex.quote, argv)]).strip()
-    csv_path, readme = write(rows, args.out, command=command, suite=args.suite)
+    csv_path, readme = write(rows, args.out, command=command, suite=args.suite, results=results)
     if args.wandb != "disabled":
         from llftc_bench.outputs.loggers import RunLogger
 
