@@ -1,0 +1,123 @@
+"""The documentation: every relative link resolves, the README's first screen answers how to
+install, run and find the results, its examples run, and no page tells a first-person story."""
+from __future__ import annotations
+
+import re
+from pathlib import Path
+
+import pytest
+import torch
+from tensordict import TensorDict
+
+REPO = Path(__file__).resolve().parents[1]
+README = REPO / "README.md"
+
+#: link targets allowed to be missing, relative to the repository root, while they are missing.
+#: docs/paper.md is written on another branch; remove this entry when it is merged.
+ALLOWED_MISSING = frozenset({"docs/paper.md"})
+
+LINK = re.compile(r"!?\[[^\]]*\]\(([^)\s]+)(?:\s+\"[^\"]*\")?\)")
+FENCE = re.compile(r"^```.*?^```", re.S | re.M)
+FIRST_PERSON = re.compile(r"\bI\b(?!/O)|\b[Ww]e\b|\b[Mm]y\b|\b[Oo]urs?\b|\b[Uu]s\b")
+
+
+def documents() -> list[Path]:
+    files = [README, REPO / "baselines" / "README.md", REPO / "CHANGELOG.md"]
+    files += sorted((REPO / "docs").glob("*.md")) + sorted((REPO / "leaderboards").glob("**/README.md"))
+    return [f for f in files if f.is_file()]
+
+
+def prose(path: Path) -> str:
+    """The Markdown of ``path`` without its fenced code blocks."""
+    return FENCE.sub("", path.read_text())
+
+
+def links(path: Path) -> list[str]:
+    return LINK.findall(prose(path))
+
+
+def broken_links(path: Path) -> list[str]:
+    out = []
+    for target in links(path):
+        if re.match(r"^[a-z][a-z0-9+.-]*:", target) or target.startswith("#"):
+            continue  # http(s), mailto: not checked here; an anchor of the same page
+        file = (path.parent / target.split("#", 1)[0]).resolve()
+        if file.exists():
+            continue
+        rel = file.relative_to(REPO).as_posix() if file.is_relative_to(REPO) else str(file)
+        if rel not in ALLOWED_MISSING:
+            out.append(f"{path.relative_to(REPO)}: {target}")
+    return out
+
+
+def test_the_checked_documents_are_there():
+    names = {p.relative_to(REPO).as_posix() for p in documents()}
+    assert {"README.md", "baselines/README.md", "docs/README.md", "docs/cli.md", "docs/suites.md",
+            "leaderboards/README.md", "leaderboards/goals/README.md"} <= names
+    assert len(links(README)) > 10
+
+
+@pytest.mark.parametrize("path", documents(), ids=lambda p: p.relative_to(REPO).as_posix())
+def test_every_relative_link_resolves(path):
+    assert broken_links(path) == []
+
+
+def test_a_broken_link_is_found(tmp_path, monkeypatch):
+    page = REPO / "docs" / "a-page-that-is-not-there.md"
+    monkeypatch.setattr(Path, "read_text", lambda self, *a, **k: "[x](missing.md) [y](cli.md#flags) [z](paper.md)"
+                        " [w](https://example.org/none) [v](#top)")
+    assert broken_links(page) == ["docs/a-page-that-is-not-there.md: missing.md"]
+
+
+def test_nothing_points_outside_the_repository():
+    for path in documents():
+        for target in links(path):
+            if re.match(r"^[a-z][a-z0-9+.-]*:", target) or target.startswith("#"):
+                continue
+            assert (path.parent / target).resolve().is_relative_to(REPO), f"{path}: {target}"
+
+
+def test_readme_first_screen_answers_install_run_and_results():
+    lines = README.read_text().splitlines()
+    assert len(lines) <= 250
+    first = "\n".join(lines[:40])
+    assert "make test" in first and "make run" in first  # the two commands
+    assert "python -m llftc_bench.run --method gem" in first  # the default benchmark
+    assert re.search(r"--suite \w+ --method \w+", first)  # a suite with another method
+    assert "pip install" in first and "docs/installation.md" in first  # how to install
+    assert "runs/<run>/" in first and "results.json" in first  # where the results are
+
+
+def test_no_first_person_in_the_documentation():
+    found = [f"{p.relative_to(REPO)}: {m.string[max(0, m.start() - 40):m.end() + 40]!r}"
+             for p in documents() for m in FIRST_PERSON.finditer(prose(p))]
+    assert found == []
+
+
+def _examples(path: Path, name: str) -> list[str]:
+    return re.findall(rf"<!-- example: {name} -->\n```python\n(.*?)```", path.read_text(), re.S)
+
+
+def test_the_new_method_examples_run():
+    """The README's and docs/methods.md's method: a Method whose train_entries are the current
+    and the previous task's entries, registered in METHODS and built by make_method."""
+    from llftc_bench.llftc.buffer import SharedBuffer
+    from llftc_bench.methods import METHODS, make_method
+
+    codes = _examples(README, "method") + _examples(REPO / "docs" / "methods.md", "method")
+    assert len(codes) == 2 and codes[0] == codes[1]
+    try:
+        exec(compile(codes[0], "example: method", "exec"), {})
+        net = torch.nn.Sequential(torch.nn.Linear(3, 16))
+        method = make_method("last_two", net, lr=0.01, steps=2)
+        buf = SharedBuffer(capacity=30, feature_dim=3)
+        for task in range(3):
+            ints = {k: torch.full((4,), v, dtype=torch.int64) for k, v in
+                    (("action", task), ("object", -1), ("task", task), ("epoch", 0), ("episode", task))}
+            buf.extend(TensorDict({"features": torch.rand(4, 3), "B": torch.zeros(4), **ints}, batch_size=[4]))
+        assert sorted(set(method.train_entries(2, buf)["task"].tolist())) == [1, 2]
+        assert sorted(set(method.train_entries(0, buf)["task"].tolist())) == [0]
+        stats = method.update(2, buf)
+        assert method.num_steps == 2 and isinstance(stats, dict)
+    finally:
+        METHODS.pop("last_two", None)
