@@ -1,5 +1,5 @@
 """The benchmark suites (configs/suites/*.yaml, ``--suite NAME``): each loads and validates
-on the real scene and task files, and each has the shape README "Suites" documents."""
+on the real scene and task files, and each has the shape docs/suites.md documents."""
 from __future__ import annotations
 
 import dataclasses

@@ -84,12 +84,10 @@ def buffer_entries(pairs: Sequence[Pair], task: int, epoch: int, episode: int) -
 def pose_key(state: TensorDict, subgoal: int) -> tuple:
     """Where the robot is, as a hashable key: position (5 cm), heading (5 degrees), held
     object, and ``subgoal``, the index of the sub-goal it was working on. A pose revisited
-    after a sub-goal was completed is not a loop: without the index, the action taken next
-    from the pose where the robot had toggled the light or opened the fridge (nothing held
-    changes there) read as a loop back and erased the toggle or open itself, and
-    single-task pi_theta of suite ``long`` never learned its first sub-goal (0.0 test
-    success on every task). A one-goal task's index is always 0, so its keys and loops are
-    as before."""
+    after a sub-goal was completed is not a loop: a toggle or an open changes nothing the
+    pose holds, so without the index the next action from the same pose would read as a
+    loop back and erase the toggle or open itself, and a multi-step task would keep no pair
+    of its first sub-goal. A one-goal task's index is always 0."""
     x, y = (float(v) for v in state["agent_pos"][:2])
     return (round(x / 0.05), round(y / 0.05), round(math.degrees(float(state["heading"][0])) / 5) % 72,
             tuple(state["held"].nonzero().flatten().tolist()), subgoal)
@@ -133,8 +131,8 @@ def run_episode(env, actor, seed: int, max_actions: int, feature_set: str,
     ``keep_pairs`` records the executed (state, action, B) pairs; a pair whose action
     completed a sub-goal gets B = -inf, so the buffer's shrink (lowest B kept) keeps it
     before any move. By Eq. 2 alone it would have B = 0 and lose to every progress move
-    (B < 0): the buffer then held only MoveAhead pairs and pi_theta never learned to pick
-    the apple up. Eq. 4's text ranks "the action that is successful" first; so does this.
+    (B < 0), and a full buffer would keep moves only, never the interaction that completes
+    the goal. Eq. 4's text ranks "the action that is successful" first; so does this.
 
     ``on_step(env, actions)`` is called after the reset (``actions`` = 0) and after every
     executed action; a non-empty string it returns ends the episode at once as a failure
@@ -150,7 +148,7 @@ def run_episode(env, actor, seed: int, max_actions: int, feature_set: str,
     ``failed_actions`` and ``chosen_by`` count only what was executed. That the rounding
     hides no escape from the cycle is checked, not proved: ``benchmarks/cut_loops.py`` runs
     a config with and without the cut and compares every test episode's success and
-    action count (the default run: identical, README "Speed and memory"). A cut does change
+    action count (the default run: identical, docs/performance.md). A cut does change
     the scene's PhysX history (fewer actions before the next reset), so a later episode in
     that scene may choose differently where two choices tie.
 

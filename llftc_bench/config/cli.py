@@ -29,7 +29,7 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--config", default=None, metavar="YAML",
                         help=f"preset to start from (default: {DEFAULT_PRESET.relative_to(CONFIG_DIR.parent)})")
     parser.add_argument("--suite", default=None, metavar="{" + ",".join(suites()) + "}",
-                        help="a benchmark suite: the preset configs/suites/NAME.yaml (README \"Suites\"); "
+                        help="a benchmark suite: the preset configs/suites/NAME.yaml (docs/suites.md); "
                              "not together with --config")
     groups: dict[str, argparse._ArgumentGroup] = {}
     for leaf in all_leaves():

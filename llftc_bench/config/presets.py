@@ -12,7 +12,7 @@ from llftc_bench.resources import CONFIG_DIR, shipped_path
 #: the shipped presets, scenes and goal tasks (``configs/`` of the repository)
 #: the preset :func:`~llftc_bench.config.cli.parse_cli` loads when no ``--config`` is given
 DEFAULT_PRESET = CONFIG_DIR / "default.yaml"
-#: the benchmark suites (``--suite NAME`` = ``--config configs/suites/NAME.yaml``; README "Suites")
+#: the benchmark suites (``--suite NAME`` = ``--config configs/suites/NAME.yaml``; docs/suites.md)
 SUITE_DIR = CONFIG_DIR / "suites"
 
 

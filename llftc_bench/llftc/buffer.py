@@ -6,10 +6,9 @@ end of every episode the trainer calls :meth:`SharedBuffer.shrink`, which keeps 
 ``capacity`` (paper: 300) lowest-B entries across ALL tasks: the buffer is shared, not
 split per task, so its task mix is whatever the ranking leaves (the paper's section 4.1
 points out the bias this causes). With ``per_task`` it keeps ``capacity`` entries of EACH
-task instead (the same ranking within each task): the suites' setting, where a shared
-2000 filled up with the first two tasks' pairs and a later task kept a few dozen of its
-own (pi_theta then memorised them: single-task success 0.0-0.4 on the last task of a
-`goals` order, 1.0 on the same task first).
+task instead (the same ranking within each task): the suites' setting, since a shared
+buffer fills up with the first tasks' pairs and leaves a later task too few of its own to
+learn from (pi_theta then memorises them).
 
 Entry keys (one TensorDict row each; the one place they are defined):
 
@@ -38,8 +37,9 @@ at :meth:`SharedBuffer.extend`.
 
 Why not TorchRL's ``TensorDictMaxValueWriter``: (1) it ranks on insertion with a heap whose
 order among equal ranks is an implementation detail, so the tie-break above cannot be
-guaranteed; (2) before the fix of pytorch/rl#4369 a writer restored with ``loads`` raised
-``TypeError`` on its first write, i.e. a resumed run could not rank at all; (3) the paper
+guaranteed; (2) in TorchRL versions without the fix of pytorch/rl#4369 a writer restored
+with ``loads`` raises ``TypeError`` on its first write, i.e. a resumed run could not rank at
+all; (3) the paper
 shrinks once per episode, after the pairs are in, which is what this class does explicitly.
 The storage is TorchRL's ``LazyTensorStorage`` under a ``TensorDictReplayBuffer`` with its
 default round-robin writer, sized ``capacity + headroom`` so an episode's pairs fit before

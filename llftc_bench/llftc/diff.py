@@ -30,8 +30,9 @@ def diff(s1: TensorDictBase, s2: TensorDictBase, *, visible_weight: float = VISI
     - Visible-set term: Eq. 1 as printed writes ``|V1| + |V2| - |V1 u V2|``, which is
       the size of the *intersection* ``|V1 n V2|``: it would make two identical states
       with something in view differ (diff(s, s) = 10 |V| > 0), contradicting the paper's
-      own "if diff = 0, the states are considered the same". We use the *symmetric
-      difference* ``|V1 u V2| - |V1 n V2| = 2|V1 u V2| - |V1| - |V2|``, so diff(s, s) = 0.
+      own "if diff = 0, the states are considered the same". The *symmetric difference*
+      is used instead: ``|V1 u V2| - |V1 n V2| = 2|V1 u V2| - |V1| - |V2|``, so
+      diff(s, s) = 0.
     - Object term: Eq. 1's sum is printed over ``|V1 u V2|`` (with its limits swapped).
       An object seen in only one state has no observed position in the other and is
       already counted by the visible-set term, so the sum runs over the objects visible

@@ -370,7 +370,7 @@ class PaperRRTPolicy(RRTPolicy):
 
 class FocusedRRTPolicy(RRTPolicy):
     """:class:`RRTPolicy` (goal seek on) that rarely interacts at random (``p_interact`` 0.05)
-    and never tilts its head (``p_look`` 0): the suites' pi (README "Suites"). A random
+    and never tilts its head (``p_look`` 0): the suites' pi (docs/suites.md). A random
     PickUp of the wrong object is a dead end (pi never drops it), a random ToggleOff or Close
     undoes a sub-goal's prerequisite, and a tilted head loses objects on tables from view;
     on multi-step tasks from lattice starts these made most training episodes fail

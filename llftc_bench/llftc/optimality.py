@@ -44,8 +44,8 @@ def goal_state(state: TensorDictBase, subgoal: SubGoal, object_names: tuple[str,
       term is exactly the distance that normalises B (Eq. 2's denominator);
     - ``visible`` / ``reachable`` = the current sets plus the target, so diff's visible-set
       term charges 10 for an unseen target and 10 for every object that came into or went
-      out of view. An earlier choice (only the target visible) charged 10 for every other
-      visible object, so B rewarded turning to face blank walls, and pi_theta learned that;
+      out of view. A goal state with only the target visible would charge 10 for every
+      other visible object, so B would reward turning to face blank walls;
     - ``object_pos``, ``heading``, ``head_tilt``, ``held``, ``is_open``, ``is_on`` are
       copied from ``state`` (diff ignores all but ``object_pos``; copying positions makes
       the commonly-visible term measure only how far the target itself has moved).
@@ -73,7 +73,7 @@ def optimality(state: TensorDictBase, verb: Action, next_state: TensorDictBase, 
     ``TAKES_OBJECT``, ignored otherwise), ``succeeded`` whether the simulator executed
     it, ``completes_goal`` whether the sub-goal holds afterwards. The cases, in order:
 
-    1. failed action (``succeeded=False``): ``+inf``. *Our choice* (the paper is silent;
+    1. failed action (``succeeded=False``): ``+inf``. *A choice here* (the paper is silent;
        its training discards failed actions): a failed action changes nothing, so a move
        would otherwise score 0 and beat every move away from the goal; +inf ranks it
        after every executed action, so it is never kept in the buffer nor chosen at test
@@ -91,11 +91,11 @@ def optimality(state: TensorDictBase, verb: Action, next_state: TensorDictBase, 
        target object's position in ``state``. Negative = progress toward the goal.
        **Sign**: Eq. 2 as printed is ``diff(s, g) - diff(s', g)`` (positive = progress),
        the opposite of its own use: Eq. 4 takes the argmin of B and section 3.4 ejects the
-       highest-B pairs, both of which only make sense when low B is good. We flip the
-       numerator so B is a cost consistently. **Zero distance**: the denominator is
+       highest-B pairs, both of which only make sense when low B is good. The numerator
+       is flipped so B is a cost consistently. **Zero distance**: the denominator is
        floored at ``MIN_GOAL_DISTANCE`` (0.1 m).
     4. interaction (``vocabulary.TAKES_OBJECT``): ``0`` if ``obj_index`` is reachable in
-       ``state`` (Eq. 2's "obj in Reachable Objects"), else ``+inf`` (*our choice*: the
+       ``state`` (Eq. 2's "obj in Reachable Objects"), else ``+inf`` (*a choice here*: the
        paper leaves it undefined; the simulator refuses such an action, so it is treated
        like case 1). Eq. 2's "MoveObject" (AI2-THOR's verb) has no verb here; PutObject,
        its nearest, falls under this case (the receptacle must be reachable).

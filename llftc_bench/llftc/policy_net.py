@@ -1,7 +1,7 @@
 """pi_theta, the learned policy (paper section 3.3 "Learnable Policy" and Table 1).
 
 Table 1: an MLP with 2 hidden layers of 100 units, 3 inputs, 25 outputs, trained with
-cross entropy at lr 0.001. Departures: the outputs are our action vocabulary
+cross entropy at lr 0.001. Departures: the outputs are the benchmark's action vocabulary
 (``vocabulary.NUM_ACTIONS`` = 16 verbs; the paper's 25 are AI2-THOR's verbs and its code
 has 27 with one duplicated); the inputs are a feature set of
 :mod:`llftc_bench.llftc.features` (``paper`` = 3). The hidden activation is ReLU (the

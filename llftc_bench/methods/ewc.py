@@ -12,7 +12,7 @@ the observed actions are the labels, not actions sampled from the model.
 Online (``online=True``): one running Fisher F <- gamma * F + F_k and one anchor theta* (the
 latest task's), as in Schwarz 2018 (without its Fisher normalisation).
 
-Defaults: ``ewc_lambda`` = 100 and ``gamma`` = 1.0 are OUR choices: Kirkpatrick 2017 tunes
+Defaults: ``ewc_lambda`` = 100 and ``gamma`` = 1.0 are this benchmark's choices: Kirkpatrick 2017 tunes
 lambda per benchmark and Schwarz 2018 tunes gamma, neither gives one value for this setting;
 tune them before citing a number, on validation seeds only (``python -m llftc_bench.tune
 --method ewc --param ewc.lambda ...``; run seeds >= 1000, :mod:`llftc_bench.protocol.seeds`).

@@ -5,7 +5,7 @@ test episodes s * 1_000_003 + offset + ..., see :mod:`~llftc_bench.protocol.trai
 run seeds never share an episode. Run seeds ``>= VALIDATION_SEEDS_START`` are VALIDATION
 seeds: a hyperparameter (EWC's lambda, ...) is chosen on them (``python -m llftc_bench.tune``)
 and nowhere else; seeds below are TEST seeds, the ones results are reported on (the reference
-sweeps use 0, 1, 2). Choosing a value on the test seeds would choose it on the very numbers it
+sweeps use 0-4). Choosing a value on the test seeds would choose it on the very numbers it
 is then judged by.
 """
 from __future__ import annotations
@@ -26,6 +26,6 @@ def seed_split_problems(seeds: Iterable[int]) -> list[str]:
     naming the seed, the rule and the fix."""
     return [f"seed {s} is a test seed: run seeds >= {VALIDATION_SEEDS_START} are validation seeds, seeds below "
             f"{VALIDATION_SEEDS_START} are test seeds (VALIDATION_SEEDS_START in llftc_bench/protocol/seeds.py; "
-            f"the reference sweeps test on 0, 1, 2), and a hyperparameter is chosen on validation seeds only. "
+            f"the reference sweeps test on 0-4), and a hyperparameter is chosen on validation seeds only. "
             f"Fix: pass seeds from {VALIDATION_SEEDS_START} on, e.g. --seeds {VALIDATION_SEEDS_START},"
             f"{VALIDATION_SEEDS_START + 1}" for s in seeds if not is_validation_seed(s)]

@@ -30,9 +30,9 @@ episode passes ``options={"start_pose": (x, y, yaw), "object_spread": m}`` (from
 :mod:`llftc_bench.env.start`): the robot starts at that pose and each pickable at its offset
 +- m, inside its support's top and apart from the others on it.
 
-Pitfalls handled here (found while building the first scene): the ground ignores Fetch's
-wheel and base collision bits (or the base rubs the floor); the arm starts tucked (the
-"rest" pose hits walls); a sphere is damped (PhysX has no rolling friction).
+Pitfalls handled here: the ground ignores Fetch's wheel and base collision bits (or the
+base rubs the floor); the arm starts tucked (the "rest" pose hits walls); a sphere is damped
+(PhysX has no rolling friction).
 """
 from __future__ import annotations
 
