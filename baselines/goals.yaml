@@ -1,4 +1,4 @@
-# The reference comparison of suite `goals` (five goal tasks in one household, goal-conditioned, README "Suites"): every
+# The reference comparison of suite `goals` (five goal tasks in one household, goal-conditioned, docs/suites.md): every
 # method of llftc_bench.methods.METHODS (single: a fresh network per task, the plasticity ceiling)
 # and the two baselines, 5 seeds x 2 task orders x the suite's sequential protocol = 10 x 5 x 2 = 100 runs.
 # Reproduce: python -m llftc_bench.compare baselines/goals.yaml   (runs in leaderboards/goals/runs/,

@@ -1,7 +1,7 @@
 # The default preset's comparison (the test protocol's figures): every method of
 # llftc_bench.methods.METHODS and the two baselines on configs/default.yaml, 5 seeds x 1 task
 # order x the preset's cyclic protocol = 9 x 5 = 45 runs (`single`, one network per task, is in
-# the suites' sweeps). The suites' reference comparison is baselines/<suite>.yaml (the README's
+# the suites' sweeps). The suites' reference comparison is baselines/<suite>.yaml (README.md,
 # "Results: methods x suites").
 # Reproduce: python -m llftc_bench.compare baselines/reference.yaml   (see baselines/README.md)
 # Format: llftc_bench/cli/compare.py (load_sweep). Changing anything here changes the runs'

@@ -1,9 +1,9 @@
 # The default run: `python -m llftc_bench.run --method gem` loads this preset when no
 # --config is given. With 12 test episodes per cell and rows per pass it runs 1370 episodes
 # (1140 pi_theta tests, 120 LLfTC, 60 pi, 50 training); pi_theta test episodes that cycle are
-# cut (eval.cut_loops). In the 5-seed comparison (baselines/reference.yaml, 2 runs at a time
-# on 2 cores that also ran the test suite) a gem run took 286 s on average. It departs from the
-# paper (configs/paper.yaml) only where noted. Fields left out keep the dataclass defaults
+# cut (eval.cut_loops). Its runs' wall time is the `wall time (s)` column of
+# leaderboards/README.md (baselines/reference.yaml). It departs from the paper
+# (configs/paper.yaml) only where noted. Fields left out keep the dataclass defaults
 # of llftc_bench/config/ (schema.py, sections.py).
 method: gem              # the paper's method
 protocol: cyclic         # the paper's protocol: every epoch visits all five tasks in order
@@ -11,7 +11,7 @@ epochs: 10               # the paper's 10 passes
 scenes: [kitchen, kitchen_island, dining, living, studio]   # all five shipped scenes
 tasks: [pickup_apple, pickup_apple, pickup_apple, pickup_apple, pickup_apple]  # the paper's task
 wandb: offline           # log locally; `wandb sync` later, nothing leaves the machine by default
-checkpoint_every: 10     # episodes between checkpoints (outside the config hash): at every episode the 1370 checkpoints took 38.0 ms each, 52 s of the run
+checkpoint_every: 10     # episodes between checkpoints (outside the config hash): each rewrites results.json whole, so one per episode costs a large share of the run
 env:
   navigation: teleport   # under 1 ms per move, physical about 10x that (benchmarks/actions.py); both PhysX
   grasp: magic           # 1.5 ms per PickUp; the friction grasp takes ~100 ms and fails in the fridge

@@ -1,4 +1,4 @@
-# Suite `goals` (README "Suites"): one household (the kitchen, its variant whose fridge can be
+# Suite `goals` (docs/suites.md): one household (the kitchen, its variant whose fridge can be
 # opened: configs/scenes/variants/kitchen_fridge.yaml), five goal tasks learned one
 # after the other: picking (apple, mug), opening (the fridge), toggling (the light) and
 # putting (the mug on the counter). The goal is pi_theta's input (features: goal), so the

@@ -1,4 +1,4 @@
-# Suite `long` (README "Suites"): multi-step tasks, each an ordered list of sub-goals (open
+# Suite `long` (docs/suites.md): multi-step tasks, each an ordered list of sub-goals (open
 # the fridge, take the apple, put it on the table; ...), learned one after the other. The
 # active sub-goal is pi_theta's input (features: goal).
 method: gem

@@ -1,4 +1,4 @@
-# Suite `paper` (README "Suites"): the paper's setting as faithfully as the scenes allow, the
+# Suite `paper` (docs/suites.md): the paper's setting as faithfully as the scenes allow, the
 # same values as configs/paper.yaml (its comments cite the paper for each): pi = RRT with the
 # paper's one heuristic, Table 1's features (x, y, z) and hyperparameters, cyclic protocol,
 # the pick-up-the-apple task in the five scenes. It reproduces Tables 2 and 3 (run.py prints them).

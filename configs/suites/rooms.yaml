@@ -1,4 +1,4 @@
-# Suite `rooms` (README "Suites"): pick up the apple in the five rooms, one after the other
+# Suite `rooms` (docs/suites.md): pick up the apple in the five rooms, one after the other
 # (domain-incremental). pi_theta sees what a robot would (features: egocentric), so one network
 # can solve every room. Dining is its variant with the apple on the sideboard (the shipped
 # dining.yaml keeps it in the closed fridge, a dead task for pi).

@@ -2,9 +2,9 @@
 # dining.yaml (a suite variant for the `long` suite's fridge task: dining's fridge opens from
 # three lattice points only and pi completes its fridge task in about half of the episodes).
 # The fridge stands 0.3 m west of kitchen_fridge.yaml's: there its hinge is at x = 2.50, on the
-# east wall, and the open door lies in the wall; PhysX then pushed the apple off the shelf in
-# some runs (out of the room, up to 235 m away: a simulator fault), and pi completed this task
-# in 7 of 40 training episodes (finetune, validation seed 1000; 29 of 40 here).
+# east wall, so the open door would lie in the wall and PhysX would push the apple off the shelf
+# (a simulator fault; tests/test_suites.py checks that a fridge holding an object opens its door
+# inside the room).
 name: kitchen_fridge_apple
 room: [5.0, 4.0]
 furniture:
