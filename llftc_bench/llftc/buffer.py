@@ -40,8 +40,9 @@ at :meth:`SharedBuffer.extend`.
 
 Why not TorchRL's ``TensorDictMaxValueWriter``: (1) it ranks on insertion with a heap whose
 order among equal ranks is an implementation detail, so the tie-break above cannot be
-guaranteed; (2) before the fix of pytorch/rl#4369 a writer restored with ``loads`` raised
-``TypeError`` on its first write, i.e. a resumed run could not rank at all; (3) the paper
+guaranteed; (2) in TorchRL versions without the fix of pytorch/rl#4369 a writer restored
+with ``loads`` raises ``TypeError`` on its first write, i.e. a resumed run could not rank at
+all; (3) the paper
 shrinks once per episode, after the pairs are in, which is what this class does explicitly.
 The storage is TorchRL's ``LazyTensorStorage`` under a ``TensorDictReplayBuffer`` with its
 default round-robin writer, sized ``capacity + headroom`` so an episode's pairs fit before
