@@ -87,6 +87,9 @@ TIES_HEADER = "ACC not told apart from (paired)"
 #: The README's main table: headers of :func:`table_rows`, in this order (at most 14, so it
 #: fits a screen). Every column, these included, is in ``all-columns.md`` and ``results.csv``.
 #: Add a column to :func:`table_rows` first, then name it here.
+#: the buffer's budget and selection rule (``300 b``, ``2000/task b``) and kept / offered per task position
+MEMORY_HEADER, KEPT_HEADER = "memory", "kept/offered per task"
+#: (where the rows' buffers differ, :func:`main_table` adds those two after method and runs)
 MAIN_COLUMNS: tuple[str, ...] = (
     "method", "protocol", "runs", "pi_theta ACC", "pi_theta BWT", "pi_theta plasticity", "pi_theta forgetting",
     "ACC - finetune", TIES_HEADER, "LLfTC - pi (success)", "mean actions", "wall time (s)",
@@ -123,7 +126,8 @@ def table_rows(rows: Sequence[Row]) -> tuple[list[str], list[list[str]]]:
     """The README table: header and formatted cells (also what goes to wandb)."""
     header = ["method", "protocol", "config hash", "commit", "runs", "task orders (n distinct)",
               "test episodes per cell"] + [h for _, h in THETA_COLUMNS] + [h for _, h in PAIRED_COLUMNS] + [
-        "IQM pi_theta ACC", "P(better than finetune)", TIES_HEADER] + [h for _, h, _ in METRICS]
+        "IQM pi_theta ACC", "P(better than finetune)", TIES_HEADER] + [h for _, h, _ in METRICS] + [
+        MEMORY_HEADER, KEPT_HEADER]
     cells = []
     for r in rows:
         fmt = lambda v: "n/a" if not math.isfinite(v) else f"{v:.2f}"  # noqa: E731
@@ -134,8 +138,20 @@ def table_rows(rows: Sequence[Row]) -> tuple[list[str], list[list[str]]]:
             + [_iv(_paired(r)[k], paired=True) for k, _ in PAIRED_COLUMNS]
             + [fmt(r.agg.iqm_acc), fmt(r.agg.p_improvement), ", ".join(r.ties) or "-"]
             + [r.stats[k].format(d) for k, _, d in METRICS]
+            + [r.memory.label, " ".join(fmt(v) for v in r.kept_offered_mean) or "n/a"]
         )
     return header, cells
+
+
+def _columns(rows: Sequence[Row]) -> tuple[str, ...]:
+    """:data:`MAIN_COLUMNS`, with the memory and its kept/offered where the rows' buffers differ (a
+    budget axis), the LLfTC column left out then when no row has it (at most 14 in all)."""
+    if len({r.memory for r in rows}) < 2:
+        return MAIN_COLUMNS
+    cols = [c for c in MAIN_COLUMNS if c != "LLfTC - pi (success)" or any(r.combined is not None for r in rows)]
+    cols.insert(cols.index("method") + 1, MEMORY_HEADER)
+    cols.insert(cols.index("runs") + 1, KEPT_HEADER)
+    return tuple(cols)
 
 
 def main_table(rows: Sequence[Row]) -> tuple[list[str], list[list[str]]]:
@@ -143,20 +159,26 @@ def main_table(rows: Sequence[Row]) -> tuple[list[str], list[list[str]]]:
     share a method and protocol (other configs or commits), their method cell names the
     config hash and commit that tell them apart."""
     header, cells = table_rows(rows)
-    missing = [c for c in MAIN_COLUMNS if c not in header]
+    columns = _columns(rows)
+    missing = [c for c in columns if c not in header]
     if missing:
         raise ValueError(f"MAIN_COLUMNS names {missing}, which table_rows does not have")
-    idx = [header.index(c) for c in MAIN_COLUMNS]
-    count: dict[tuple[str, str], int] = {}
+    idx = [header.index(c) for c in columns]
+    shown = MEMORY_HEADER in columns
+
+    def key(r: Row) -> tuple:
+        return (r.method, r.protocol, r.memory if shown else None)
+
+    count: dict[tuple, int] = {}
     for r in rows:
-        count[(r.method, r.protocol)] = count.get((r.method, r.protocol), 0) + 1
+        count[key(r)] = count.get(key(r), 0) + 1
     out = []
     for r, c in zip(rows, cells, strict=True):
         c = list(c)
-        if count[(r.method, r.protocol)] > 1:
+        if count[key(r)] > 1:
             c[header.index("method")] = f"{r.method} ({r.config_hash}, {_short(r.git_commit)})"
         out.append([c[i] for i in idx])
-    return list(MAIN_COLUMNS), out
+    return list(columns), out
 
 
 def _md_table(header: Sequence[str], cells: Sequence[Sequence[str]]) -> list[str]:
@@ -254,8 +276,11 @@ LEGEND = (
     "mean actions over pi alone's in the same run, paper: below 0.5); LIBERO FWT, NBT and AUC are LIBERO's curve "
     "metrics of the main policy (`llftc_bench/evaluation/libero.py`, one checkpoint per pass: defined when a "
     "cyclic run tested every task of every pass, `eval.every_cycle`); wall time and peak memory are each run's "
-    "own. `n/a`: undefined in every run; `(k/n seeds)`: defined in k of n runs only. Sorted by protocol, then "
-    "pi_theta ACC descending. Machine-readable numbers: `results.csv`."
+    "own. `memory`: the shared buffer's capacity (`/task`: of each task) and selection rule "
+    "(`llftc_bench/llftc/selection.py`); `kept/offered per task`: per task position of the order, the entries "
+    "held at the end over the pairs offered during the run (`buffer_stats`), mean over runs (`n/a`: result files "
+    "without buffer_stats). `n/a`: undefined in every run; `(k/n seeds)`: defined in k of n runs only. Sorted by "
+    "protocol, then pi_theta ACC descending. Machine-readable numbers: `results.csv`."
 )
 
 #: the main table's legend (README.md)
@@ -264,7 +289,9 @@ MAIN_LEGEND = (
     "interval: runs, then test episodes]. `ACC - finetune`: paired difference to finetune on the same seeds and "
     f"test episodes (`≈`: the interval holds 0). `{TIES_HEADER}`: the methods whose paired ACC difference to "
     "this row holds 0. `LLfTC - pi`: the combined test (Eq. 4) minus pi alone, last row. `mean actions`: the "
-    "main test policy's final row (failures count at the budget). Every column and its definition: "
+    "main test policy's final row (failures count at the budget). `memory` and `kept/offered per task` (where the "
+    "rows' buffers differ): the buffer's capacity and selection rule, and per task position the entries kept "
+    "at the end over the pairs offered. Every column and its definition: "
     "[all-columns.md](all-columns.md); machine-readable: [results.csv](results.csv)."
 )
 
