@@ -10,6 +10,7 @@ from llftc_bench.evaluation.metrics import acc
 from llftc_bench.evaluation.statistics import (
     iqm,
     paired_difference,
+    paired_statistic,
     probability_of_improvement,
     two_level_bootstrap,
 )
@@ -78,6 +79,42 @@ def test_all_against_nothing_is_distinguishable():
     assert (d.value, d.low, d.high) == (1.0, 1.0, 1.0) and d.distinguishable
 
 
+def test_paired_statistic_of_a_difference_is_paired_difference():
+    # the same draws (seed 0) for the same two arrays: the same interval (the point is a mean
+    # of differences here, a difference of means there: equal to rounding)
+    rng = np.random.default_rng(3)
+    a, b = (rng.integers(0, 2, size=(4, 3, 2, 6)).astype(float) for _ in range(2))
+    got = paired_statistic([a, b], lambda ma, mb: acc(ma) - acc(mb), n_resamples=300)
+    ref = paired_difference(a, b, acc, n_resamples=300)
+    assert got.value == pytest.approx(ref.value, abs=1e-12) and got.value != 0.0
+    assert (got.low, got.high, got.seeds, got.episodes) == pytest.approx((ref.low, ref.high, ref.seeds, ref.episodes),
+                                                                        abs=1e-12)
+    assert got.low < got.high
+
+
+def test_paired_statistic_resamples_every_array_with_the_same_indices():
+    # b = 2 a episode by episode: every resample's ratio of sums is exactly 1/2 when paired
+    # (independent draws for the two arrays would scatter it)
+    a = np.random.default_rng(4).integers(1, 9, size=(3, 2, 5)).astype(float)
+    r = paired_statistic([a, 2 * a], lambda ma, mb: float(ma.sum() / mb.sum()), n_resamples=500)
+    assert (r.value, r.low, r.high, r.seeds, r.episodes) == (0.5, 0.5, 0.5, 3, 5)
+
+
+def test_paired_statistic_skips_undefined_seeds_only_when_asked():
+    # seed 1's ratio is 0 / 0: left out, the mean is seed 0's 1/2; else NaN propagates
+    a = np.array([[[1.0, 1.0]], [[0.0, 0.0]]])
+    b = np.array([[[2.0, 2.0]], [[0.0, 0.0]]])
+
+    def ratio(ma, mb):
+        return float(ma.sum() / mb.sum()) if mb.sum() > 0 else float("nan")
+
+    kept = paired_statistic([a, b], ratio, n_resamples=200, skip_undefined=True)
+    assert (kept.value, kept.low, kept.high) == (0.5, 0.5, 0.5)
+    assert np.isnan(paired_statistic([a, b], ratio, n_resamples=200).value)
+    none = paired_statistic([a[1:], b[1:]], ratio, n_resamples=50, skip_undefined=True)
+    assert np.isnan(none.value) and np.isnan(none.low) and np.isnan(none.high)
+
+
 def test_iqm_by_hand_and_against_scipy():
     assert iqm([8, 1, 7, 2, 6, 3, 5, 4]) == 4.5  # cut 2 at each end: mean(3, 4, 5, 6)
     v = np.random.default_rng(1).normal(size=23)
@@ -96,6 +133,7 @@ def test_probability_of_improvement_by_hand():
     (lambda: two_level_bootstrap(np.ones(3), first_cell), "expected \\(seeds, \\*cells, episodes\\)"),
     (lambda: two_level_bootstrap(np.full((1, 1, 2), np.nan), first_cell), "NaN or inf"),
     (lambda: paired_difference(np.ones((2, 1, 3)), np.ones((2, 1, 4)), first_cell), "the same seeds"),
+    (lambda: paired_statistic([np.ones((2, 1, 3)), np.ones((2, 1, 4))], lambda a, b: 0.0), "of one shape"),
     (lambda: two_level_bootstrap(np.ones((1, 1, 2)), first_cell, confidence=1.5), "confidence = 1.5"),
     (lambda: probability_of_improvement([[1, 2]], [[1]]), "the same tasks"),
     (lambda: iqm([]), "one or more finite scores"),

@@ -18,6 +18,8 @@ a ``metric`` that maps one seed's cell means (shape ``cells``) to a number (e.g.
   the same seeds and the same test episode seeds, resampling both with the same indices
   (that is what makes it paired: an episode that is hard for both cancels out).
   ``distinguishable`` is False when the interval holds 0.
+- :func:`paired_statistic`: the same resampling for any statistic of several such arrays
+  (e.g. a ratio of two methods' actions): the mean over seeds of ``metric(*cell means)``.
 - :func:`iqm` and :func:`probability_of_improvement`: the interquartile mean and
   P(X > Y) of Agarwal et al., "Deep Reinforcement Learning at the Edge of the Statistical
   Precipice" (NeurIPS 2021, the rliable library), section 4, written with NumPy (a few lines
@@ -185,6 +187,44 @@ def paired_difference(a, b, metric: Metric, n_resamples: int = 4000, confidence:
     rng = np.random.default_rng(seed)
     stats = np.array([stat(ma, mb) for ma, mb in _resampled_means([A, B], n_resamples, rng)])
     return _interval(point, stats, confidence, A.shape[0], A.shape[-1])
+
+
+def paired_statistic(arrays, metric: Callable[..., float], n_resamples: int = 4000, confidence: float = 0.9,
+                     seed: int = 0, skip_undefined: bool = False) -> Interval:
+    """``mean_s metric(x1_s, x2_s, ...)`` with its paired two-level interval.
+
+    ``arrays``: per-episode arrays ``x1, x2, ...`` of one shape ``(S, *cells, E)``, episode
+    ``e`` of cell ``c`` of seed ``s`` the same test episode in each (e.g. two methods'
+    outcomes and their action counts); every resample draws the same seed and episode
+    indices for all of them, as :func:`paired_difference` does for two. ``metric`` maps one
+    seed's cell means of each array (shape ``cells`` each) to a number.
+
+    ``skip_undefined``: a seed whose ``metric`` is NaN (e.g. a ratio over no pair) is left out
+    of the mean over seeds, in the point estimate and in each resample, and a resample with
+    no defined seed is left out of the quantiles; all NaN gives NaN. Off, a NaN propagates.
+    """
+    xs = [_episodes(a, f"arrays[{i}]") for i, a in enumerate(arrays)]
+    if not xs or any(x.shape != xs[0].shape for x in xs):
+        raise ValueError(f"arrays have shapes {[x.shape for x in xs]}: a paired statistic needs one or more arrays "
+                         "of one shape (seeds, *cells, episodes). Fix: align them on the same seeds and test episodes")
+    _check_level(n_resamples, confidence)
+
+    def stat(means: list[np.ndarray]) -> float:
+        v = np.array([metric(*per_seed) for per_seed in zip(*means, strict=True)], dtype=float)
+        if skip_undefined:
+            v = v[~np.isnan(v)]
+            if v.size == 0:
+                return math.nan
+        return float(np.mean(v))
+
+    point = stat([x.mean(axis=-1) for x in xs])
+    rng = np.random.default_rng(seed)
+    stats = np.array([stat(means) for means in _resampled_means(xs, n_resamples, rng)])
+    if skip_undefined:
+        stats = stats[~np.isnan(stats)]
+        if stats.size == 0 or math.isnan(point):
+            return Interval(math.nan, math.nan, math.nan, xs[0].shape[0], xs[0].shape[-1])
+    return _interval(point, stats, confidence, xs[0].shape[0], xs[0].shape[-1])
 
 
 def iqm(values) -> float:
