@@ -102,23 +102,22 @@ def test_table2_counts_llftc_tasks_at_half_success_and_divides_its_actions_by_pi
     assert all(np.isnan(v) for v in table2(SimpleNamespace(policies={"pi_theta": pi})).values())
 
 
-def test_claim_lines_say_reproduced_only_where_the_interval_clears_the_papers_value():
+def test_claim_lines_give_every_claim_of_every_row_with_its_verdict():
     from llftc_bench.cli.gates import claim_lines
-    from llftc_bench.cli.leaderboard_rows import Stat
+    from llftc_bench.evaluation.claims import CLAIMS
 
-    def gem(completed: Stat, ratio: Stat) -> Row:
-        return row("gem", filled(2, 0.5), protocol="cyclic",
-                   stats={"llftc_completed": completed, "llftc_action_ratio": ratio})
-
-    good = claim_lines([gem(Stat(3.4, 3.0, 3.8, 5, 5), Stat(0.4, 0.3, 0.49, 5, 5))])
-    assert "| tasks completed at test | 3 of 5 | cyclic | 5 | 3.40 [3.00, 3.80] | reproduced |" in good
-    assert "| LLfTC's actions / pi alone's | below 0.5 (more than 2x fewer) | cyclic | 5 | 0.40 [0.30, 0.49] | reproduced |" in good
-    bad = claim_lines([gem(Stat(2.4, 1.6, 2.9, 5, 5), Stat(0.9, 0.5, 1.0, 5, 5))])
-    assert sum(ln.endswith("| not reproduced |") for ln in bad) == 2
-    between = claim_lines([gem(Stat(2.4, 1.6, 3.2, 5, 5), Stat(0.6, 0.45, 0.7, 5, 5))])
-    assert sum(ln.endswith("| not told apart |") for ln in between) == 2
-    nan = float("nan")
-    absent = claim_lines([gem(Stat(nan, nan, nan, 0, 5), Stat(nan, nan, nan, 0, 5))])
-    assert sum(ln.endswith("| not measured | not measured |") for ln in absent) == 2
-    assert any("paper's claims" in ln for ln in gate_lines([], "paper"))
-    assert not any("paper's claims" in ln for ln in gate_lines([], "rooms"))
+    ivs = {"llftc_tasks_completed": Interval(4.2, 3.3, 4.7, 10, 10),
+           "llftc_pi_actions_both_completed": Interval(1.0, 0.82, 1.27, 10, 10),
+           "llftc_pi_actions_all": Interval(0.9, 0.71, 1.11, 10, 10)}
+    lines = claim_lines([row("gem", filled(2, 0.5), protocol="cyclic", claims=ivs),
+                         row("random", filled(2, 0.5), protocol="cyclic")])
+    table = [ln for ln in lines if ln.startswith("| gem")]
+    assert len(table) == len(CLAIMS) and not any(ln.startswith("| random") for ln in lines)
+    assert "| gem (cyclic) | tasks completed by LLfTC (Eq. 4), after all training | 3 of 5 (Table 2) | 10 | " \
+           "4.20 [3.30, 4.70] | reproduced |" in table
+    assert table[4].endswith("| 10 | 1.00 [0.82, 1.27] | not reproduced |")  # low 0.82 >= 0.43
+    assert table[5].endswith("| 10 | 0.90 [0.71, 1.11] | not told apart |")  # holds 0.785
+    assert table[1].endswith("| 0 | n/a | not measured |")  # a claim the row lacks
+    absent = claim_lines([row("random", filled(2, 0.5))])
+    assert sum(ln.endswith("| 0 | not measured | not measured |") for ln in absent) == len(CLAIMS)
+    assert "## Claims" in gate_lines([], "paper") and "## Claims" not in gate_lines([], "rooms")

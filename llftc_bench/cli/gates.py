@@ -18,7 +18,9 @@ pi_theta alone and each with its interval (the rows' two-level bootstrap, 90%):
 
 A gate whose rows are missing reads ``not measured`` (and fails); ``pass``/``FAIL`` come
 from the numbers only. :func:`gate_lines` writes the section that the leaderboard puts into
-a suite's README (``python -m llftc_bench.leaderboard --suite NAME``).
+a suite's README (``python -m llftc_bench.leaderboard --suite NAME``), followed, for the
+``paper`` suite, by the paper's claims on every row (:func:`claim_lines`, measured by
+:mod:`llftc_bench.evaluation.claims`).
 """
 from __future__ import annotations
 
@@ -29,6 +31,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from llftc_bench.cli.episode_stats import RESAMPLES, paired_to
+from llftc_bench.evaluation.claims import CLAIMS, verdict
 from llftc_bench.evaluation.statistics import Interval, two_level_bootstrap
 
 #: the single-task gate's threshold on R[j, j]
@@ -131,8 +134,8 @@ def evaluate(rows: Sequence, suite: str) -> list[Gate]:
 
 
 def gate_lines(rows: Sequence, suite: str) -> list[str]:
-    """The leaderboard README's gate section for ``suite``: a Markdown table (and, for
-    ``paper``, the paper's claims: :func:`claim_lines`)."""
+    """The leaderboard README's gate section for ``suite``: a Markdown table (and, for the
+    suites of :data:`CLAIM_SUITES`, the paper's claims after it: :func:`claim_lines`)."""
     lines = ["## Learnability gates", "",
              f"Suite `{suite}`, measured on the rows above by `llftc_bench/cli/gates.py` (pi_theta alone, 90% "
              "two-level intervals). `gate`: a gate of this suite; `reported`: measured, not a gate here.", "",
@@ -140,53 +143,46 @@ def gate_lines(rows: Sequence, suite: str) -> list[str]:
     for g in evaluate(rows, suite):
         outcome = "not measured" if g.passed is None else "pass" if g.passed else "FAIL"
         lines.append(f"| {g.name} | {'gate' if g.gated else 'reported'} | {outcome} | {g.detail} |")
-    if suite == "paper":
+    if suite in CLAIM_SUITES:
         lines += [""] + claim_lines(rows)
     return lines
 
 
-#: the paper's Table 2 claims: (row stat key, claim, the paper's words, its value, True: at least it, False: below it)
-CLAIMS = (
-    ("llftc_completed", "tasks completed at test", "3 of 5", 3.0, True),
-    ("llftc_action_ratio", "LLfTC's actions / pi alone's", "below 0.5 (more than 2x fewer)", 0.5, False),
-)
+#: the suites whose leaderboards carry the paper's claims
+CLAIM_SUITES = frozenset({"paper"})
 
 
-def claim_verdict(low: float, high: float, value: float, at_least: bool) -> str:
-    """``reproduced`` when the interval [low, high] clears the paper's ``value`` on the
-    claimed side (``at_least``: low >= value; else: high < value), ``not reproduced`` when
-    it lies wholly on the other side, ``not told apart`` when it holds the value."""
-    if (low >= value) if at_least else (high < value):
-        return "reproduced"
-    if (high < value) if at_least else (low >= value):
-        return "not reproduced"
-    return "not told apart"
-
-
-def claim_lines(rows: Sequence, method: str = "gem") -> list[str]:
-    """The paper's two test claims re-measured on the ``method`` rows (LLfTC is GEM on
-    pi's successes): each the mean over runs [90% bootstrap over runs] of the per-run value
-    of :func:`llftc_bench.cli.report.table2` (LLfTC's final row)."""
-    lines = ["## The paper's claims", "",
-             f"LLfTC (`{method}` rows), after all training, per run: the tasks whose LLfTC success is >= 0.5, "
-             "and LLfTC's mean actions over pi alone's on the same test seeds; mean over runs [90% bootstrap "
-             "over runs]. `reproduced`: the interval clears the paper's value on its side; `not reproduced`: "
-             "it lies wholly on the other side; `not told apart`: it holds the paper's value.", "",
-             "| claim | paper | protocol | runs | measured | outcome |", "|---|---|---|---|---|---|"]
-    found = [r for r in rows if r.method == method and r.stats.get("llftc_completed") is not None
-             and r.stats["llftc_completed"].n_defined]
+def claim_lines(rows: Sequence) -> list[str]:
+    """The README's "Claims" section: every claim of :data:`llftc_bench.evaluation.claims.CLAIMS`
+    on every row that tested LLfTC and pi alone (``Row.claims``), with its verdict."""
+    lines = ["## Claims", "",
+             "The paper's Table 2 claims on every row that tested LLfTC (the Eq. 4 combined test, `llftc`) and pi "
+             "alone, measured by `llftc_bench/evaluation/claims.py`: per run, LLfTC in its last row (after all "
+             "training) and in row 0 (before training), pi alone in row 0, paired by task and test seed; a task "
+             "is completed when its success over the cell's test episodes is >= 0.5; executed actions = actions - "
+             "failed_actions (the paper discards a refused action); the ratios are a run's sum of LLfTC's actions "
+             "over pi alone's, on the (task, test seed) pairs where both complete (the paper's 0.43: its three "
+             "completed scenes) and on all pairs with a failure at the budget (the paper's 0.785: all five). "
+             "Mean over runs [90% paired two-level interval: runs, then test episodes within runs, resampled "
+             "with the same indices for every policy, 2000 resamples]. A count of tasks at the 0.5 threshold is "
+             "not smooth: resampling the episodes of a cell near 0.5 moves it across, so a count's interval can "
+             "lie beside its mean. `reproduced`: the interval clears the paper's value on the claim's side (at "
+             "least it for the counts and the difference, below it for the ratios); `not reproduced`: it lies "
+             "wholly on the other side; `not told apart`: it holds the paper's value. The paper's 3 of 5 for pi "
+             "alone is its RRT column (under the budget in scenes 1, 3, 4); row 0 is held against LLfTC's 3 of "
+             "5: where it reaches it, the paper's count needs no training.", "",
+             "| row | claim | paper | runs | measured | verdict |", "|---|---|---|---|---|---|"]
+    found = [r for r in rows if r.claims]
     if not found:
-        return lines + [f"| {c} | {paper} | - | 0 | not measured | not measured |" for _, c, paper, _, _ in CLAIMS]
+        return lines + [f"| - | {c.claim} | {c.paper} | 0 | not measured | not measured |" for c in CLAIMS]
     for r in found:
-        for key, claim, paper, value, at_least in CLAIMS:
-            st = r.stats[key]
-            if not st.n_defined:
-                lines.append(f"| {claim} | {paper} | {r.protocol} | 0 | n/a | not measured |")
-                continue
-            lines.append(f"| {claim} | {paper} | {r.protocol} | {st.n_defined} | {st.format(2)} | "
-                         f"{claim_verdict(st.low, st.high, value, at_least)} |")
+        for c in CLAIMS:
+            iv = r.claims.get(c.key)
+            measured = "n/a" if iv is None else f"{iv.value:.2f} [{iv.low:.2f}, {iv.high:.2f}]"
+            lines.append(f"| {r.method} ({r.protocol}) | {c.claim} | {c.paper} | {iv.seeds if iv else 0} | "
+                         f"{measured} | {verdict(iv, c)} |")
     return lines
 
 
-__all__ = ["CLAIMS", "GATED", "SUITES", "Gate", "NOT_LEARNING", "SINGLE_TASK_MIN", "claim_lines", "claim_verdict",
-           "evaluate", "gate_lines", "per_task_plasticity"]
+__all__ = ["CLAIM_SUITES", "GATED", "SUITES", "Gate", "NOT_LEARNING", "SINGLE_TASK_MIN", "claim_lines", "evaluate",
+           "gate_lines", "per_task_plasticity"]

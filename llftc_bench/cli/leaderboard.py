@@ -37,6 +37,7 @@ from llftc_bench.cli.leaderboard_rows import (
     collect,
 )
 from llftc_bench.config.validate import not_a_folder
+from llftc_bench.evaluation.claims import CLAIMS
 from llftc_bench.evaluation.statistics import Interval
 
 __all__ = ["Row", "Stat", "METRICS", "BASELINE", "UNPAIRED_KEYS", "collect", "aggregate", "write", "main",
@@ -66,7 +67,7 @@ CSV_COLUMNS = ["method", "protocol", "config_hash", "git_commit", "seeds", "task
 ] + [f"{key}_{part}" for key, _ in PAIRED_COLUMNS for part in ("mean", "low", "high")] + [
     "iqm_acc", "p_improvement_vs_finetune", "acc_ties"] + [
     f"{_file_key(key)}_{part}" for key, _, _ in METRICS for part in ("mean", "low", "high")
-]
+] + [f"{c.key}_{part}" for c in CLAIMS for part in ("mean", "low", "high")]
 
 
 #: the README column of :attr:`Row.ties`
@@ -122,7 +123,8 @@ def write(rows: Sequence[Row], out_dir: Path | str, command: str | None = None, 
           ) -> tuple[Path, Path]:
     """Write ``out_dir/results.csv`` and ``out_dir/README.md``; returns both paths.
     ``command`` is the command line printed in the README (default: the default command);
-    ``suite`` adds that suite's learnability gates (:mod:`llftc_bench.cli.gates`)."""
+    ``suite`` adds that suite's learnability gates and, for ``paper``, its claims
+    (:mod:`llftc_bench.cli.gates`)."""
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     csv_path = out_dir / "results.csv"
@@ -136,6 +138,7 @@ def write(rows: Sequence[Row], out_dir: Path | str, command: str | None = None, 
                 + [v for k, _ in PAIRED_COLUMNS for v in _iv_csv(_paired(r)[k])]
                 + [_csv_num(r.agg.iqm_acc), _csv_num(r.agg.p_improvement), " ".join(r.ties)]
                 + [_csv_num(getattr(r.stats[k], part)) for k, _, _ in METRICS for part in ("mean", "low", "high")]
+                + [v for c in CLAIMS for v in _iv_csv(r.claims.get(c.key))]
             )
     command = command or "python -m llftc_bench.leaderboard"
     header, cells = table_rows(rows)
@@ -167,8 +170,9 @@ def write(rows: Sequence[Row], out_dir: Path | str, command: str | None = None, 
         "test, rows 0..T); mean actions is the mean over "
         "tasks of the final row of the action matrix (failures count at max_actions); action ratio vs pi is "
         "mean actions over pi alone's (below 1: fewer actions); LLfTC tasks completed and LLfTC / pi actions are "
-        "the paper's Table 2 claims on LLfTC's final row (tasks with success >= 0.5, paper: 3 of 5; LLfTC's "
-        "mean actions over pi alone's in the same run, paper: below 0.5); LIBERO FWT, NBT and AUC are LIBERO's curve "
+        "LLfTC's final row per run (tasks with success >= 0.5; LLfTC's mean "
+        "actions over pi alone's in the same run, attempted actions, failures at the budget; the paper's claims "
+        "like for like: section Claims of a paper-suite leaderboard); LIBERO FWT, NBT and AUC are LIBERO's curve "
         "metrics of the main policy (`llftc_bench/evaluation/libero.py`, one checkpoint per pass: defined when a "
         "cyclic run tested every task of every pass, `eval.every_cycle`). `n/a`: undefined in every seed; `(k/n seeds)`: "
         "defined in k of n seeds only. Sorted by protocol, then pi_theta ACC descending. Machine-readable numbers: "

@@ -15,7 +15,8 @@ seed 0: deterministic). ``mean actions`` is, per result, the mean over tasks of
 ``metrics.mean_actions``. A metric that is ``null`` in some results (undefined, e.g.
 BWT with one task, or no pi-alone run for the action ratio) is averaged over the results
 where it is defined and the cell says ``(k/n seeds)``; ``null`` everywhere shows ``n/a``.
-pi_theta's columns come from the per-episode records (:mod:`llftc_bench.cli.episode_stats`).
+pi_theta's columns come from the per-episode records (:mod:`llftc_bench.cli.episode_stats`),
+the paper's claims from them too (:mod:`llftc_bench.evaluation.claims`).
 """
 from __future__ import annotations
 
@@ -37,6 +38,7 @@ from llftc_bench.cli.episode_stats import (
     theta_stats,
 )
 from llftc_bench.cli.report import table2
+from llftc_bench.evaluation import claims
 from llftc_bench.evaluation.statistics import Interval, bootstrap_interval
 from llftc_bench.protocol.results import RunResults, read_results
 
@@ -114,6 +116,8 @@ class Row:
     ties: list[str] = field(default_factory=list)  # methods of its pairing it cannot be told from on ACC
     outcomes: np.ndarray | None = field(default=None, repr=False)
     seed_keys: list[str] = field(default_factory=list, repr=False)
+    #: the paper's Table 2 claims (:mod:`llftc_bench.evaluation.claims`); empty: LLfTC or pi not tested
+    claims: dict[str, Interval] = field(default_factory=dict)
 
     @property
     def acc(self) -> float:
@@ -286,6 +290,7 @@ def aggregate(results: Sequence[RunResults]) -> list[Row]:
                 pairing=json.dumps([protocol, commit, config], sort_keys=True),
                 outcomes=x,
                 seed_keys=[f"{r.meta.seed}/{order(r)}" for r in members],
+                claims=claims.measure(members),
             )
         )
     for r in rows:  # paired to finetune of the same protocol, commit and config but the method
