@@ -26,6 +26,7 @@ from collections.abc import Sequence
 from pathlib import Path
 
 from llftc_bench.cli.gates import SUITES, gate_lines
+from llftc_bench.cli.identical import identical_lines
 from llftc_bench.cli.leaderboard_rows import (
     BASELINE,
     DEFAULT_RUNS,
@@ -67,7 +68,7 @@ CSV_COLUMNS = ["method", "protocol", "config_hash", "git_commit", "seeds", "task
 ] + [f"{key}_{part}" for key, _ in PAIRED_COLUMNS for part in ("mean", "low", "high")] + [
     "iqm_acc", "p_improvement_vs_finetune", "acc_ties"] + [
     f"{_file_key(key)}_{part}" for key, _, _ in METRICS for part in ("mean", "low", "high")
-] + [f"{c.key}_{part}" for c in CLAIMS for part in ("mean", "low", "high")]
+] + [f"{c.key}_{part}" for c in CLAIMS for part in ("mean", "low", "high")] + ["identical_to"]
 
 
 #: the README column of :attr:`Row.ties`
@@ -124,7 +125,8 @@ def write(rows: Sequence[Row], out_dir: Path | str, command: str | None = None, 
     """Write ``out_dir/results.csv`` and ``out_dir/README.md``; returns both paths.
     ``command`` is the command line printed in the README (default: the default command);
     ``suite`` adds that suite's learnability gates and, for ``paper``, its claims
-    (:mod:`llftc_bench.cli.gates`)."""
+    (:mod:`llftc_bench.cli.gates`). Rows identical to another row are listed after the table
+    (:mod:`llftc_bench.cli.identical`)."""
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     csv_path = out_dir / "results.csv"
@@ -138,7 +140,7 @@ def write(rows: Sequence[Row], out_dir: Path | str, command: str | None = None, 
                 + [v for k, _ in PAIRED_COLUMNS for v in _iv_csv(_paired(r)[k])]
                 + [_csv_num(r.agg.iqm_acc), _csv_num(r.agg.p_improvement), " ".join(r.ties)]
                 + [_csv_num(getattr(r.stats[k], part)) for k, _, _ in METRICS for part in ("mean", "low", "high")]
-                + [v for c in CLAIMS for v in _iv_csv(r.claims.get(c.key))]
+                + [v for c in CLAIMS for v in _iv_csv(r.claims.get(c.key))] + [" ".join(r.identical_to)]
             )
     command = command or "python -m llftc_bench.leaderboard"
     header, cells = table_rows(rows)
@@ -182,6 +184,7 @@ def write(rows: Sequence[Row], out_dir: Path | str, command: str | None = None, 
         "|" + "|".join("---" for _ in header) + "|",
     ]
     lines += ["| " + " | ".join(c) + " |" for c in cells]
+    lines += [""] + identical_lines(rows)
     if suite is not None:
         lines += [""] + gate_lines(rows, suite)
     warnings = [w for r in rows for w in r.warnings]

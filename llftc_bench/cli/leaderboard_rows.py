@@ -16,7 +16,8 @@ seed 0: deterministic). ``mean actions`` is, per result, the mean over tasks of
 BWT with one task, or no pi-alone run for the action ratio) is averaged over the results
 where it is defined and the cell says ``(k/n seeds)``; ``null`` everywhere shows ``n/a``.
 pi_theta's columns come from the per-episode records (:mod:`llftc_bench.cli.episode_stats`),
-the paper's claims from them too (:mod:`llftc_bench.evaluation.claims`).
+the paper's claims from them too (:mod:`llftc_bench.evaluation.claims`); rows whose runs are
+identical to another row's are marked (:mod:`llftc_bench.cli.identical`).
 """
 from __future__ import annotations
 
@@ -28,6 +29,7 @@ from pathlib import Path
 
 import numpy as np
 
+from llftc_bench.cli import identical
 from llftc_bench.cli.episode_stats import (
     Aggregates,
     acc_ties,
@@ -118,6 +120,10 @@ class Row:
     seed_keys: list[str] = field(default_factory=list, repr=False)
     #: the paper's Table 2 claims (:mod:`llftc_bench.evaluation.claims`); empty: LLfTC or pi not tested
     claims: dict[str, Interval] = field(default_factory=dict)
+    #: per run (in ``seed_keys`` order), its episodes' digest (:func:`llftc_bench.cli.identical.fingerprint`)
+    fingerprints: list = field(default_factory=list, repr=False)
+    method_stats: dict[str, float] = field(default_factory=dict)  # summed over the runs
+    identical_to: list[str] = field(default_factory=list)  # methods of its pairing with identical runs
 
     @property
     def acc(self) -> float:
@@ -291,6 +297,8 @@ def aggregate(results: Sequence[RunResults]) -> list[Row]:
                 outcomes=x,
                 seed_keys=[f"{r.meta.seed}/{order(r)}" for r in members],
                 claims=claims.measure(members),
+                fingerprints=[identical.fingerprint(r) for r in members],
+                method_stats=identical.summed_stats(members),
             )
         )
     for r in rows:  # paired to finetune of the same protocol, commit and config but the method
@@ -305,4 +313,5 @@ def aggregate(results: Sequence[RunResults]) -> list[Row]:
         same = [r for r in rows if r.pairing == pairing]
         for r, tied in zip(same, acc_ties([(r.outcomes, r.seed_keys) for r in same]), strict=True):
             r.ties = sorted(same[j].method for j in tied)
+    identical.mark(rows)
     return sorted(rows, key=_sort_key)
