@@ -31,7 +31,7 @@ gem:
   memory_strength: 0.5
   eps: 0.001
 ewc:
-  lambda: 100           # EWC's and online EWC's penalty weight (the default; the paper has no EWC). Validation seeds 1000, 1001 cannot choose it: python -m llftc_bench.tune --config configs/suites/paper.yaml --method ewc --param ewc.lambda --values 1,10,100,1000 --seeds 1000,1001 gave pi_theta ACC 0.05, 0.05, 0.05, 0.04 (1, 10 and 100 the same on each seed; the tie went to 1; baselines/tuning/paper-ewc-lambda.json): pi_theta does not learn under the paper's budget, so 100 is kept
+  lambda: 100           # EWC's and online EWC's penalty weight (the default; the paper has no EWC). Validation seeds 1000, 1001 cannot choose it: python -m llftc_bench.tune --config configs/suites/paper.yaml --method ewc --param ewc.lambda --values 1,10,100,1000 --seeds 1000,1001 gave pi_theta ACC 0.05, 0.05, 0.05, 0.04 (1, 10 and 100 the same on each seed; the tie went to 1; baselines/tuning/paper-ewc-lambda.json): pi_theta does not learn under the training budget of the authors' code (one SGD step at lr 0.001 per scene visit, about 50 in a run), so 100 is kept
 # the suites' additions (not in configs/paper.yaml): test cells of 10 episodes from lattice
 # starts, no wandb
 eval:
