@@ -237,7 +237,7 @@ def test_readme_is_the_main_table_figure_gates_and_provenance(tmp_path):
     assert lines[0] == "# llftc_bench leaderboard: suite `goals`"
     assert lines[5] == f"python -m llftc_bench.leaderboard --runs {runs} --out {out} --suite goals"
     headings = [ln for ln in lines if ln.startswith("## ")]
-    assert headings == ["## Main table", "## Learnability gates", "## Provenance"]
+    assert headings == ["## Main table", "## Rows identical to another row", "## Learnability gates", "## Provenance"]
     figure = text.index("![pi_theta ACC per row with its 90% interval](plots/ranking.png)")
     assert text.index("```") < figure < text.index("## Main table")
     header = [c.strip() for c in next(ln for ln in lines if ln.startswith("|")).strip("|").split("|")]

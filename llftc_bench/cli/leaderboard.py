@@ -33,6 +33,7 @@ from pathlib import Path
 import yaml
 
 from llftc_bench.cli.gates import SUITES, gate_lines
+from llftc_bench.cli.identical import identical_lines
 from llftc_bench.cli.leaderboard_rows import (
     BASELINE,
     DEFAULT_RUNS,
@@ -44,6 +45,7 @@ from llftc_bench.cli.leaderboard_rows import (
     collect,
 )
 from llftc_bench.config.validate import not_a_folder
+from llftc_bench.evaluation.claims import CLAIMS
 from llftc_bench.evaluation.statistics import Interval
 from llftc_bench.protocol.results import RunResults
 
@@ -78,7 +80,8 @@ CSV_COLUMNS = ["method", "protocol", "config_hash", "git_commit", "seeds", "task
 ] + [f"{key}_{part}" for key, _ in PAIRED_COLUMNS for part in ("mean", "low", "high")] + [
     "iqm_acc", "p_improvement_vs_finetune", "acc_ties"] + [
     f"{_file_key(key)}_{part}" for key, _, _ in METRICS for part in ("mean", "low", "high")
-] + ["memory_capacity", "memory_per_task", "memory_selection", "kept_offered"]
+] + ["memory_capacity", "memory_per_task", "memory_selection", "kept_offered"] + [
+    f"{c.key}_{part}" for c in CLAIMS for part in ("mean", "low", "high")] + ["identical_to"]
 
 
 #: the README column of :attr:`Row.ties`
@@ -272,8 +275,9 @@ LEGEND = (
     "test, rows 0..T); mean actions is the mean over "
     "tasks of the final row of the action matrix (failures count at max_actions); action ratio vs pi is "
     "mean actions over pi alone's (below 1: fewer actions); LLfTC tasks completed and LLfTC / pi actions are "
-    "the paper's Table 2 claims on LLfTC's final row (tasks with success >= 0.5, paper: 3 of 5; LLfTC's "
-    "mean actions over pi alone's in the same run, paper: below 0.5); LIBERO FWT, NBT and AUC are LIBERO's curve "
+    "LLfTC's final row per run (tasks with success >= 0.5; LLfTC's mean "
+    "actions over pi alone's in the same run, attempted actions, failures at the budget; the paper's claims "
+    "like for like: section Claims of a paper-suite leaderboard); LIBERO FWT, NBT and AUC are LIBERO's curve "
     "metrics of the main policy (`llftc_bench/evaluation/libero.py`, one checkpoint per pass: defined when a "
     "cyclic run tested every task of every pass, `eval.every_cycle`); wall time and peak memory are each run's "
     "own. `memory`: the shared buffer's capacity (`/task`: of each task) and selection rule "
@@ -318,6 +322,7 @@ def write(rows: Sequence[Row], out_dir: Path | str, command: str | None = None, 
                 + [_csv_num(getattr(r.stats[k], part)) for k, _, _ in METRICS for part in ("mean", "low", "high")]
                 + [r.memory.capacity, r.memory.per_task, r.memory.selection,
                    " ".join(_csv_num(v) or "nan" for v in r.kept_offered_mean)]
+                + [v for c in CLAIMS for v in _iv_csv(r.claims.get(c.key))] + [" ".join(r.identical_to)]
             )
     command = command or "python -m llftc_bench.leaderboard"
     title = "# llftc_bench leaderboard" + (f": suite `{suite}`" if suite else "")
@@ -329,6 +334,7 @@ def write(rows: Sequence[Row], out_dir: Path | str, command: str | None = None, 
                   f"`{RANKING.as_posix()}`: pi_theta ACC per row with its interval (`leaderboard.png` of "
                   "`python -m llftc_bench.plot <run> --leaderboard results.csv`).", ""]
     lines += ["## Main table", "", MAIN_LEGEND, ""] + _md_table(*main_table(rows))
+    lines += [""] + identical_lines(rows)
     if suite is not None:
         lines += [""] + gate_lines(rows, suite)
     warnings = [w for r in rows for w in r.warnings]

@@ -15,7 +15,9 @@ seed 0: deterministic). ``mean actions`` is, per result, the mean over tasks of
 ``metrics.mean_actions``. A metric that is ``null`` in some results (undefined, e.g.
 BWT with one task, or no pi-alone run for the action ratio) is averaged over the results
 where it is defined and the cell says ``(k/n seeds)``; ``null`` everywhere shows ``n/a``.
-pi_theta's columns come from the per-episode records (:mod:`llftc_bench.cli.episode_stats`).
+pi_theta's columns come from the per-episode records (:mod:`llftc_bench.cli.episode_stats`),
+the paper's claims from them too (:mod:`llftc_bench.evaluation.claims`); rows whose runs are
+identical to another row's are marked (:mod:`llftc_bench.cli.identical`).
 """
 from __future__ import annotations
 
@@ -27,6 +29,7 @@ from pathlib import Path
 
 import numpy as np
 
+from llftc_bench.cli import identical
 from llftc_bench.cli.episode_stats import (
     Aggregates,
     acc_ties,
@@ -37,6 +40,7 @@ from llftc_bench.cli.episode_stats import (
     theta_stats,
 )
 from llftc_bench.cli.report import table2
+from llftc_bench.evaluation import claims
 from llftc_bench.evaluation.statistics import Interval, bootstrap_interval
 from llftc_bench.protocol.results import RunResults, read_results
 
@@ -154,6 +158,12 @@ class Row:
         x = np.array(self.kept_offered, dtype=float)
         with np.errstate(invalid="ignore"):
             return [float(np.nanmean(c)) if np.isfinite(c).any() else math.nan for c in x.T]
+    #: the paper's Table 2 claims (:mod:`llftc_bench.evaluation.claims`); empty: LLfTC or pi not tested
+    claims: dict[str, Interval] = field(default_factory=dict)
+    #: per run (in ``seed_keys`` order), its episodes' digest (:func:`llftc_bench.cli.identical.fingerprint`)
+    fingerprints: list = field(default_factory=list, repr=False)
+    method_stats: dict[str, float] = field(default_factory=dict)  # summed over the runs
+    identical_to: list[str] = field(default_factory=list)  # methods of its pairing with identical runs
 
     @property
     def acc(self) -> float:
@@ -329,6 +339,9 @@ def aggregate(results: Sequence[RunResults]) -> list[Row]:
                 memory=Memory.of(members[0]),
                 kept_offered=[] if any(kept_offered(r) is None for r in members)
                 else [kept_offered(r) for r in members],
+                claims=claims.measure(members),
+                fingerprints=[identical.fingerprint(r) for r in members],
+                method_stats=identical.summed_stats(members),
             )
         )
     for r in rows:  # paired to finetune of the same protocol, commit and config but the method
@@ -343,4 +356,5 @@ def aggregate(results: Sequence[RunResults]) -> list[Row]:
         same = [r for r in rows if r.pairing == pairing]
         for r, tied in zip(same, acc_ties([(r.outcomes, r.seed_keys) for r in same]), strict=True):
             r.ties = sorted(same[j].method for j in tied)
+    identical.mark(rows)
     return sorted(rows, key=_sort_key)
