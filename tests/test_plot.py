@@ -238,3 +238,28 @@ def test_slot_names_are_scenes_tasks_or_both():
     assert meta(["kf", "kf"], ["pickup_mug", "light_on"]).slot_names() == ["pickup_mug", "light_on"]
     assert meta(["kf", "kf", "x"], ["a", "a", "a"]).slot_names() == ["kf:a", "kf:a", "x:a"]
     assert meta(["kf", "kf"], []).slot_names() == ["kf", "kf"]  # schema 1: no tasks
+
+
+def test_budget_plot_has_a_line_per_method_and_rule_at_its_capacities(tmp_path):
+    import csv
+
+    cols = ["method", "protocol", "config_hash", "acc_mean", "acc_low", "acc_high", "theta_acc_mean",
+            "theta_acc_low", "theta_acc_high", "memory_capacity", "memory_per_task", "memory_selection"]
+    table = [("gem", 300, "False", "b", 0.8), ("gem", 1000, "False", "b", 0.9), ("er", 300, "False", "reservoir", 0.7),
+             ("er", 1000, "False", "reservoir", 0.75), ("joint", 2000, "True", "b", 0.97), ("random", 300, "False", "b", 0.1)]
+    path = tmp_path / "results.csv"
+    with path.open("w", newline="") as fh:
+        w = csv.writer(fh)
+        w.writerow(cols)
+        for m, cap, per_task, rule, acc in table:
+            w.writerow([m, "sequential", "h", acc, acc - 0.1, acc + 0.05, acc, acc - 0.1, acc + 0.05, cap, per_task, rule])
+    series, refs = plot._budget_series(plot._read_leaderboard(path))
+    assert list(series) == [("er", "reservoir"), ("gem", "b")]
+    assert series[("er", "reservoir")] == [pytest.approx((300, 0.7, 0.6, 0.75)), pytest.approx((1000, 0.75, 0.65, 0.8))]
+    assert series[("gem", "b")] == [pytest.approx((300, 0.8, 0.7, 0.85)), pytest.approx((1000, 0.9, 0.8, 0.95))]
+    assert len(refs) == 1 and refs[0][0] == "joint (2000/task)"       # random is a baseline: no line
+    assert refs[0][1:] == pytest.approx((0.97, 0.87, 1.02))
+    _check_png(plot.plot_budget(path, tmp_path / "budget.png"))
+    one = tmp_path / "one.csv"
+    one.write_text("\n".join(path.read_text().splitlines()[:2]) + "\n")  # a single capacity: no axis, no figure
+    assert plot.plot_budget(one, tmp_path / "none.png") is None and not (tmp_path / "none.png").exists()

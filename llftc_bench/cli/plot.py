@@ -21,6 +21,9 @@ and 2).
   metric's seed-level interval, ``acc_*``) as error bars, bars grouped by protocol;
   written when the leaderboard CSV exists (a missing default CSV is skipped with a
   message, a missing ``--leaderboard`` given explicitly is an error).
+- ``budget.png``: pi_theta ACC against the shared buffer's capacity per method and selection
+  rule, with the per-task (unbounded) rows as reference lines; written when the leaderboard
+  CSV has at least two shared capacities (the ``budget`` suite).
 """
 
 from __future__ import annotations
@@ -50,6 +53,7 @@ __all__ = [
     "plot_actions_over_training",
     "plot_leaderboard",
     "plot_curve",
+    "plot_budget",
     "load_results",
     "main",
     "DEFAULT_LEADERBOARD",
@@ -288,6 +292,60 @@ def plot_leaderboard(csv_path: Path | str, path: Path | str) -> Path:
     return Path(path)
 
 
+def _budget_series(rows: list[dict]) -> tuple[dict[tuple[str, str], list[tuple[int, float, float, float]]],
+                                                  list[tuple[str, float, float, float]]]:
+    """From leaderboard rows: per (method, selection) the (capacity, ACC, low, high) of its shared-buffer
+    rows, sorted by capacity; and the rows with a per-task buffer (the unbounded references)."""
+    series: dict[tuple[str, str], list[tuple[int, float, float, float]]] = {}
+    refs = []
+    for r in rows:
+        if not r.get("memory_capacity") or r["method"] in ("pi_only", "random"):
+            continue
+        key = "theta_acc" if math.isfinite(_f(r.get("theta_acc_mean", ""))) else "acc"
+        point = (_f(r[f"{key}_mean"]), _f(r[f"{key}_low"]), _f(r[f"{key}_high"]))
+        if r.get("memory_per_task") == "True":
+            refs.append((f"{r['method']} ({r['memory_capacity']}/task)", *point))
+        else:
+            series.setdefault((r["method"], r["memory_selection"]), []).append((int(r["memory_capacity"]), *point))
+    return {k: sorted(v) for k, v in sorted(series.items())}, refs
+
+
+def plot_budget(csv_path: Path | str, path: Path | str) -> Path | None:
+    """pi_theta ACC against the shared buffer's capacity, one line per (method, selection rule) with
+    its 90% interval as error bars; rows with a per-task buffer (joint's unbounded reference) as
+    horizontal lines with their interval as a band. Written only when the leaderboard holds at least
+    two shared capacities (a budget axis); returns None otherwise."""
+    series, refs = _budget_series(_read_leaderboard(Path(csv_path)))
+    if len({c for pts in series.values() for c, *_ in pts}) < 2:
+        return None
+    with plt.rc_context({"font.size": FONT_SIZE}):
+        fig, ax = plt.subplots(figsize=(7.5, 4.8))
+        cmap = plt.get_cmap("tab10")
+        for i, ((method, rule), pts) in enumerate(series.items()):
+            x = np.array([c for c, *_ in pts], dtype=float)
+            m, lo, hi = (np.array(v) for v in zip(*[p[1:] for p in pts], strict=True))
+            ax.errorbar(x * (1 + 0.02 * (i - len(series) / 2)), m, yerr=[m - lo, hi - m], marker="o", capsize=4,
+                        color=cmap(i % 10), linestyle="-" if rule == "b" else "--", label=f"{method}, {rule}")
+        for j, (label, m, lo, hi) in enumerate(refs):
+            color = cmap((len(series) + j) % 10)
+            ax.axhline(m, color=color, linestyle=":", label=label)
+            if math.isfinite(lo) and math.isfinite(hi):
+                ax.axhspan(lo, hi, color=color, alpha=0.12)
+        ax.set_xscale("log")
+        caps = sorted({c for pts in series.values() for c, *_ in pts})
+        ax.set_xticks(caps, [str(c) for c in caps])
+        ax.set_ylim(0.0, 1.05)
+        ax.set_xlabel("shared buffer capacity (entries over all tasks)")
+        ax.set_ylabel("pi_theta ACC")
+        ax.set_title("pi_theta ACC against the memory budget, 90% two-level interval", pad=8)
+        ax.grid(alpha=0.3)
+        ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=FONT_SIZE - 1)
+        fig.tight_layout()
+        fig.savefig(path, dpi=DPI)
+        plt.close(fig)
+    return Path(path)
+
+
 def _parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(
         prog="python -m llftc_bench.plot", description="PNG figures of a run and the leaderboard."
@@ -331,6 +389,9 @@ def main(argv: Sequence[str] | None = None) -> int:
             written.append(c)
         if lb.is_file():
             written.append(plot_leaderboard(lb, out / "leaderboard.png"))
+            b = plot_budget(lb, out / "budget.png")
+            if b is not None:
+                written.append(b)
         else:
             print(f"no leaderboard CSV at {lb}: leaderboard.png skipped")
     except (FileNotFoundError, NotADirectoryError, ValueError, UnicodeDecodeError) as err:
