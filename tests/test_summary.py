@@ -39,8 +39,28 @@ def test_table_has_a_cell_per_method_and_suite_and_names_what_is_missing(tmp_pat
     assert lines[2] == "| gem | 0.60 [0.50, 0.70] / 0.00 [-0.10, 0.10] | 0.50 [0.40, 0.60] / n/a |"
     assert lines[3] == "| er | 0.70 [0.60, 0.80] / 0.00 [0.00, 0.00] | - |"
     assert lines[4] == "| finetune | 0.40 [0.30, 0.50] / -0.20 [-0.30, -0.10] | - |"
-    assert "rooms: sequential, 2-5 runs per method" in lines[-2] and lines[-1] == "Not measured yet: paper, long."
+    assert "rooms: sequential, 2-5 runs per method" in lines[-2] and lines[-1] == "Not measured yet: paper, long, budget."
     assert "goals: sequential, 5 runs per method (seeds x task orders), 10 test episodes per cell" in lines[-2]
+
+
+def test_a_budget_axis_shows_the_presets_buffer_and_a_methods_x_memory_table(tmp_path):
+    def mem(method, acc, capacity, per_task, rule, seeds=10):
+        return theta(method, (acc, acc - 0.1, acc + 0.1), (0.0, 0.0, 0.0), seeds) | {
+            "memory_capacity": capacity, "memory_per_task": per_task, "memory_selection": rule}
+
+    board(tmp_path, "budget", [mem("gem", 0.8, 300, False, "b"), mem("gem", 0.9, 1000, False, "b", seeds=4),
+                               mem("er", 0.7, 300, False, "reservoir"), mem("er", 0.75, 300, False, "b"),
+                               mem("joint", 0.99, 2000, True, "b")])
+    lines = summary.table(tmp_path)
+    # the suites table: each method's row at budget's own buffer (300 b), though gem's 1000 row is better
+    assert lines[2] == "| gem | 0.80 [0.70, 0.90] / 0.00 [0.00, 0.00] |"
+    assert lines[3] == "| er | 0.75 [0.65, 0.85] / 0.00 [0.00, 0.00] |"
+    assert lines[4] == "| joint | 0.99 [0.89, 1.09] / 0.00 [0.00, 0.00] |"
+    i = lines.index("| method | 300 b | 300 reservoir | 1000 b | 2000/task b |")
+    assert lines[i + 2:i + 5] == ["| gem | 0.80 [0.70, 0.90] (10) | - | 0.90 [0.80, 1.00] (4) | - |",
+                                  "| er | 0.75 [0.65, 0.85] (10) | 0.70 [0.60, 0.80] (10) | - | - |",
+                                  "| joint | - | - | - | 0.99 [0.89, 1.09] (10) |"]
+    assert "Suites with several buffers show the rows with their preset's: budget 300 b." in lines
 
 
 def test_write_replaces_only_the_block(tmp_path):

@@ -8,7 +8,9 @@ that has one (written by ``python -m llftc_bench.compare baselines/<suite>.yaml`
 the method's pi_theta ACC with its 90% two-level interval (seeds, then test episodes), and
 its BWT below it; a suite without a leaderboard yet is left out and named under the
 table. When a suite's leaderboard has several rows of one method (other configs or
-commits), the one with the most seeds is shown. The README's block lies between
+commits), the one with the most seeds is shown; where its rows hold several buffers (the
+``budget`` suite), the row with the suite preset's buffer, and a second table gives the
+methods x buffers (:func:`memory_table`). The README's block lies between
 :data:`BEGIN` and :data:`END`; ``--write`` replaces it, so the README's table is always the
 command's output (a test checks that it is).
 """
@@ -38,21 +40,64 @@ def _cell(row: dict[str, str], key: str) -> str:
     return "n/a" if math.isnan(m) else f"{m:.2f} [{lo:.2f}, {hi:.2f}]"
 
 
-def read_suites(root: Path) -> dict[str, dict[str, dict[str, str]]]:
-    """suite -> method -> its leaderboard row (the one with the most seeds)."""
-    out: dict[str, dict[str, dict[str, str]]] = {}
+def _memory(row: dict[str, str]) -> str:
+    """A row's buffer as the leaderboard names it (``300 b``, ``2000/task b``); "" for a CSV without it."""
+    if not row.get("memory_capacity"):
+        return ""
+    return f"{row['memory_capacity']}{'/task' if row.get('memory_per_task') == 'True' else ''} {row['memory_selection']}"
+
+
+def _suite_memory(suite: str) -> str:
+    """The suite preset's buffer, named as :func:`_memory` names a row's."""
+    from llftc_bench.config.presets import load_preset, suite_preset
+
+    b = load_preset(suite_preset(suite)).buffer
+    return f"{b.capacity}{'/task' if b.per_task else ''} {b.selection}"
+
+
+def read_rows(root: Path) -> dict[str, list[dict[str, str]]]:
+    """suite -> every row of its ``results.csv`` (suites without one left out)."""
+    out = {}
     for suite in SUITES:
         f = root / suite / "results.csv"
-        if not f.is_file():
-            continue
+        if f.is_file():
+            with f.open() as fh:
+                out[suite] = list(csv.DictReader(fh))
+    return out
+
+
+def read_suites(root: Path) -> dict[str, dict[str, dict[str, str]]]:
+    """suite -> method -> its leaderboard row: the one with the suite preset's buffer when the
+    leaderboard has rows of several buffers (a budget axis), then the one with the most seeds."""
+    out: dict[str, dict[str, dict[str, str]]] = {}
+    for suite, rows in read_rows(root).items():
+        own = _suite_memory(suite) if len({_memory(r) for r in rows}) > 1 else None
         best: dict[str, dict[str, str]] = {}
-        with f.open() as fh:
-            for row in csv.DictReader(fh):
-                m = row["method"]
-                if m not in best or int(row["seeds"]) > int(best[m]["seeds"]):
-                    best[m] = row
+        for row in rows:
+            m = row["method"]
+            rank = (own is None or _memory(row) == own, int(row["seeds"]))
+            if m not in best or rank > (own is None or _memory(best[m]) == own, int(best[m]["seeds"])):
+                best[m] = row
         out[suite] = best
     return out
+
+
+def memory_table(suite: str, rows: list[dict[str, str]]) -> list[str]:
+    """Methods x buffers of one suite's leaderboard (pi_theta ACC per cell); [] with one buffer only."""
+    memories = sorted({_memory(r) for r in rows}, key=lambda k: (k.split()[0].endswith("/task"),
+                                                                int(k.split()[0].split("/")[0]), k))
+    if len(memories) < 2:
+        return []
+    cell = {(r["method"], _memory(r)): r for r in rows}
+    methods = [m for m in ORDER if any((m, k) in cell for k in memories)]
+    lines = ["", f"`{suite}`, methods x memory (capacity, `/task`: of each task, and selection rule), pi_theta ACC "
+             f"[90% two-level interval], runs per cell in parentheses:", "",
+             "| method | " + " | ".join(memories) + " |", "|---|" + "---|" * len(memories)]
+    for m in methods:
+        lines.append(f"| {m} | " + " | ".join(
+            "-" if (m, k) not in cell else f"{_cell(cell[(m, k)], 'acc')} ({cell[(m, k)]['seeds']})"
+            for k in memories) + " |")
+    return lines
 
 
 def table(root: Path) -> list[str]:
@@ -84,6 +129,12 @@ def table(root: Path) -> list[str]:
     missing = [s for s in SUITES if s not in suites]
     if missing:
         lines.append(f"Not measured yet: {', '.join(missing)}.")
+    own = {s: _suite_memory(s) for s in names if len({_memory(r) for r in read_rows(root)[s]}) > 1}
+    if own:
+        lines.append("Suites with several buffers show the rows with their preset's: "
+                     + ", ".join(f"{s} {k}" for s, k in own.items()) + ".")
+    for s in own:
+        lines += memory_table(s, read_rows(root)[s])
     return lines
 
 
