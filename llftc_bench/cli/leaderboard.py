@@ -57,6 +57,8 @@ DEFAULT_OUT = Path("leaderboards")
 SWEEPS = Path("baselines")
 #: the ranking figure, relative to a leaderboard's folder (``python -m llftc_bench.plot``'s ``leaderboard.png``)
 RANKING = Path("plots/ranking.png")
+#: pi_theta ACC against the memory budget (``budget.png`` of ``python -m llftc_bench.plot``), where there is one
+BUDGET_FIGURE = Path("plots/budget.png")
 
 
 # --------------------------------------------------------------------------- write
@@ -333,6 +335,11 @@ def write(rows: Sequence[Row], out_dir: Path | str, command: str | None = None, 
         lines += [f"![pi_theta ACC per row with its 90% interval]({RANKING.as_posix()})", "",
                   f"`{RANKING.as_posix()}`: pi_theta ACC per row with its interval (`leaderboard.png` of "
                   "`python -m llftc_bench.plot <run> --leaderboard results.csv`).", ""]
+    if (out_dir / BUDGET_FIGURE).is_file():
+        lines += [f"![pi_theta ACC against the memory budget]({BUDGET_FIGURE.as_posix()})", "",
+                  f"`{BUDGET_FIGURE.as_posix()}`: pi_theta ACC against the shared buffer's capacity per method and "
+                  "selection rule, the per-task (unbounded) rows as reference lines (`budget.png` of the same "
+                  "command).", ""]
     lines += ["## Main table", "", MAIN_LEGEND, ""] + _md_table(*main_table(rows))
     lines += [""] + identical_lines(rows)
     if suite is not None:
