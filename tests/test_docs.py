@@ -12,13 +12,11 @@ from tensordict import TensorDict
 REPO = Path(__file__).resolve().parents[1]
 README = REPO / "README.md"
 
-#: link targets allowed to be missing, relative to the repository root, while they are missing.
-#: docs/paper.md is written on another branch; remove this entry when it is merged.
-ALLOWED_MISSING = frozenset({"docs/paper.md"})
-
 LINK = re.compile(r"!?\[[^\]]*\]\(([^)\s]+)(?:\s+\"[^\"]*\")?\)")
 FENCE = re.compile(r"^```.*?^```", re.S | re.M)
 FIRST_PERSON = re.compile(r"\bI\b(?!/O)|\b[Ww]e\b|\b[Mm]y\b|\b[Oo]urs?\b|\b[Uu]s\b")
+#: a quotation ("..." or “...”) within one paragraph: quoting a paper is not first person
+QUOTE = re.compile(r"\"(?:[^\"\n]|\n(?![ \t]*\n))*\"|“[^”]*?”")
 
 
 def documents() -> list[Path]:
@@ -41,11 +39,7 @@ def broken_links(path: Path) -> list[str]:
     for target in links(path):
         if re.match(r"^[a-z][a-z0-9+.-]*:", target) or target.startswith("#"):
             continue  # http(s), mailto: not checked here; an anchor of the same page
-        file = (path.parent / target.split("#", 1)[0]).resolve()
-        if file.exists():
-            continue
-        rel = file.relative_to(REPO).as_posix() if file.is_relative_to(REPO) else str(file)
-        if rel not in ALLOWED_MISSING:
+        if not (path.parent / target.split("#", 1)[0]).resolve().exists():
             out.append(f"{path.relative_to(REPO)}: {target}")
     return out
 
@@ -88,9 +82,23 @@ def test_readme_first_screen_answers_install_run_and_results():
     assert "runs/<run>/" in first and "results.json" in first  # where the results are
 
 
+def first_person(text: str) -> list[str]:
+    """Each first-person word of ``text`` outside quotations, with 40 characters either side."""
+    unquoted = QUOTE.sub(lambda m: re.sub(r"[^\n]", " ", m.group()), text)
+    return [unquoted[max(0, m.start() - 40):m.end() + 40] for m in FIRST_PERSON.finditer(unquoted)]
+
+
+def test_first_person_is_found_outside_quotations_only():
+    assert first_person("I ran the sweep.") != []
+    assert first_person("The sweep ran; our numbers moved.") != []
+    assert first_person('the paper writes "we keep 300"') == []
+    assert first_person('"we keep our budget of 300 memories across all\n  environments", it says') == []
+    assert first_person('a "quote" and then we ran it') != []
+    assert first_person('an open " quote\n\nthen we ran it') != []  # a quotation ends with its paragraph
+
+
 def test_no_first_person_in_the_documentation():
-    found = [f"{p.relative_to(REPO)}: {m.string[max(0, m.start() - 40):m.end() + 40]!r}"
-             for p in documents() for m in FIRST_PERSON.finditer(prose(p))]
+    found = [f"{p.relative_to(REPO)}: {hit!r}" for p in documents() for hit in first_person(prose(p))]
     assert found == []
 
 
