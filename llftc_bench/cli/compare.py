@@ -13,8 +13,12 @@ A sweep file (``baselines/reference.yaml`` is the reference comparison,
     flags: {wandb: disabled, policy.lr: 0.01}  # optional: config values passed to every run
     suite: rooms                      # optional: the suite it measures (its leaderboard gets the
                                       # suite's learnability gates, llftc_bench.cli.gates)
+    variants:                         # optional: more runs, some methods with their own flags
+      reservoir: {methods: [er], flags: {buffer.selection: reservoir}, seeds: [0, 1]}
+                                      # flags over the sweep's; seeds default to the sweep's
 
-It expands to one run per (method, seed, order, protocol), each the command line
+It expands to one run per (method, seed, order, protocol), plus each variant's on the sweep's
+orders and protocols, each the command line
 ``python -m llftc_bench.run --config PRESET --method M --protocol P --seed S --scenes ...
 [--tasks ...] [flags] --output OUT --run-name NAME``. NAME is the runner's own default
 (``llftc_bench.cli.build.run_name``: ``<method>-<protocol>-s<seed>-<config_hash>-o<order id>``), so a run made
