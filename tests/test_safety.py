@@ -7,10 +7,11 @@ On the real CLI (subprocesses, and in-process ``run.main`` where a write is made
   folder is byte for byte as it was; so are a truncated, an empty, a foreign checkpoint
   (a plain ``torch.save`` of weights, a text file), one of another config, an inconsistent
   one, a missing one and a result file nested too deep;
-- a write that fails (ENOSPC injected at ``torch.save`` of ``checkpoint.pt``, or at the
-  rename of ``results.json``) stops the run with exit status 4, keeps the previous
-  checkpoint loadable (``weights_only=True``), and ``--resume`` ends with the results of an
-  uninterrupted run;
+- a write that fails stops the run with exit status 4 and one line naming the file, leaves
+  no temporary file, keeps the previous checkpoint loadable (``weights_only=True``), and
+  ``--resume`` ends with the results of an uninterrupted run: on a real full filesystem (a
+  small tmpfs, remounted bigger before the resume; skipped where mounting is refused), and
+  with ENOSPC injected in the write of ``checkpoint.pt`` or the rename of ``results.json``;
 - one writer per run folder: a second run or resume into a folder a live run holds is
   refused (exit status 2, naming the holder's pid) and changes nothing; after the holder is
   SIGKILLed, a resume succeeds and ends with the uninterrupted run's results;
@@ -240,36 +241,56 @@ def test_bad_checkpoint_is_refused_and_changes_nothing(refusals, case):
 # ----------------------------------------------------------------------------- writes survive faults
 
 
-def _enospc(path) -> OSError:
-    return OSError(errno.ENOSPC, os.strerror(errno.ENOSPC), str(path))
+class _HalfWritten:
+    """A file whose first ``write`` stores some bytes, then fails as a full disk does: an
+    OSError with the errno and no file name."""
+
+    def __init__(self, f):
+        self.f = f
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.f.close()
+
+    def write(self, data):
+        self.f.write(bytes(data[:64]))
+        self.f.flush()
+        raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC))
 
 
 def test_full_disk_at_checkpoint_write_stops_with_4_then_resume_gives_the_same_results(
         reference, monkeypatch, capsys):
-    """ENOSPC in the middle of writing checkpoint.pt (after some bytes): exit status 4, the
-    previous checkpoint and results stay, no temporary file is left; the resume equals the
-    uninterrupted run."""
+    """ENOSPC in the middle of writing checkpoint.pt (after some bytes; the same fault on a
+    real full filesystem: test_real_full_disk_...): exit status 4, one line naming the file,
+    the previous checkpoint and results stay, no temporary file is left; the resume equals
+    the uninterrupted run."""
+    from llftc_bench.outputs import checkpoint as ckpt_module
+
     out, run_dir, ref = reference
     fresh = out / "fault-save"
-    real_save, calls = torch.save, []
+    calls = []
 
-    def failing_save(obj, f, *a, **k):
-        calls.append(f)
-        if len(calls) == 7:
-            Path(f).write_bytes(b"PK\x03\x04 half a checkpoint")
-            raise _enospc(f)
-        return real_save(obj, f, *a, **k)
+    def failing_open(file, mode="r", *a, **k):
+        f = open(file, mode, *a, **k)
+        if str(file).endswith("checkpoint.pt.tmp"):
+            calls.append(file)
+            if len(calls) == 7:
+                return _HalfWritten(f)
+        return f
 
-    monkeypatch.setattr(torch, "save", failing_save)
+    monkeypatch.setattr(ckpt_module, "open", failing_open, raising=False)
     rc = run_cli.main([*SMOKE2, "--output", str(out), "--run-name", fresh.name])
     err = capsys.readouterr().err
     assert rc == run_cli.EXIT_WRITE_FAILED == 4, err
-    assert "No space left on device" in err and f"--resume {fresh}" in err
-    assert "holds 6 of 20 steps and is intact" in err
+    (line,) = [ln for ln in err.splitlines() if "error" in ln]
+    assert f"error: writing {fresh / 'checkpoint.pt'} failed after step 7 of 20: No space left on device" in line
+    assert f"--resume {fresh}" in line and "holds 6 of 20 steps and is intact" in line
     assert sorted(p.name for p in fresh.glob("*.tmp")) == []
     assert torch.load(fresh / "checkpoint.pt", weights_only=True)["cursor"] == 6
     assert results(fresh)["progress"]["steps_done"] == 6
-    monkeypatch.setattr(torch, "save", real_save)
+    monkeypatch.delattr(ckpt_module, "open")
     assert run_cli.main(["--resume", str(fresh)]) == 0
     got = results(fresh)
     assert got["run"] == fresh.name
@@ -305,6 +326,79 @@ def test_failed_rename_of_results_in_a_subprocess_then_resume_gives_the_same_res
     assert r.returncode == 0, r.stderr
     got = results(out / name)
     assert stable({**got, "run": "r", "config": {**got["config"], "run_name": "r"}}) == stable(ref)
+
+
+#: a tmpfs that holds the smoke run's logs (about 40 small CSV files, a page each) and one
+#: checkpoint once the buffer holds episodes (about 167 kB from step 7 on, 61 kB before), but
+#: not two: the checkpoint after step 8, written beside the one of step 7, fills it part-way
+FULL_DISK = "400k"
+
+
+def _mount_tmpfs(where: Path, size: str) -> None:
+    try:
+        p = subprocess.run(["mount", "-t", "tmpfs", "-o", f"size={size}", "tmpfs", str(where)],
+                           capture_output=True, text=True, timeout=30)
+    except FileNotFoundError:
+        pytest.skip("no `mount` command: the full-disk test needs a real small filesystem (a tmpfs)")
+    if p.returncode != 0:
+        pytest.skip(f"mounting a tmpfs at {where} was refused ({p.stderr.strip() or p.returncode}): the "
+                    "full-disk test needs root or CAP_SYS_ADMIN")
+
+
+def test_real_full_disk_stops_with_4_then_resume_after_freeing_space_gives_the_same_results(reference, tmp_path):
+    """A run on a tmpfs too small for its checkpoints: torch's archive of checkpoint.pt fails
+    part-way with ENOSPC; the run stops with exit status 4 and one line naming the file, no
+    traceback, no temporary file; the previous checkpoint and results stay; after the
+    filesystem is remounted bigger, ``--resume`` ends with the uninterrupted run's results."""
+    ref = reference[2]
+    disk = tmp_path / "disk"
+    disk.mkdir()
+    _mount_tmpfs(disk, FULL_DISK)
+    run_dir = disk / "r"
+    try:
+        p = cli("run", *SMOKE2, "--output", str(disk), "--run-name", "r")
+        err = short_refusal(p, status=run_cli.EXIT_WRITE_FAILED)
+        (line,) = [ln for ln in err.splitlines() if "error" in ln]
+        assert f"error: writing {run_dir / 'checkpoint.pt'} failed" in line and "No space left on device" in line
+        assert f"`python -m llftc_bench.run --resume {run_dir}`" in line
+        assert sorted(p.name for p in run_dir.glob("*.tmp")) == []
+        kept = torch.load(run_dir / "checkpoint.pt", weights_only=True)["cursor"]
+        assert 0 < kept < 20 and f"holds {kept} of 20 steps and is intact" in line
+        assert results(run_dir)["progress"]["steps_done"] == kept
+        subprocess.run(["mount", "-o", "remount,size=64m", str(disk)], check=True, timeout=30)
+        r = cli("run", "--resume", str(run_dir))
+        assert r.returncode == 0, r.stderr
+        got = results(run_dir)
+    finally:
+        if subprocess.run(["umount", str(disk)], capture_output=True, timeout=30).returncode != 0:
+            subprocess.run(["umount", "-l", str(disk)], timeout=30)
+    assert got["matrices"] == ref["matrices"]
+    same = {**got, "run": ref["run"], "config": {**got["config"], "run_name": ref["config"]["run_name"],
+                                                  "output": ref["config"]["output"]}}
+    assert stable(same) == stable(ref)
+
+
+def test_write_results_on_a_real_full_disk_keeps_the_previous_file(reference, tmp_path):
+    """``write_results`` on a tmpfs with room for one result file, not two: OSError with
+    ENOSPC naming the file, no temporary file, the previous file byte for byte."""
+    from llftc_bench.protocol.results import read_results, write_results
+
+    res = read_results(reference[1])
+    size = len((reference[1] / "results.json").read_bytes())
+    disk = tmp_path / "disk"
+    disk.mkdir()
+    _mount_tmpfs(disk, f"{(size // 4096 + 1) * 4 + 4}k")  # the pages of one file and one more
+    try:
+        write_results(disk / "results.json", res)
+        before = (disk / "results.json").read_bytes()
+        with pytest.raises(OSError) as e:
+            write_results(disk / "results.json", res)
+        assert e.value.errno == errno.ENOSPC and e.value.filename == str(disk / "results.json")
+        assert sorted(p.name for p in disk.iterdir()) == ["results.json"]
+        assert (disk / "results.json").read_bytes() == before
+    finally:
+        if subprocess.run(["umount", str(disk)], capture_output=True, timeout=30).returncode != 0:
+            subprocess.run(["umount", "-l", str(disk)], timeout=30)
 
 
 # ----------------------------------------------------------------------------- one writer per run folder

@@ -29,8 +29,9 @@ Exit status: 0 done; 2 bad input (config values, scene or goal-task files, the o
 path, the resume folder and its files, a folder in use by another live run), reported
 before the first episode, every problem at once; 3 a NaN/inf loss or gradient stopped
 training (the last good checkpoint is kept); 4 a write to the run folder failed (full
-disk, I/O error, read-only filesystem): the previous checkpoint is kept, resume once the
-disk has room; 128 + the signal number (130 Ctrl-C, 143 SIGTERM) when stopped by a signal.
+disk, I/O error, read-only filesystem), reported in one line naming the file: the previous
+checkpoint is kept, resume once the disk has room; 128 + the signal number (130 Ctrl-C,
+143 SIGTERM) when stopped by a signal.
 """
 from __future__ import annotations
 
@@ -270,13 +271,14 @@ def _locked(argv: list[str], lock) -> int:
             if not _write_failed(e):
                 raise
             bar.close()
-            kept = (f"the last checkpoint, {ckpt.path}, holds {ckpt.saved_cursor} of {len(trainer.schedule)} "
-                    f"steps and is intact. Free space (or fix the disk), then resume with:\n  {resume_cmd}"
-                    if ckpt.saved_cursor else "no checkpoint had been written yet: free space, then start the "
-                    "run again with --overwrite")
-            print(f"\nerror: a write to the run folder failed at step {trainer.cursor} of {len(trainer.schedule)}: "
-                  f"{e.strerror or e}{' (' + str(e.filename) + ')' if e.filename else ''}. The run stopped; {kept}",
-                  file=sys.stderr)
+            total = len(trainer.schedule)
+            what = f"writing {e.filename}" if e.filename else f"a write to the run folder {run_dir}"
+            kept = (f"the last checkpoint, {ckpt.path}, holds {ckpt.saved_cursor} of {total} steps and is intact. "
+                    f"Fix: free space (or fix the disk), then resume with `{resume_cmd}`" if ckpt.saved_cursor else
+                    "no checkpoint had been written yet. Fix: free space (or fix the disk), then start the run "
+                    "again with --overwrite")
+            print(f"error: {what} failed after step {trainer.cursor} of {total}: {e.strerror or e}. "
+                  f"The run stopped; {kept}", file=sys.stderr)
             return EXIT_WRITE_FAILED
         results = ckpt.results()
         log_results(logger, results, matrix_rows(len(trainer.slots), trainer.schedule))

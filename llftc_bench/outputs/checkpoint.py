@@ -6,8 +6,15 @@ read back as plain data only.
 mark) to ``checkpoint.pt`` and the results so far (:func:`llftc_bench.protocol.results.assemble`)
 to ``results.json``: both go to temporary files first, and only when both are complete are
 they renamed over the old ones, so a kill never leaves a half-written file and a failed
-write (a full disk) leaves the previous checkpoint as it was; it raises
-:class:`CheckpointWriteError`. :meth:`Checkpoints.resume` loads a checkpoint into the trainer.
+write (a full disk) leaves the previous checkpoint as it was, removes the temporary files
+and raises :class:`CheckpointWriteError` naming the file. :meth:`Checkpoints.resume` loads
+a checkpoint into the trainer.
+
+The checkpoint's archive is built in memory by ``torch.save`` and written to disk with
+Python's file I/O: torch's zip writer does not raise the failed ``write`` of a full disk
+but a ``RuntimeError`` about a position mismatch when it closes the archive, with no errno
+and no file name; Python's ``write`` raises ``OSError`` with both, which the CLI turns into
+exit status 4. The cost is one copy of the archive in memory while it is written.
 
 Reading (:func:`read_checkpoint`) trusts nothing in the file: a checkpoint holds only
 tensors and plain data (dicts, lists, numbers, strings, None), and it is loaded with
@@ -17,6 +24,7 @@ it. An empty, truncated, crafted or foreign file, or one of another config, rais
 """
 from __future__ import annotations
 
+import io
 import os
 import pickle
 import re
@@ -51,7 +59,9 @@ class CheckpointError(ValueError):
 
 
 class CheckpointWriteError(OSError):
-    """Writing a checkpoint failed (full disk, I/O error); the previous checkpoint is untouched."""
+    """Writing a checkpoint failed (full disk, I/O error); the previous checkpoint is untouched.
+    ``filename`` is the file that was being written (``checkpoint.pt`` or ``results.json``),
+    ``strerror`` the system's reason."""
 
 
 def _plain(x: Any, where: str) -> None:
@@ -155,14 +165,21 @@ class Checkpoints:
         t0 = time.perf_counter()
         self.run_dir.mkdir(parents=True, exist_ok=True)
         state = {**self.trainer.state_dict(), "config_hash": self.meta.config_hash, "format": FORMAT}
+        archive = io.BytesIO()
+        torch.save(state, archive)  # in memory: see the module docstring
         text = results_text(self.results())
         tmp_ckpt = self.path.with_name(CHECKPOINT + ".tmp")
         tmp_res = self.results_path.with_name(RESULTS + ".tmp")
+        writing = self.path
         try:
-            torch.save(state, tmp_ckpt)
+            with open(tmp_ckpt, "wb") as f:
+                f.write(archive.getbuffer())
+            writing = self.results_path
             tmp_res.write_text(text)
+            writing = self.path
             os.replace(tmp_ckpt, self.path)
             self.saved_cursor = self.trainer.cursor  # (results.json may now lag one checkpoint: resume reads both)
+            writing = self.results_path
             os.replace(tmp_res, self.results_path)
         except OSError as e:
             for tmp in (tmp_ckpt, tmp_res):
@@ -170,8 +187,7 @@ class Checkpoints:
                     tmp.unlink(missing_ok=True)
                 except OSError:
                     pass
-            raise CheckpointWriteError(e.errno, f"writing the checkpoint of step {self.trainer.cursor} failed: "
-                                       f"{e.strerror or e}", e.filename or str(tmp_ckpt)) from e
+            raise CheckpointWriteError(e.errno, e.strerror or str(e), str(writing)) from e
         self.times.append(time.perf_counter() - t0)
         self.bytes = self.path.stat().st_size
         self.saved_cursor = self.trainer.cursor

@@ -327,11 +327,23 @@ def results_text(results: RunResults) -> str:
 
 
 def write_results(path: Path, results: RunResults) -> None:
-    """Write ``results`` to ``path`` atomically (a temporary file, then a rename)."""
+    """Write ``results`` to ``path`` atomically (a temporary file, then a rename).
+
+    A failed write (a full disk) removes the temporary file, leaves the previous file as it
+    was and raises OSError naming ``path`` (a failed ``write`` names no file of its own), so
+    that the CLI reports it with exit status 4."""
     text = results_text(results)
+    path = Path(path)
     tmp = path.with_name(path.name + ".tmp")
-    tmp.write_text(text)
-    os.replace(tmp, path)
+    try:
+        tmp.write_text(text)
+        os.replace(tmp, path)
+    except OSError as e:
+        try:
+            tmp.unlink(missing_ok=True)
+        except OSError:
+            pass
+        raise OSError(e.errno, e.strerror or str(e), str(path)) from e
 
 
 # ----------------------------------------------------------------------------- assembly
