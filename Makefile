@@ -4,6 +4,8 @@ PY     := $(VENV)/bin/python
 STAMP  := $(VENV)/.installed
 VULKAN := $(VENV)/.vulkan-ok
 METHOD ?= gem
+# the run `make bench` times with benchmarks/suite_cost.py (episodes against their PhysX time)
+SUITE_COST ?= --suite goals --method gem --epochs 2
 
 .PHONY: setup test run lint bench constraints clean
 
@@ -35,6 +37,7 @@ lint: setup
 
 bench: setup
 	$(PY) benchmarks/actions.py
+	$(PY) benchmarks/suite_cost.py $(SUITE_COST)
 
 # after a change of the tested set: rewrite constraints.txt from this venv (then run the tests)
 constraints: setup
