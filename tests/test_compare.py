@@ -143,10 +143,30 @@ def test_bad_sweep_lists_every_problem(tmp_path):
         "seeds = [0, 0]",
         "orders.a.tasks",
         "flags.seed",
-        "suite = 'kitchens': expected one of ['paper', 'rooms', 'goals', 'long']",
+        "suite = 'kitchens': expected one of ['paper', 'rooms', 'goals', 'long', 'budget']",
     ):
         assert needle in text
     assert len(e.value.problems) == 7
+
+
+def test_bad_variants_are_listed_with_the_other_problems(tmp_path):
+    f = tmp_path / "bad.yaml"
+    f.write_text(
+        "preset: configs/smoke.yaml\nmethods: [gem]\nseeds: [0]\nprotocols: [cyclic]\n"
+        "orders: {a: {scenes: [kitchen, living]}}\n"
+        "variants: {r: {methods: [er], flags: {buffer.selection: reservoir}, seed: 1}, s: {flags: {seed: 2}},"
+        " t: {methods: [er], seeds: [1, 1]}}\n"
+    )
+    with pytest.raises(SweepError) as e:
+        load_sweep(f)
+    text = str(e.value)
+    assert "variants.r = " in text and "keys ['methods', 'flags', 'seeds']" in text
+    assert "variants.s = " in text                      # no methods
+    assert "variants.t.seeds = [1, 1]: a seed is listed twice" in text
+    assert len(e.value.problems) == 3
+    f.write_text(f.read_text().split("variants:")[0] + "variants: {r: {methods: [er], flags: {buffer.selection: fifo}}}\n")
+    with pytest.raises(SweepError, match=r"variant=r: buffer.selection = 'fifo'.*expected one of"):
+        expand(load_sweep(f))
 
 
 def test_invalid_run_fails_before_any_launch(tmp_path):
