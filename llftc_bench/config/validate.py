@@ -36,11 +36,11 @@ def choices() -> dict[str, list[str]]:
     from llftc_bench.llftc.selection import SELECTIONS
     from llftc_bench.protocol.plan import method_names
     from llftc_bench.protocol.schedule import SIDE_ROWS
-    from llftc_bench.sim.grasp import GRASP_MODES
-    from llftc_bench.sim.navigation import NAV_BACKENDS
+    from llftc_bench.sim.grasp import GRASP_BACKENDS
+    from llftc_bench.sim.navigation import NAVIGATION_BACKENDS
 
     return {"method": method_names(), "protocol": list(PROTOCOLS), "wandb": list(WANDB_MODES),
-            "env.navigation": list(NAV_BACKENDS), "env.grasp": list(GRASP_MODES),
+            "env.navigation": list(NAVIGATION_BACKENDS), "env.grasp": list(GRASP_BACKENDS),
             "policy.initial": list(INITIAL_POLICIES), "policy.features": list(FEATURE_SETS),
             "policy.optimizer": list(OPTIMIZERS), "eval.start": list(START_MODES),
             "env.train_start": list(START_MODES),

@@ -61,8 +61,8 @@ class ActionExecutor(FetchDrive):
     Args:
         sim_env: the unwrapped ManiSkill env of the scene (control mode ``discrete``).
         perception: its :class:`Perception` (visibility and reachability decide interactions).
-        navigation: a name of :data:`NAV_BACKENDS` (``"physical"`` or ``"teleport"``).
-        grasp: a name of :data:`GRASP_MODES` (``"magic"`` or ``"physical"``).
+        navigation: a name of :data:`NAVIGATION_BACKENDS` (``"physical"`` or ``"teleport"``).
+        grasp: a name of :data:`GRASP_BACKENDS` (``"magic"`` or ``"physical"``).
         move_step: metres per MoveAhead/MoveBack/MoveLeft/MoveRight (AI2-THOR: 0.25).
         rotate_degrees: degrees per RotateLeft/RotateRight (AI2-THOR: 90).
         look_degrees: degrees per LookUp/LookDown (AI2-THOR: 30).

@@ -214,4 +214,3 @@ class PhysicalGrasp(GraspBackend):
 
 #: name -> backend class, in the order the config lists them
 GRASP_BACKENDS: dict[str, type[GraspBackend]] = {MagicGrasp.name: MagicGrasp, PhysicalGrasp.name: PhysicalGrasp}
-GRASP_MODES: tuple[str, ...] = tuple(GRASP_BACKENDS)

@@ -127,4 +127,3 @@ class PhysicalNavigation(NavigationBackend):
 #: name -> backend class, in the order the config lists them
 NAVIGATION_BACKENDS: dict[str, type[NavigationBackend]] = {
     PhysicalNavigation.name: PhysicalNavigation, TeleportNavigation.name: TeleportNavigation}
-NAV_BACKENDS: tuple[str, ...] = tuple(NAVIGATION_BACKENDS)
