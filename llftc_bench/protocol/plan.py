@@ -15,8 +15,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-#: every test policy: the Eq. 4 lookahead, greedy pi_theta, pi alone, random valid actions
-TEST_POLICIES = ("llftc", "pi_theta", "pi", "random")
+from llftc_bench.protocol.policies import TEST_POLICIES
+
 #: test policies that nothing learned changes: tested once (row 0), repeated in every row
 FIXED_POLICIES = frozenset({"pi", "random"})
 

@@ -46,14 +46,14 @@ from typing import Any, Protocol
 import numpy as np
 from torchrl.envs import EnvBase
 
-from llftc_bench.agents.actors import ExploreActor, GreedyActor, PiActor, RandomActor
-from llftc_bench.agents.lookahead import LLfTCActor
+from llftc_bench.agents.actors import ExploreActor, RandomActor
 from llftc_bench.agents.rollout import EpisodeResult, buffer_entries, erase_loops, run_episode
 from llftc_bench.env.llftc_env import LLfTCEnv
 from llftc_bench.llftc.buffer import SharedBuffer
 from llftc_bench.methods.base import Method
 from llftc_bench.protocol.faults import simulator_fault
 from llftc_bench.protocol.plan import TestPlan
+from llftc_bench.protocol.policies import build_actor
 from llftc_bench.protocol.results import EpisodeRecord
 from llftc_bench.protocol.schedule import Step, TestStep, TrainStep, build_schedule
 
@@ -163,16 +163,9 @@ class Trainer:
 
     # ------------------------------------------------------------------ one step
     def _actor(self, policy: str, rng: np.random.Generator, task: int):
-        """The actor of a test of ``task``: pi_theta is ``method.net_for(task)`` (one net for most methods)."""
-        if policy == "llftc":
-            return LLfTCActor(self.make_pi(), rng, self.method.net_for(task), self.feature_set)
-        if policy == "pi_theta":
-            return GreedyActor(self.method.net_for(task), self.feature_set)
-        if policy == "pi":
-            return PiActor(self.make_pi(), rng)
-        if policy == "random":
-            return self.random_actor
-        raise ValueError(f"unknown test policy {policy!r}")
+        """The actor of a test of ``task`` (:data:`~llftc_bench.protocol.policies.TEST_POLICIES`): pi_theta
+        is ``method.net_for(task)`` (one net for most methods)."""
+        return build_actor(self, policy, rng, task)
 
     def _record(self, task: int, phase: str, policy: str, seed: int, res: EpisodeResult, **extra: Any
                 ) -> EpisodeRecord:
