@@ -38,7 +38,7 @@ from llftc_bench.evaluation.statistics import (
     two_level_bootstrap,
 )
 from llftc_bench.protocol.results import RunResults
-from llftc_bench.protocol.schedule import TestRow
+from llftc_bench.protocol.schedule import TaskProtocol, TestRow
 
 RESAMPLES = 2000
 #: pi_theta's leaderboard metrics: key -> the function of a (T+1, T) success matrix
@@ -49,7 +49,7 @@ THETA_METRICS: dict[str, Callable[[np.ndarray], float]] = {
 def summary_rows(res: RunResults, policy: str, T: int) -> list[TestRow]:
     """The rows of ``policy``'s summary matrix in ``res`` (see the module docstring)."""
     p = (res.metrics_by_policy.get(policy) or {}).get("pass", 1)
-    if res.meta.protocol != "cyclic" or p <= 1:
+    if res.meta.protocol != TaskProtocol.CYCLIC or p <= 1:
         return [TestRow(after=k) for k in range(T + 1)]
     e = p - 1
     row0 = TestRow(after=T) if e == 1 else TestRow(after=T, pass_=e - 1)

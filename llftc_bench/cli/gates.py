@@ -37,6 +37,7 @@ from llftc_bench.cli import memory_gates
 from llftc_bench.cli.episode_stats import RESAMPLES, paired_to
 from llftc_bench.evaluation.claims import CLAIMS, verdict
 from llftc_bench.evaluation.statistics import Interval, two_level_bootstrap
+from llftc_bench.protocol.schedule import TaskProtocol
 
 #: the single-task gate's threshold on R[j, j]
 SINGLE_TASK_MIN = 0.8
@@ -132,7 +133,7 @@ def evaluate(rows: Sequence, suite: str) -> list[Gate]:
             "paired ACC difference, high end >= 0 each: " + "; ".join(parts) if seen
             else "no joint rows paired with a learning method")
 
-    ft = _rows(rows, "finetune", "sequential")
+    ft = _rows(rows, "finetune", TaskProtocol.SEQUENTIAL)
     bwt = [r.theta.get("bwt") for r in ft if r.theta.get("bwt") is not None]
     add("finetune forgets", bwt[0].high < 0.0 if bwt else None,
         f"finetune sequential BWT {_iv(bwt[0])}, high end < 0" if bwt else "no sequential finetune row with a BWT")

@@ -2,7 +2,7 @@
 from __future__ import annotations
 
 from llftc_bench.protocol.results import RunResults, json_safe
-from llftc_bench.protocol.schedule import Step, TestRow, tested_rows
+from llftc_bench.protocol.schedule import Step, TaskProtocol, TestRow, tested_rows
 
 
 def _unique(names: list[str]) -> list[str]:
@@ -59,7 +59,7 @@ def tables(results: RunResults) -> str:
     fmt = lambda v: "n/a" if v is None or v != v else f"{v:.2f}"  # noqa: E731  (None or NaN: undefined)
     lines.append(f"completed {done} of {len(order)} after all training")
     for p, mp in results.metrics_by_policy.items():
-        where = (f"pass {mp['pass']} of the cyclic protocol" if results.meta.protocol == "cyclic" and "pass" in mp
+        where = (f"pass {mp['pass']} of the cyclic protocol" if results.meta.protocol == TaskProtocol.CYCLIC and "pass" in mp
                  else "rows 0..T" if "pass" in mp else mp.get("rows", "the last row"))
         keys = ("acc", "bwt", "plasticity", "fwt", "forgetting", "action_ratio_vs_pi") if "bwt" in mp else \
             ("acc", "action_ratio_vs_pi")

@@ -28,7 +28,6 @@ from llftc_bench.config.sections import (
     METHOD_SECTIONS,
     OPTIMIZERS,
     PAPER_SCENES,
-    PROTOCOLS,
     WANDB_MODES,
     AGEMConfig,
     BufferConfig,
@@ -42,6 +41,6 @@ from llftc_bench.config.sections import (
 from llftc_bench.config.validate import validate
 
 __all__ = ["AGEMConfig", "BufferConfig", "CONFIG_DIR", "Config", "ConfigError", "DEFAULT_PRESET", "EWCConfig",
-           "EnvConfig", "EvalConfig", "GEMConfig", "METHOD_SECTIONS", "OPTIMIZERS", "PAPER_SCENES", "PROTOCOLS",
+           "EnvConfig", "EvalConfig", "GEMConfig", "METHOD_SECTIONS", "OPTIMIZERS", "PAPER_SCENES",
            "PolicyConfig", "WANDB_MODES", "build_parser", "config_hash", "method_arguments", "order_id",
            "load_preset", "parse_cli", "validate"]

@@ -18,8 +18,6 @@ from typing import Any
 
 from llftc_bench.config.fields import setting
 
-#: the task protocols: cyclic = the paper, sequential = classic continual learning
-PROTOCOLS = ("cyclic", "sequential")
 #: wandb modes (``disabled`` logs CSV only)
 WANDB_MODES = ("offline", "online", "disabled")
 #: pi_theta optimizers; must match what ``llftc_bench.methods.base.Method`` accepts

@@ -14,7 +14,7 @@ from typing import Any
 
 from llftc_bench.config.fields import ConfigError, short
 from llftc_bench.config.schema import Config, all_leaves
-from llftc_bench.config.sections import OPTIMIZERS, PAPER_SCENES, PROTOCOLS, WANDB_MODES
+from llftc_bench.config.sections import OPTIMIZERS, PAPER_SCENES, WANDB_MODES
 
 
 def not_a_folder(path: str | Path) -> Path | None:
@@ -35,7 +35,7 @@ def choices() -> dict[str, list[str]]:
     from llftc_bench.llftc.initial_policy import INITIAL_POLICIES
     from llftc_bench.llftc.selection import SELECTIONS
     from llftc_bench.protocol.plan import method_names
-    from llftc_bench.protocol.schedule import SIDE_ROWS
+    from llftc_bench.protocol.schedule import PROTOCOLS, SIDE_ROWS
     from llftc_bench.sim.grasp import GRASP_BACKENDS
     from llftc_bench.sim.navigation import NAVIGATION_BACKENDS
 

@@ -35,7 +35,7 @@ import numpy as np
 from llftc_bench.evaluation.metrics import all_metrics
 from llftc_bench.evaluation.statistics import wilson_interval
 from llftc_bench.protocol.plan import FIXED_POLICIES
-from llftc_bench.protocol.schedule import TestRow, TestStep, tested_rows
+from llftc_bench.protocol.schedule import TaskProtocol, TestRow, TestStep, tested_rows
 
 if TYPE_CHECKING:
     from llftc_bench.protocol.trainer import Trainer
@@ -432,11 +432,11 @@ def policy_metrics(m: PolicyResults, protocol: str, epochs: int, n_tasks: int, p
     arr = lambda M: np.array(M, dtype=float)  # noqa: E731
     pi = None if pi_final is None else arr(pi_final)
     first = all_metrics(arr(m.success), arr(m.actions), pi) if _complete(m.success) and _complete(m.actions) else None
-    passes = pass_matrices(m, n_tasks, epochs) if protocol == "cyclic" else {}
+    passes = pass_matrices(m, n_tasks, epochs) if protocol == TaskProtocol.CYCLIC else {}
     series = []
     for e, (R, A) in passes.items():
         series.append({**all_metrics(arr(R), arr(A), pi), "cycle": e + 1})
-    if protocol == "cyclic" and epochs > 1 and epochs - 1 in passes:
+    if protocol == TaskProtocol.CYCLIC and epochs > 1 and epochs - 1 in passes:
         R, A = passes[epochs - 1]
         summary = {**all_metrics(arr(R), arr(A), pi), "pass": epochs}
         if first is not None:
@@ -453,7 +453,7 @@ def curve(m: PolicyResults, rows: list[TestRow], n_tasks: int, protocol: str) ->
     ``k``), in test order; ``row``: the row's key."""
     out = []
     for r in rows:
-        if protocol == "cyclic" and not (r.final or r.after in (0, n_tasks)):
+        if protocol == TaskProtocol.CYCLIC and not (r.final or r.after in (0, n_tasks)):
             continue
         sr, _ = m.row(r) if not r.final else m.final
         if None not in sr:
@@ -535,7 +535,7 @@ def assemble(trainer: Trainer, meta: RunMeta) -> RunResults:
                 series[p] = cycles
         main_m = policies[plan.main]
         extra["curve"] = curve(main_m, rows, n_tasks, trainer.protocol)
-        if trainer.protocol == "cyclic" and plan.learns:
+        if trainer.protocol == TaskProtocol.CYCLIC and plan.learns:
             extra["libero"] = libero_curves(main_m, n_tasks, trainer.epochs)
         if "llftc" in policies and "pi" in policies:
             extra["combined"] = combined_vs_pi(trainer.episodes, rows[-1], n_tasks, trainer.test_max_actions)

@@ -13,17 +13,30 @@ epochs), or after all training (``final``: the cyclic protocol with epochs > 1, 
 ``every_cycle`` and no ``pass_rows``). Its :attr:`TestRow.key` is the string the result file uses: ``"0"``,
 ``"k"`` (first pass), ``"c<e>.<k>"`` (pass e > 0), ``"final"``.
 
-Protocols: ``cyclic`` (the paper: each of ``epochs`` passes visits every task in order,
-one episode per visit) and ``sequential`` (all epochs of task k, then task k+1).
+Protocols (:class:`TaskProtocol`): ``cyclic`` (the paper: each of ``epochs`` passes visits
+every task in order, one episode per visit) and ``sequential`` (all epochs of task k, then
+task k+1). A :class:`~enum.StrEnum`, so that code compares against a member rather than a
+spelled-out string, while a config, a result file and the config hash keep the plain
+string: a member equals its value and JSON writes it as the value.
 """
 from __future__ import annotations
 
 import re
 from dataclasses import dataclass
+from enum import StrEnum
 
 from llftc_bench.protocol.plan import FIXED_POLICIES, TestPlan
 
-PROTOCOLS = ("cyclic", "sequential")
+
+class TaskProtocol(StrEnum):
+    """The order of training episodes over the task sequence (the config's ``protocol``)."""
+
+    CYCLIC = "cyclic"  # the paper: each epoch visits every task
+    SEQUENTIAL = "sequential"  # classic continual learning: all epochs of a task, then the next
+
+
+#: every protocol name, as plain strings (the config's choices and the error messages)
+PROTOCOLS: tuple[str, ...] = tuple(p.value for p in TaskProtocol)
 #: where the plan's learned policies other than the main one are tested: row 0 and the last row, or every row
 SIDE_ROWS = ("ends", "every", "none")
 
@@ -128,7 +141,7 @@ def build_schedule(n_tasks: int, protocol: str, epochs: int, plan: TestPlan, tes
     if side_rows not in SIDE_ROWS:
         raise ValueError(f"side_rows={side_rows!r}: expected one of {list(SIDE_ROWS)}")
     order: list[TrainStep | TestRow] = [TestRow.before_training()]
-    if plan.learns and protocol == "cyclic":
+    if plan.learns and protocol == TaskProtocol.CYCLIC:
         for e in range(epochs):
             for k in range(n_tasks):
                 order.append(TrainStep(k, e, first=True, last=True))
