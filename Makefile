@@ -30,8 +30,10 @@ test: setup
 run: setup
 	$(PY) -m llftc_bench.run --method $(METHOD)
 
+# ruff, then the layering contracts of pyproject.toml ([tool.importlinter])
 lint: setup
 	$(VENV)/bin/ruff check llftc_bench tests benchmarks
+	$(VENV)/bin/lint-imports --no-logo
 
 bench: setup
 	$(PY) benchmarks/actions.py
