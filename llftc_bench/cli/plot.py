@@ -194,12 +194,17 @@ def plot_curve(res: RunResults, path: Path | str) -> Path | None:
         ax.set_xlabel("evaluation point (row of the test schedule)")
         ax.set_ylabel(f"success rate ({res.main or 'main'} policy)")
         ax.set_title(f"Continual evaluation: {_title(res)}", pad=8)
-        ax.grid(alpha=0.3)
-        ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=FONT_SIZE - 1)
-        fig.tight_layout()
-        fig.savefig(path, dpi=DPI)
-        plt.close(fig)
+        _save(fig, ax, path)
     return Path(path)
+
+
+def _save(fig, ax, path: Path | str) -> None:
+    """A figure's grid and outside legend, then write it as a PNG and close it."""
+    ax.grid(alpha=0.3)
+    ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=FONT_SIZE - 1)
+    fig.tight_layout()
+    fig.savefig(path, dpi=DPI)
+    plt.close(fig)
 
 
 def _read_leaderboard(csv_path: Path) -> list[dict]:
@@ -338,11 +343,7 @@ def plot_budget(csv_path: Path | str, path: Path | str) -> Path | None:
         ax.set_xlabel("shared buffer capacity (entries over all tasks)")
         ax.set_ylabel("pi_theta ACC")
         ax.set_title("pi_theta ACC against the memory budget, 90% two-level interval", pad=8)
-        ax.grid(alpha=0.3)
-        ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=FONT_SIZE - 1)
-        fig.tight_layout()
-        fig.savefig(path, dpi=DPI)
-        plt.close(fig)
+        _save(fig, ax, path)
     return Path(path)
 
 
