@@ -269,7 +269,10 @@ def test_relaunch_skips_finished_resumes_restarts_and_reports_failures(local_swe
     # the resumed A and the restarted B give the uninterrupted runs' numbers (gem's row, both
     # orders); C is not finished, so finetune's row holds D's order alone
     gem_hash = a.name.split("-")[3]
-    assert got[gem_hash] == expected[gem_hash]
+    # identical_to depends on the other rows: with finetune's one order gem has no twin left
+    assert {k: v for k, v in got[gem_hash].items() if k != "identical_to"} == \
+        {k: v for k, v in expected[gem_hash].items() if k != "identical_to"}
+    assert expected[gem_hash]["identical_to"] == "finetune" and got[gem_hash]["identical_to"] == ""
     fine_hash = c.name.split("-")[3]
     assert got[fine_hash]["task_orders"] == "1" and expected[fine_hash]["task_orders"] == "2"
 
