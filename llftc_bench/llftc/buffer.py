@@ -242,10 +242,7 @@ class SharedBuffer:
 
     def kept_per_task(self) -> list[int]:
         """Entries held now, per task id (0 .. num_tasks - 1, as :attr:`offered`)."""
-        counts = [0] * len(self.offered)
-        for t in self._all().get(TASK).tolist():
-            counts[t] += 1
-        return counts
+        return torch.bincount(self._all().get(TASK), minlength=len(self.offered)).tolist()
 
     def stats(self) -> dict[str, list[int]]:
         """``{"offered": [...], "kept": [...]}`` per task id: pairs offered over the buffer's life, entries held now."""

@@ -71,6 +71,11 @@ def _by_b(idx: torch.Tensor, b: torch.Tensor, seq: torch.Tensor, k: int) -> torc
     return order[torch.argsort(b[order], stable=True)][:k]
 
 
+def _groups(everything: torch.Tensor, task: torch.Tensor) -> list[torch.Tensor]:
+    """The indices of each task's entries, ascending task ids."""
+    return [everything[task == t] for t in torch.unique(task)]
+
+
 def _newest(idx: torch.Tensor, seq: torch.Tensor, k: int) -> torch.Tensor:
     return idx[torch.argsort(-seq[idx], stable=True)][:k]
 
@@ -103,18 +108,18 @@ class Selection:
              per_task: bool) -> torch.Tensor:
         """Indices into the entries (any order) of at most ``capacity`` (per task with ``per_task``) to keep."""
         everything = torch.arange(b.shape[0], device=seq.device)
-        groups = [everything[task == t] for t in torch.unique(task)]   # ascending task ids
         if per_task:
-            return torch.cat([self.best(g, b, seq, capacity) for g in groups])
-        return self.shared(everything, groups, b, seq, capacity)
+            return torch.cat([self.best(g, b, seq, capacity) for g in _groups(everything, task)])
+        return self.shared(everything, task, b, seq, capacity)
 
     def best(self, idx: torch.Tensor, b: torch.Tensor, seq: torch.Tensor, k: int) -> torch.Tensor:
         """The ``k`` entries of ``idx`` the rule prefers."""
         raise NotImplementedError
 
-    def shared(self, everything: torch.Tensor, groups: list[torch.Tensor], b: torch.Tensor, seq: torch.Tensor,
+    def shared(self, everything: torch.Tensor, task: torch.Tensor, b: torch.Tensor, seq: torch.Tensor,
                capacity: int) -> torch.Tensor:
         """A budget over all tasks. Default: equal quotas over the tasks present, :meth:`best` within each."""
+        groups = _groups(everything, task)
         sizes = stratified_sizes([len(g) for g in groups], capacity)
         return torch.cat([self.best(g, b, seq, s) for g, s in zip(groups, sizes, strict=True)])
 
@@ -127,7 +132,7 @@ class BRanked(Selection):
     def best(self, idx, b, seq, k):
         return _by_b(idx, b, seq, k)
 
-    def shared(self, everything, groups, b, seq, capacity):
+    def shared(self, everything, task, b, seq, capacity):
         return _by_b(everything, b, seq, capacity)
 
 
@@ -151,7 +156,7 @@ class Reservoir(Selection):
         tags = reservoir_tags(seq[order], self.seed)
         return order[torch.argsort(tags, stable=True)][:k]
 
-    def shared(self, everything, groups, b, seq, capacity):
+    def shared(self, everything, task, b, seq, capacity):
         return self.best(everything, b, seq, capacity)
 
 
