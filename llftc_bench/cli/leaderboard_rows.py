@@ -316,6 +316,7 @@ def aggregate(results: Sequence[RunResults]) -> list[Row]:
                 f"({'; '.join(sorted(versions))})"
             )
         x = episode_array(members)
+        ratios = [kept_offered(r) for r in members]
         config = {k: v for k, v in members[0].meta.config.items() if k not in UNPAIRED_KEYS}
         config["scenes"] = sorted(map(str, config.get("scenes") or []))  # a row holds every task order
         config["tasks"] = sorted(map(str, config.get("tasks") or []))
@@ -337,8 +338,7 @@ def aggregate(results: Sequence[RunResults]) -> list[Row]:
                 outcomes=x,
                 seed_keys=[f"{r.meta.seed}/{order(r)}" for r in members],
                 memory=Memory.of(members[0]),
-                kept_offered=[] if any(kept_offered(r) is None for r in members)
-                else [kept_offered(r) for r in members],
+                kept_offered=[] if any(k is None for k in ratios) else ratios,
                 claims=claims.measure(members),
                 fingerprints=[identical.fingerprint(r) for r in members],
                 method_stats=identical.summed_stats(members),
