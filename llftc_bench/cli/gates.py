@@ -116,7 +116,7 @@ def evaluate(rows: Sequence, suite: str) -> list[Gate]:
     if suite in BUDGET_SUITES:
         from llftc_bench.config.presets import load_preset, suite_preset
 
-        memory_gates.evaluate(rows, load_preset(suite_preset(suite)).buffer.capacity, add)
+        memory_gates.evaluate(rows, load_preset(suite_preset(suite)).buffer.capacity, add, NOT_LEARNING)
     parts, ok, seen = [], True, False
     for joint in _rows(rows, "joint") if suite not in BUDGET_SUITES else []:
         for r in rows:

@@ -34,8 +34,6 @@ BINDS_AT = 0.5
 HEADROOM_MIN = 0.05
 #: the rehearsal methods whose pairwise differences must separate at least once
 REHEARSAL = ("gem", "er", "agem")
-#: methods that are references or baselines, never "the best bounded method"
-REFERENCES = frozenset({"single", "joint", "pi_only", "random"})
 
 
 def _iv(iv: Interval) -> str:
@@ -56,8 +54,10 @@ def difference(a, b) -> Interval | None:
     return paired_to(a.outcomes, a.seed_keys, b.outcomes, b.seed_keys)["acc"]
 
 
-def evaluate(rows: Sequence, capacity: int, add: Callable[[str, bool | None, str], None]) -> None:
-    """Add the gates of the module docstring for the binding budget ``capacity`` (``add(name, passed, detail)``)."""
+def evaluate(rows: Sequence, capacity: int, add: Callable[[str, bool | None, str], None],
+             references: frozenset[str]) -> None:
+    """Add the gates of the module docstring for the binding budget ``capacity`` (``add(name, passed, detail)``);
+    ``references``: the methods that are references or baselines, never "the best bounded method"."""
     at = bounded(rows, capacity)
 
     worst, missing = [], []
@@ -78,7 +78,7 @@ def evaluate(rows: Sequence, capacity: int, add: Callable[[str, bool | None, str
             detail += f"; no buffer_stats: {', '.join(missing)}"
         add("memory binds", top <= BINDS_AT and not missing, detail)
 
-    learners = [r for r in at if r.method not in REFERENCES]
+    learners = [r for r in at if r.method not in references]
     joints = [r for r in rows if r.method == "joint" and r.outcomes is not None]
     if not learners or not joints:
         add("headroom", None, "no joint row" if not joints else f"no bounded learning row at {capacity} entries")
