@@ -82,3 +82,46 @@ def test_tuning_on_the_smoke_config_chooses_the_argmax_and_skips_finished_runs(t
     again = subprocess.run(argv, capture_output=True, text=True, cwd=tmp_path, env=env, timeout=300)
     assert again.returncode == 0 and "2 runs in" in again.stdout and "2 finished (skipped)" in again.stdout
     assert json.loads((out / "tune-ewc-ewc.lambda.json").read_text()) == record
+
+
+def test_the_helpers_of_the_task_floor_on_hand_numbers():
+    # two seeds of three tasks: per task (0.6+0.4)/2, (1.0+0.0)/2, (0.5+0.7)/2
+    assert tune.task_means([[0.6, 1.0, 0.5], [0.4, 0.0, 0.7]]) == pytest.approx([0.5, 0.5, 0.6])
+    assert tune.lowest([0.5, 0.5, 0.6]) == 0.5 and math.isnan(tune.lowest([0.9, math.nan])) and math.isnan(tune.lowest([]))
+    assert tune.eligible([0.5, 0.6], 0.5) and not tune.eligible([0.49, 0.9], 0.5) and tune.eligible([0.0], None)
+    assert not tune.eligible([math.nan, 0.9], 0.0)
+
+
+def test_several_params_expand_to_their_grid_first_name_slowest():
+    runs = tune.grid(SMOKE, "ewc", ["ewc.lambda", "policy.steps"], [["1", "1000"], ["1", "3"]], [1000, 1001], None)
+    assert [combo for combo, _ in runs] == [("1", "1"), ("1", "3"), ("1000", "1"), ("1000", "3")]
+    names = {spec.name for _, specs in runs for spec in specs}
+    assert len(names) == 8 and all(len(specs) == 2 for _, specs in runs)   # a config hash per combination
+    for (lam, steps), specs in runs:
+        assert [s.seed for s in specs] == [1000, 1001]
+        for s in specs:
+            flags = dict(zip(s.args[::2], s.args[1::2], strict=False))
+            assert flags["--ewc.lambda"] == lam and flags["--policy.steps"] == steps, s.args
+    with pytest.raises(tune.TuneError, match="2 --param and 1 --values: expected one --values after each --param"):
+        tune.grid(SMOKE, "ewc", ["ewc.lambda", "policy.steps"], [["1"]], [1000], None)
+    with pytest.raises(tune.TuneError, match="expected each name once"):
+        tune.grid(SMOKE, "ewc", ["policy.lr", "policy.lr"], [["0.1"], ["0.2"]], [1000], None)
+
+
+def test_a_grid_run_writes_the_names_and_the_per_task_accuracy_of_each_combination(tmp_path):
+    out = tmp_path / "tune"
+    argv = [sys.executable, "-m", "llftc_bench.tune", "--config", SMOKE, "--method", "ewc", "--param", "ewc.lambda",
+            "--values", "1000", "--param", "policy.steps", "--values", "2", "--seeds", "1000", "--output", str(out),
+            "--workers", "1", "--task-floor", "0"]
+    env = {**os.environ, "PYTHONPATH": str(REPO)}
+    p = subprocess.run(argv, capture_output=True, text=True, cwd=tmp_path, env=env, timeout=300)
+    assert p.returncode == 0, p.stdout + p.stderr
+    record = json.loads((out / "tune-ewc-ewc.lambda+policy.steps.json").read_text())
+    assert record["param"] == ["ewc.lambda", "policy.steps"] and record["task_floor"] == 0
+    (row,) = record["values"]
+    assert row["value"] == {"ewc.lambda": 1000, "policy.steps": 2} and record["chosen"] == row["value"]
+    (name,) = row["runs"]
+    res = json.loads((out / name / "results.json").read_text())
+    assert res["config"]["ewc"]["lambda"] == 1000 and res["config"]["policy"]["steps"] == 2
+    assert row["task_acc"] == res["policies"]["pi_theta"]["final"]["success"]   # one seed: its last test row
+    assert "chosen: ewc.lambda+policy.steps = 1000,2" in p.stdout
