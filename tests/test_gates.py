@@ -1,4 +1,4 @@
-"""Learnability gates (llftc_bench/cli/gates.py) on hand-made leaderboard rows."""
+"""Learnability gates (llftc_bench/analysis/gates.py) on hand-made leaderboard rows."""
 from __future__ import annotations
 
 import json
@@ -6,8 +6,9 @@ import json
 import numpy as np
 import pytest
 
-from llftc_bench.cli.gates import evaluate, gate_lines, per_task_plasticity
+from llftc_bench.analysis.gates import GateDeclarationError, declared, evaluate, gate_lines, per_task_plasticity
 from llftc_bench.cli.leaderboard import Row
+from llftc_bench.cli.suites import leaderboard_suites, suite_gates
 from llftc_bench.evaluation.statistics import Interval
 
 ORDER_AB, ORDER_BA = json.dumps(["a", "b"]), json.dumps(["b", "a"])
@@ -26,7 +27,48 @@ def filled(S: int, value: float, E: int = 4) -> np.ndarray:
 
 
 def gates_of(rows, suite="goals"):
-    return {g.name: g for g in evaluate(rows, suite)}
+    return {g.name: g for g in evaluate(rows, suite_gates(suite) if isinstance(suite, str) else suite)}
+
+
+def test_each_suites_preset_declares_its_gates_and_their_kinds():
+    assert leaderboard_suites() == ("paper", "rooms", "goals", "long", "budget")
+    kinds = {s: {g.name: g.gated for g in suite_gates(s).gates} for s in leaderboard_suites()}
+    assert kinds["goals"] == {"single-task": True, "joint on top": True, "finetune forgets": True,
+                              "GEM, ER beat finetune": True}
+    assert kinds["rooms"] == {**kinds["goals"], "finetune forgets": False}
+    assert kinds["paper"] == kinds["long"] == {**kinds["rooms"], "single-task": False}
+    assert kinds["budget"] == {"single-task": False, "memory binds": True, "headroom": True,
+                               "rehearsal told apart": True, "b vs reservoir": False, "finetune forgets": False,
+                               "GEM, ER beat finetune": True}
+    assert [s for s in leaderboard_suites() if suite_gates(s).claims] == ["paper"]
+    assert suite_gates("budget").capacity == 300 and suite_gates("goals").capacity is None
+    assert suite_gates("budget").spec("headroom").threshold == 0.05
+
+
+def test_a_declared_threshold_is_the_one_measured():
+    half = declared("x", {"gates": {"single-task": {"kind": "gate", "min": 0.5}}})
+    x = filled(2, 0.5)
+    assert gates_of([row("single", x)], half)["single-task"].passed is True
+    assert gates_of([row("single", x)], "goals")["single-task"].passed is False     # its 0.8
+    assert "R[j, j] of single, >= 0.5 each" in gates_of([row("single", x)], half)["single-task"].detail
+    only = gates_of([row("single", x), row("joint", filled(2, 1.0))], half)
+    assert list(only) == ["single-task"]                                           # undeclared gates: not measured
+
+
+@pytest.mark.parametrize("section, needle", [
+    ({"gates": {"joint on tpo": {"kind": "gate"}}}, "unknown gate 'joint on tpo'; expected one of ['single-task'"),
+    ({"gates": {"joint on top": {"kind": "gated"}}}, "expected a mapping with kind (gate or reported)"),
+    ({"gates": {"joint on top": {"kind": "gate", "min": 1}}}, "expected a mapping with kind (gate or reported)"),
+    ({"gates": {"single-task": {"kind": "gate", "min": "high"}}}, "single-task'].min = 'high': expected a number"),
+    ({"gates": {"headroom": {"kind": "gate"}}}, "need a shared memory budget (buffer.per_task false"),
+    ({"claims": "yes"}, "claims = 'yes': expected true or false"),
+    ({"gate": {}}, "unknown key(s) ['gate']; expected gates, claims, position"),
+    ([1], "expected a mapping with keys gates, claims"),
+])
+def test_a_bad_declaration_names_the_value_and_what_is_expected(section, needle):
+    with pytest.raises(GateDeclarationError) as e:
+        declared("x", section)
+    assert needle in str(e.value) and "configs/suites/x.yaml, leaderboard" in str(e.value)
 
 
 def test_per_task_plasticity_maps_each_order_back_to_its_tasks():
@@ -75,7 +117,7 @@ def test_finetune_forgets_and_methods_beat_finetune_read_the_intervals():
 
 
 def test_gate_lines_are_a_table_with_one_line_per_gate():
-    lines = gate_lines([row("single", filled(2, 1.0))], "rooms")
+    lines = gate_lines([row("single", filled(2, 1.0))], suite_gates("rooms"))
     table = [ln for ln in lines if ln.startswith("| ") and not ln.startswith("| gate |")]
     assert [ln.split(" | ")[0][2:] for ln in table] == ["single-task", "joint on top", "finetune forgets",
                                                         "GEM, ER beat finetune"]
@@ -85,7 +127,7 @@ def test_gate_lines_are_a_table_with_one_line_per_gate():
 def test_table2_counts_llftc_tasks_at_half_success_and_divides_its_actions_by_pi_alones():
     from types import SimpleNamespace
 
-    from llftc_bench.cli.report import table2
+    from llftc_bench.analysis.table2 import table2
     from llftc_bench.protocol.results import PolicyResults
     from llftc_bench.protocol.schedule import TestRow
 
@@ -103,7 +145,7 @@ def test_table2_counts_llftc_tasks_at_half_success_and_divides_its_actions_by_pi
 
 
 def test_claim_lines_give_every_claim_of_every_row_with_its_verdict():
-    from llftc_bench.cli.gates import claim_lines
+    from llftc_bench.analysis.gates import claim_lines
     from llftc_bench.evaluation.claims import CLAIMS
 
     ivs = {"llftc_tasks_completed": Interval(4.2, 3.3, 4.7, 10, 10),
@@ -120,15 +162,15 @@ def test_claim_lines_give_every_claim_of_every_row_with_its_verdict():
     assert table[1].endswith("| 0 | n/a | not measured |")  # a claim the row lacks
     absent = claim_lines([row("random", filled(2, 0.5))])
     assert sum(ln.endswith("| 0 | not measured | not measured |") for ln in absent) == len(CLAIMS)
-    assert "## Claims" in gate_lines([], "paper") and "## Claims" not in gate_lines([], "rooms")
+    assert "## Claims" in gate_lines([], suite_gates("paper")) and "## Claims" not in gate_lines([], suite_gates("rooms"))
 
 
 # ----------------------------------------------------------------------------- the budget suite's gates
 
 
 def mem_row(method, value, capacity=300, per_task=False, selection="b", kept_offered=None, S=4):
-    from llftc_bench.cli.episode_stats import theta_stats
-    from llftc_bench.cli.leaderboard_rows import Memory
+    from llftc_bench.analysis.episode_stats import theta_stats
+    from llftc_bench.analysis.leaderboard_rows import Memory
 
     x = filled(S, 0.0)
     x[:, :, :, : int(round(value * 4))] = 1.0   # every cell: value of its 4 test episodes succeed
@@ -151,7 +193,7 @@ def test_budget_gates_by_hand():
     t = g["rehearsal told apart"]
     assert t.passed is True and "gem - er +0.25 [" in t.detail and "er - agem +0.00 [+0.00, +0.00] ≈" in t.detail
     assert "er: b - reservoir +0.25 [" in g["b vs reservoir"].detail and not g["b vs reservoir"].gated
-    assert "| b vs reservoir | reported | measured |" in "\n".join(gate_lines(rows, "budget"))
+    assert "| b vs reservoir | reported | measured |" in "\n".join(gate_lines(rows, suite_gates("budget")))
 
 
 def test_budget_gates_fail_where_memory_keeps_too_much_or_joint_has_no_headroom():

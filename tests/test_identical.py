@@ -1,4 +1,4 @@
-"""Rows identical to another row (llftc_bench/cli/identical.py): real smoke runs of one task,
+"""Rows identical to another row (llftc_bench/analysis/identical.py): real smoke runs of one task,
 where GEM has no past task to project against and must train as finetune does, and the
 committed paper leaderboard, where gem, agem and ewc_online equal finetune in every run."""
 from __future__ import annotations
@@ -10,8 +10,8 @@ from pathlib import Path
 
 import pytest
 
+from llftc_bench.analysis.identical import fingerprint, same_runs
 from llftc_bench.cli import leaderboard, run
-from llftc_bench.cli.identical import fingerprint, same_runs
 from llftc_bench.protocol.results import read_results
 
 REPO = Path(__file__).resolve().parents[1]

@@ -504,7 +504,7 @@ def test_libero_columns_are_the_seed_means_of_the_files(tmp_path):
 def test_orders_of_one_scene_with_other_tasks_are_two_orders_not_duplicates(tmp_path):
     """The goals suite: one scene, tasks in two orders. Seed 0 of each order is one run of the
     row (not a duplicate), and the gates name each slot scene:task, mapped back per order."""
-    from llftc_bench.cli.gates import per_task_plasticity
+    from llftc_bench.analysis.gates import per_task_plasticity
     for tasks, R in ((["mug", "light"], [[0, 0], [1, 0], [1, 1]]), (["light", "mug"], [[0, 0], [0, 0], [0, 1]])):
         res = with_episodes("single", 0, R)
         res["task_order"], res["tasks"] = ["kitchen_fridge"] * 2, tasks

@@ -38,3 +38,14 @@ eval:
   test_episodes: 10
 wandb: disabled
 checkpoint_every: 25    # episodes between checkpoints: each rewrites results.json whole (57 ms; at every episode 28.8 s of a goals run's 98 s trainer loop under cProfile); a crash loses at most 25 episodes
+# the suite's leaderboard (python -m llftc_bench.leaderboard --suite NAME; not a setting of a run):
+# its column in the README's methods x suites table, the paper's claims, and its learnability
+# gates (llftc_bench/analysis/gates.py), each a gate or only reported, with its threshold
+leaderboard:
+  position: 1
+  claims: true
+  gates:
+    single-task: {kind: reported, min: 0.8}
+    joint on top: {kind: gate}
+    finetune forgets: {kind: reported}
+    GEM, ER beat finetune: {kind: gate}

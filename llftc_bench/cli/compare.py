@@ -12,7 +12,7 @@ A sweep file (``baselines/reference.yaml`` is the reference comparison,
       reversed: {scenes: [living, kitchen]}   # tasks left out: the preset's
     flags: {wandb: disabled, policy.lr: 0.01}  # optional: config values passed to every run
     suite: rooms                      # optional: the suite it measures (its leaderboard gets the
-                                      # suite's learnability gates, llftc_bench.cli.gates)
+                                      # suite's learnability gates, llftc_bench.analysis.gates)
     variants:                         # optional: more runs, some methods with their own flags
       reservoir: {methods: [er], flags: {buffer.selection: reservoir}, seeds: [0, 1]}
                                       # flags over the sweep's; seeds default to the sweep's

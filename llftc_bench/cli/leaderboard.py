@@ -6,7 +6,7 @@ Run ``python -m llftc_bench.leaderboard [--runs DIR ...] [--out leaderboards]
 committed result files) and nothing else, so the committed tables regenerate from the
 committed files alone.
 
-Rows (grouping, numbers): :mod:`llftc_bench.cli.leaderboard_rows`.
+Rows (grouping, numbers): :mod:`llftc_bench.analysis.leaderboard_rows`.
 
 Outputs: ``results.csv`` has machine-readable columns (``<metric>_mean``, ``_low``,
 ``_high``, full precision; empty = undefined) for plots and scripts. ``README.md`` fits a
@@ -32,9 +32,9 @@ from pathlib import Path
 
 import yaml
 
-from llftc_bench.cli.gates import SUITES, gate_lines
-from llftc_bench.cli.identical import identical_lines
-from llftc_bench.cli.leaderboard_rows import (
+from llftc_bench.analysis.gates import gate_lines
+from llftc_bench.analysis.identical import identical_lines
+from llftc_bench.analysis.leaderboard_rows import (
     BASELINE,
     DEFAULT_RUNS,
     METRICS,
@@ -44,6 +44,7 @@ from llftc_bench.cli.leaderboard_rows import (
     aggregate,
     collect,
 )
+from llftc_bench.cli.suites import leaderboard_suites, suite_gates
 from llftc_bench.config.validate import not_a_folder
 from llftc_bench.evaluation.claims import CLAIMS
 from llftc_bench.evaluation.statistics import Interval
@@ -307,7 +308,7 @@ def write(rows: Sequence[Row], out_dir: Path | str, command: str | None = None, 
     """Write ``out_dir/results.csv``, ``out_dir/README.md`` and ``out_dir/all-columns.md``;
     returns the first two paths. ``command`` is the command line printed in both Markdown files
     (default: the default command); ``suite`` adds that suite's learnability gates
-    (:mod:`llftc_bench.cli.gates`); ``results`` (the rows' result files) adds the provenance
+    (:mod:`llftc_bench.analysis.gates`); ``results`` (the rows' result files) adds the provenance
     section."""
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
@@ -343,7 +344,7 @@ def write(rows: Sequence[Row], out_dir: Path | str, command: str | None = None, 
     lines += ["## Main table", "", MAIN_LEGEND, ""] + _md_table(*main_table(rows))
     lines += [""] + identical_lines(rows)
     if suite is not None:
-        lines += [""] + gate_lines(rows, suite)
+        lines += [""] + gate_lines(rows, suite_gates(suite))
     warnings = [w for r in rows for w in r.warnings]
     if warnings:
         lines += ["", "## Warnings", ""] + [f"- {w}" for w in warnings]
@@ -382,8 +383,9 @@ def _parser() -> argparse.ArgumentParser:
         help=f"folders searched for <run>/results.json (default: {DEFAULT_RUNS}, the committed result files)",
     )
     p.add_argument("--out", type=Path, default=DEFAULT_OUT, help=f"output folder (default: {DEFAULT_OUT})")
-    p.add_argument("--suite", choices=SUITES, default=None,
-                   help="the suite the runs measure: adds its learnability gates to the README (llftc_bench/cli/gates.py)")
+    p.add_argument("--suite", choices=leaderboard_suites(), default=None,
+                   help="the suite the runs measure: adds the learnability gates its preset declares to the README "
+                        "(llftc_bench/analysis/gates.py)")
     p.add_argument(
         "--wandb",
         choices=("disabled", "offline", "online"),

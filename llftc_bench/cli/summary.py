@@ -3,7 +3,7 @@
     python -m llftc_bench.cli.summary                 # print it (Markdown)
     python -m llftc_bench.cli.summary --write README.md   # replace the block between its markers
 
-Reads ``leaderboards/<suite>/results.csv`` of every suite in :data:`~llftc_bench.cli.gates.SUITES`
+Reads ``leaderboards/<suite>/results.csv`` of every suite in :func:`~llftc_bench.cli.suites.leaderboard_suites`
 that has one (written by ``python -m llftc_bench.compare baselines/<suite>.yaml``). A cell is
 the method's pi_theta ACC with its 90% two-level interval (seeds, then test episodes), and
 its BWT below it; a suite without a leaderboard yet is left out and named under the
@@ -23,7 +23,7 @@ import sys
 from collections.abc import Sequence
 from pathlib import Path
 
-from llftc_bench.cli.gates import SUITES
+from llftc_bench.cli.suites import leaderboard_suites
 
 BEGIN = "<!-- suites table: python -m llftc_bench.cli.summary --write README.md -->"
 END = "<!-- end of suites table -->"
@@ -58,7 +58,7 @@ def _suite_memory(suite: str) -> str:
 def read_rows(root: Path) -> dict[str, list[dict[str, str]]]:
     """suite -> every row of its ``results.csv`` (suites without one left out)."""
     out = {}
-    for suite in SUITES:
+    for suite in leaderboard_suites():
         f = root / suite / "results.csv"
         if f.is_file():
             with f.open() as fh:
@@ -106,7 +106,7 @@ def table(root: Path) -> list[str]:
     if not suites:
         return ["No suite leaderboard yet (`<leaderboards>/<suite>/results.csv`): run "
                 "`python -m llftc_bench.compare baselines/<suite>.yaml`."]
-    names = [s for s in SUITES if s in suites]
+    names = [s for s in leaderboard_suites() if s in suites]
     methods = [m for m in ORDER if any(m in suites[s] for s in names)]
     methods += sorted({m for s in names for m in suites[s]} - set(methods))
     lines = ["| method | " + " | ".join(f"{s}: ACC / BWT" for s in names) + " |",
@@ -126,7 +126,7 @@ def table(root: Path) -> list[str]:
         sizes.append(f"{s}: {rows[0]['protocol']}, {count} runs per method "
                      f"(seeds x task orders), {episodes} test episodes per cell")
     lines += ["", "pi_theta alone, mean over runs [90% two-level interval]; `-`: not run; " + "; ".join(sizes) + "."]
-    missing = [s for s in SUITES if s not in suites]
+    missing = [s for s in leaderboard_suites() if s not in suites]
     if missing:
         lines.append(f"Not measured yet: {', '.join(missing)}.")
     own = {s: _suite_memory(s) for s in names if len({_memory(r) for r in read_rows(root)[s]}) > 1}

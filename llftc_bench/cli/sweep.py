@@ -16,7 +16,7 @@ from typing import Any
 
 import yaml
 
-from llftc_bench.cli.gates import SUITES
+from llftc_bench.cli.suites import leaderboard_suites
 from llftc_bench.resources import shipped_path
 
 REPO = Path(__file__).resolve().parents[2]
@@ -227,8 +227,8 @@ def load_sweep(path: str | Path) -> Sweep:
     flags = _flags(raw, problems, where)
     variants = _variants(raw.get("variants"), problems, where)
     suite = raw.get("suite")
-    if suite is not None and (not isinstance(suite, str) or suite not in SUITES):
-        problems.append(f"{where}suite = {suite!r}: expected one of {list(SUITES)} (or leave it out)")
+    if suite is not None and (not isinstance(suite, str) or suite not in leaderboard_suites()):
+        problems.append(f"{where}suite = {suite!r}: expected one of {list(leaderboard_suites())} (or leave it out)")
     if problems:
         raise SweepError(problems)
     return Sweep(path, preset_path, methods, tuple(seeds), protocols, tuple(orders), dict(flags), suite, variants)

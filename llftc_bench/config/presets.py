@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 from pathlib import Path
+from typing import Any
 
 import yaml
 
@@ -30,12 +31,12 @@ def suite_preset(name: str) -> Path:
     return p
 
 
-def load_preset(path: str | Path) -> Config:
-    """Read a YAML preset (partial nested mappings; unspecified fields keep the defaults).
+#: the top-level key of a suite's preset that declares its leaderboard (gates, claims, position), not a
+#: setting of a run: :func:`load_preset` leaves it out, :func:`suite_leaderboard` reads it
+LEADERBOARD_KEY = "leaderboard"
 
-    Raises :class:`ConfigError` naming the file for a missing file, invalid YAML, an
-    unknown key or a wrong type. Values are not range-checked here: call :func:`validate`.
-    """
+
+def _read_yaml(path: str | Path) -> tuple[Path, dict]:
     p = shipped_path(path)
     try:
         raw = yaml.safe_load(p.read_text())
@@ -47,4 +48,23 @@ def load_preset(path: str | Path) -> Config:
     except (OSError, UnicodeDecodeError, RecursionError) as e:  # a folder, unreadable, binary
         raise ConfigError([f"preset {p}: cannot be read ({type(e).__name__}: {e}); expected a YAML preset, "
                            "e.g. configs/smoke.yaml"]) from None
-    return Config.from_dict({} if raw is None else raw, source=str(path))
+    return p, {} if raw is None else raw
+
+
+def load_preset(path: str | Path) -> Config:
+    """Read a YAML preset (partial nested mappings; unspecified fields keep the defaults).
+
+    A suite's ``leaderboard:`` section (:data:`LEADERBOARD_KEY`) is not a setting and is left
+    out. Raises :class:`ConfigError` naming the file for a missing file, invalid YAML, an
+    unknown key or a wrong type. Values are not range-checked here: call :func:`validate`.
+    """
+    _, raw = _read_yaml(path)
+    if isinstance(raw, dict):
+        raw = {k: v for k, v in raw.items() if k != LEADERBOARD_KEY}
+    return Config.from_dict(raw, source=str(path))
+
+
+def suite_leaderboard(name: str) -> Any:
+    """Suite ``name``'s ``leaderboard:`` section as written (None when absent); read by :mod:`llftc_bench.cli.suites`."""
+    _, raw = _read_yaml(suite_preset(name))
+    return raw.get(LEADERBOARD_KEY) if isinstance(raw, dict) else None

@@ -15,9 +15,9 @@ seed 0: deterministic). ``mean actions`` is, per result, the mean over tasks of
 ``metrics.mean_actions``. A metric that is ``null`` in some results (undefined, e.g.
 BWT with one task, or no pi-alone run for the action ratio) is averaged over the results
 where it is defined and the cell says ``(k/n seeds)``; ``null`` everywhere shows ``n/a``.
-pi_theta's columns come from the per-episode records (:mod:`llftc_bench.cli.episode_stats`),
+pi_theta's columns come from the per-episode records (:mod:`llftc_bench.analysis.episode_stats`),
 the paper's claims from them too (:mod:`llftc_bench.evaluation.claims`); rows whose runs are
-identical to another row's are marked (:mod:`llftc_bench.cli.identical`).
+identical to another row's are marked (:mod:`llftc_bench.analysis.identical`).
 """
 from __future__ import annotations
 
@@ -29,8 +29,8 @@ from pathlib import Path
 
 import numpy as np
 
-from llftc_bench.cli import identical
-from llftc_bench.cli.episode_stats import (
+from llftc_bench.analysis import identical
+from llftc_bench.analysis.episode_stats import (
     Aggregates,
     acc_ties,
     aggregates,
@@ -39,7 +39,7 @@ from llftc_bench.cli.episode_stats import (
     paired_to,
     theta_stats,
 )
-from llftc_bench.cli.report import table2
+from llftc_bench.analysis.table2 import table2
 from llftc_bench.evaluation import claims
 from llftc_bench.evaluation.statistics import Interval, bootstrap_interval
 from llftc_bench.protocol.results import RunResults, read_results
@@ -160,7 +160,7 @@ class Row:
             return [float(np.nanmean(c)) if np.isfinite(c).any() else math.nan for c in x.T]
     #: the paper's Table 2 claims (:mod:`llftc_bench.evaluation.claims`); empty: LLfTC or pi not tested
     claims: dict[str, Interval] = field(default_factory=dict)
-    #: per run (in ``seed_keys`` order), its episodes' digest (:func:`llftc_bench.cli.identical.fingerprint`)
+    #: per run (in ``seed_keys`` order), its episodes' digest (:func:`llftc_bench.analysis.identical.fingerprint`)
     fingerprints: list = field(default_factory=list, repr=False)
     method_stats: dict[str, float] = field(default_factory=dict)  # summed over the runs
     identical_to: list[str] = field(default_factory=list)  # methods of its pairing with identical runs

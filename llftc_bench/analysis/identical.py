@@ -1,7 +1,7 @@
 """Leaderboard rows identical to another row: two methods that did the same thing.
 
 Two rows of one pairing (same protocol, commit and config but the method,
-:attr:`~llftc_bench.cli.leaderboard_rows.Row.pairing`) are identical when they hold the same
+:attr:`~llftc_bench.analysis.leaderboard_rows.Row.pairing`) are identical when they hold the same
 runs (seeds and task orders) and every run's episodes are equal: each episode's task,
 scene, phase, policy, row, seed, success, action counts, choices, reason and buffer size,
 all but its wall time, and its training loss to float32 rounding (relative :data:`LOSS_RTOL`:
@@ -88,7 +88,7 @@ def identical_lines(rows: Sequence) -> list[str]:
     lines = ["## Rows identical to another row", "",
              "Rows of one protocol, commit and config (but the method) whose runs have the same seeds and task "
              "orders and equal episodes in every run (success, actions, choices, buffer size: all but wall time; "
-             f"training losses to float32 rounding, relative {rtol}; `llftc_bench/cli/identical.py`): one "
+             f"training losses to float32 rounding, relative {rtol}; `llftc_bench/analysis/identical.py`): one "
              "computation under two names, so their equal numbers say nothing about the methods in general.", ""]
     marked = [r for r in rows if r.identical_to]
     if not marked:

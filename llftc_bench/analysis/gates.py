@@ -6,61 +6,132 @@ leaderboard rows of one suite (:func:`~llftc_bench.cli.leaderboard.aggregate`), 
 pi_theta alone and each with its interval (the rows' two-level bootstrap, 90%):
 
 - ``single-task``: the ``single`` method's success on every task right after training on
-  it (R[j, j], per task, over seeds and task orders) is at least :data:`SINGLE_TASK_MIN`
-  (0.8) -- the plasticity ceiling: a task that one fresh network cannot learn cannot be
-  forgotten. A gate of ``rooms`` and ``goals``; reported, not gated, elsewhere.
+  it (R[j, j], per task, over seeds and task orders) is at least ``min`` (default
+  :data:`SINGLE_TASK_MIN`, 0.8) -- the plasticity ceiling: a task that one fresh network
+  cannot learn cannot be forgotten.
 - ``joint on top``: joint's ACC is not below any other learning method's: the paired
   difference joint - m has an interval that reaches 0 or above, for every m.
 - ``finetune forgets``: finetune's sequential BWT is below 0 beyond its interval (the
-  interval's high end < 0). A gate of ``goals``, where forgetting must live.
+  interval's high end < 0).
 - ``GEM, ER beat finetune``: the paired ACC difference to finetune has its low end > 0,
   for gem and for er.
-- a suite with a memory budget (:data:`BUDGET_SUITES`) has, instead of ``joint on top``, the
-  gates of :mod:`llftc_bench.cli.memory_gates`: ``memory binds``, ``headroom``, ``rehearsal
-  told apart``, and ``b vs reservoir`` reported.
+- for a suite with a memory budget, the gates of :mod:`llftc_bench.analysis.memory_gates`:
+  ``memory binds`` (``max``), ``headroom`` (``min``), ``rehearsal told apart``, and
+  ``b vs reservoir``, a measurement (:data:`REPORTED_ONLY`).
 
-A gate whose rows are missing reads ``not measured`` (and fails); ``pass``/``FAIL`` come
-from the numbers only. :func:`gate_lines` writes the section that the leaderboard puts into
-a suite's README (``python -m llftc_bench.leaderboard --suite NAME``), followed, for the
-``paper`` suite, by the paper's claims on every row (:func:`claim_lines`, measured by
-:mod:`llftc_bench.evaluation.claims`).
+Which gates a suite's leaderboard carries, whether each is a gate or only reported, and
+their thresholds are declared in the suite's preset, ``configs/suites/NAME.yaml``, section
+``leaderboard:`` (read by :mod:`llftc_bench.cli.suites`, turned into a :class:`SuiteGates` by
+:func:`declared`), with ``claims: true`` where the paper's claims are measured; a suite is
+added without a change here. A gate whose rows are missing reads ``not measured`` (and
+fails); ``pass``/``FAIL`` come from the numbers only. :func:`gate_lines` writes the section
+that the leaderboard puts into a suite's README (``python -m llftc_bench.leaderboard --suite
+NAME``), followed, where declared, by the paper's claims on every row (:func:`claim_lines`,
+measured by :mod:`llftc_bench.evaluation.claims`).
 """
 from __future__ import annotations
 
 import json
 from collections.abc import Sequence
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
-from llftc_bench.cli import memory_gates
-from llftc_bench.cli.episode_stats import RESAMPLES, paired_to
+from llftc_bench.analysis import memory_gates
+from llftc_bench.analysis.episode_stats import RESAMPLES, paired_to
 from llftc_bench.evaluation.claims import CLAIMS, verdict
 from llftc_bench.evaluation.statistics import Interval, two_level_bootstrap
 from llftc_bench.protocol.schedule import TaskProtocol
 
-#: the single-task gate's threshold on R[j, j]
+#: the single-task gate's default threshold on R[j, j]
 SINGLE_TASK_MIN = 0.8
 #: methods that are references or baselines, not continual-learning methods
 NOT_LEARNING = frozenset({"single", "joint", "pi_only", "random"})
-#: the suites (``configs/suites/<name>.yaml``) whose leaderboards carry gates
-SUITES = ("paper", "rooms", "goals", "long", "budget")
-#: suites where each gate is a gate (elsewhere it is reported only)
-GATED: dict[str, frozenset[str]] = {
-    "single-task": frozenset({"rooms", "goals"}),
-    "joint on top": frozenset({"paper", "rooms", "goals", "long"}),
-    "finetune forgets": frozenset({"goals"}),
-    "GEM, ER beat finetune": frozenset(SUITES),
-    "memory binds": frozenset({"budget"}),
-    "headroom": frozenset({"budget"}),
-    "rehearsal told apart": frozenset({"budget"}),
-    "b vs reservoir": frozenset(),
+#: every gate, in the order a leaderboard lists them, with its threshold's name and default (None: no threshold)
+GATES: dict[str, tuple[str, float] | None] = {
+    "single-task": ("min", SINGLE_TASK_MIN),
+    "memory binds": ("max", memory_gates.BINDS_AT),
+    "headroom": ("min", memory_gates.HEADROOM_MIN),
+    "rehearsal told apart": None,
+    "b vs reservoir": None,
+    "joint on top": None,
+    "finetune forgets": None,
+    "GEM, ER beat finetune": None,
 }
-#: suites with a memory budget: their gates of :mod:`llftc_bench.cli.memory_gates` replace ``joint on top``
-#: (joint keeps its own unbounded buffer there, so it shares no config with the bounded rows)
-BUDGET_SUITES = frozenset({"budget"})
+#: the gates of a suite with a memory budget (:mod:`llftc_bench.analysis.memory_gates`)
+MEMORY_GATES = ("memory binds", "headroom", "rehearsal told apart", "b vs reservoir")
 #: measurements that are reported whichever way they fall (outcome ``measured``, never pass or FAIL)
 REPORTED_ONLY = frozenset({"b vs reservoir"})
+#: a declared gate's kinds: a gate of the suite, or measured and reported only
+KINDS = ("gate", "reported")
+
+
+class GateDeclarationError(ValueError):
+    """A suite's ``leaderboard:`` section that cannot be read; the message names the value and the fix."""
+
+
+@dataclass(frozen=True)
+class GateSpec:
+    """One declared gate: ``gated`` (a gate of the suite) or reported; ``threshold`` (None: the gate has none)."""
+
+    name: str
+    gated: bool
+    threshold: float | None = None
+
+
+@dataclass(frozen=True)
+class SuiteGates:
+    """A suite's leaderboard declarations: its gates in :data:`GATES` order, whether the paper's claims are
+    measured, and ``capacity``, the binding budget of the memory gates (the preset's shared
+    ``buffer.capacity``; None where the buffer is per task)."""
+
+    suite: str
+    gates: tuple[GateSpec, ...]
+    claims: bool = False
+    capacity: int | None = None
+
+    def spec(self, name: str) -> GateSpec | None:
+        return next((g for g in self.gates if g.name == name), None)
+
+
+def declared(suite: str, section: Any, capacity: int | None = None) -> SuiteGates:
+    """A suite's :class:`SuiteGates` from its preset's ``leaderboard:`` mapping (``gates: {NAME: {kind: gate |
+    reported, min/max: x}}``, ``claims: true|false``); :class:`GateDeclarationError` on anything else."""
+    where = f"configs/suites/{suite}.yaml, leaderboard"
+    section = {} if section is None else section
+    if not isinstance(section, dict):
+        raise GateDeclarationError(f"{where}: expected a mapping with keys gates, claims (and position), got "
+                                   f"{type(section).__name__}")
+    unknown = sorted(set(section) - {"gates", "claims", "position"})
+    if unknown:
+        raise GateDeclarationError(f"{where}: unknown key(s) {unknown}; expected gates, claims, position")
+    gates = section.get("gates") or {}
+    if not isinstance(gates, dict):
+        raise GateDeclarationError(f"{where}.gates: expected a mapping of gate name -> {{kind: gate}}, e.g. "
+                                   "'joint on top: {kind: gate}'")
+    specs: dict[str, GateSpec] = {}
+    for name, body in gates.items():
+        if name not in GATES:
+            raise GateDeclarationError(f"{where}.gates: unknown gate {name!r}; expected one of {list(GATES)}")
+        body = body or {}
+        threshold = GATES[name]
+        allowed = {"kind"} | ({threshold[0]} if threshold else set())
+        if not isinstance(body, dict) or set(body) - allowed or body.get("kind") not in KINDS:
+            raise GateDeclarationError(
+                f"{where}.gates[{name!r}] = {body!r}: expected a mapping with kind ({' or '.join(KINDS)})"
+                + (f" and optionally {threshold[0]} (default {threshold[1]})" if threshold else ""))
+        value = body.get(threshold[0], threshold[1]) if threshold else None
+        if value is not None and (isinstance(value, bool) or not isinstance(value, int | float)):
+            raise GateDeclarationError(f"{where}.gates[{name!r}].{threshold[0]} = {value!r}: expected a number")
+        specs[name] = GateSpec(name, body["kind"] == "gate", None if value is None else float(value))
+    if any(n in specs for n in MEMORY_GATES) and capacity is None:
+        raise GateDeclarationError(f"{where}.gates: {[n for n in MEMORY_GATES if n in specs]} need a shared memory "
+                                   "budget (buffer.per_task false in the preset)")
+    claims = section.get("claims", False)
+    if not isinstance(claims, bool):
+        raise GateDeclarationError(f"{where}.claims = {claims!r}: expected true or false")
+    return SuiteGates(suite, tuple(specs[n] for n in GATES if n in specs), claims, capacity)
 
 
 @dataclass(frozen=True)
@@ -95,30 +166,37 @@ def per_task_plasticity(row) -> dict[str, Interval]:
             for t, v in sorted(by_task.items())}
 
 
-def evaluate(rows: Sequence, suite: str) -> list[Gate]:
-    """The gates of ``suite`` on its leaderboard ``rows`` (see the module docstring)."""
-    out: list[Gate] = []
+def evaluate(rows: Sequence, suite: SuiteGates) -> list[Gate]:
+    """The gates ``suite`` declares, measured on its leaderboard ``rows`` (the module docstring), in
+    :data:`GATES` order."""
+    found: dict[str, Gate] = {}
 
     def add(name: str, passed: bool | None, detail: str) -> None:
-        out.append(Gate(name, passed, suite in GATED[name], detail))
+        spec = suite.spec(name)
+        if spec is not None:
+            found[name] = Gate(name, passed, spec.gated, detail)
+
+    def threshold(name: str) -> float:
+        spec = suite.spec(name)
+        default = GATES[name]
+        return spec.threshold if spec is not None and spec.threshold is not None else default[1]
 
     single = _rows(rows, "single")
     if not single:
         add("single-task", None, "no `single` rows")
     else:
-        parts, ok = [], True
+        parts, ok, low = [], True, threshold("single-task")
         for r in single:
             for task, iv in per_task_plasticity(r).items():
-                ok &= iv.value >= SINGLE_TASK_MIN
+                ok &= iv.value >= low
                 parts.append(f"{task} ({r.protocol}) {_iv(iv)}")
-        add("single-task", ok, f"R[j, j] of single, >= {SINGLE_TASK_MIN} each: " + "; ".join(parts))
+        add("single-task", ok, f"R[j, j] of single, >= {low} each: " + "; ".join(parts))
 
-    if suite in BUDGET_SUITES:
-        from llftc_bench.config.presets import load_preset, suite_preset
-
-        memory_gates.evaluate(rows, load_preset(suite_preset(suite)).buffer.capacity, add, NOT_LEARNING)
+    if any(suite.spec(n) for n in MEMORY_GATES):
+        memory_gates.evaluate(rows, suite.capacity, add, NOT_LEARNING, binds_at=threshold("memory binds"),
+                              headroom_min=threshold("headroom"))
     parts, ok, seen = [], True, False
-    for joint in _rows(rows, "joint") if suite not in BUDGET_SUITES else []:
+    for joint in _rows(rows, "joint"):
         for r in rows:
             if r.method in NOT_LEARNING or r.outcomes is None or r.pairing != joint.pairing:
                 continue
@@ -128,10 +206,9 @@ def evaluate(rows: Sequence, suite: str) -> list[Gate]:
             seen = True
             ok &= d.high >= 0.0
             parts.append(f"joint - {r.method} ({r.protocol}) {_iv(d)}")
-    if suite not in BUDGET_SUITES:
-        add("joint on top", ok if seen else None,
-            "paired ACC difference, high end >= 0 each: " + "; ".join(parts) if seen
-            else "no joint rows paired with a learning method")
+    add("joint on top", ok if seen else None,
+        "paired ACC difference, high end >= 0 each: " + "; ".join(parts) if seen
+        else "no joint rows paired with a learning method")
 
     ft = _rows(rows, "finetune", TaskProtocol.SEQUENTIAL)
     bwt = [r.theta.get("bwt") for r in ft if r.theta.get("bwt") is not None]
@@ -150,27 +227,23 @@ def evaluate(rows: Sequence, suite: str) -> list[Gate]:
     if missing:
         detail += f"{'; ' if parts else ''}no {'/'.join(missing)} row paired with finetune"
     add("GEM, ER beat finetune", None if missing else ok, detail)
-    return out
+    return [found[n] for n in GATES if n in found]
 
 
-def gate_lines(rows: Sequence, suite: str) -> list[str]:
-    """The leaderboard README's gate section for ``suite``: a Markdown table (and, for the
-    suites of :data:`CLAIM_SUITES`, the paper's claims after it: :func:`claim_lines`)."""
+def gate_lines(rows: Sequence, suite: SuiteGates) -> list[str]:
+    """The leaderboard README's gate section of ``suite``: a Markdown table (and, where the suite declares
+    ``claims``, the paper's claims after it: :func:`claim_lines`)."""
     lines = ["## Learnability gates", "",
-             f"Suite `{suite}`, measured on the rows above by `llftc_bench/cli/gates.py` (pi_theta alone, 90% "
+             f"Suite `{suite.suite}`, measured on the rows above by `llftc_bench/analysis/gates.py` (pi_theta alone, 90% "
              "two-level intervals). `gate`: a gate of this suite; `reported`: measured, not a gate here.", "",
              "| gate | kind | outcome | measured |", "|---|---|---|---|"]
     for g in evaluate(rows, suite):
         outcome = ("not measured" if g.passed is None else "measured" if g.name in REPORTED_ONLY
                    else "pass" if g.passed else "FAIL")
         lines.append(f"| {g.name} | {'gate' if g.gated else 'reported'} | {outcome} | {g.detail} |")
-    if suite in CLAIM_SUITES:
+    if suite.claims:
         lines += [""] + claim_lines(rows)
     return lines
-
-
-#: the suites whose leaderboards carry the paper's claims
-CLAIM_SUITES = frozenset({"paper"})
 
 
 def claim_lines(rows: Sequence) -> list[str]:
@@ -205,5 +278,6 @@ def claim_lines(rows: Sequence) -> list[str]:
     return lines
 
 
-__all__ = ["CLAIM_SUITES", "GATED", "SUITES", "Gate", "NOT_LEARNING", "SINGLE_TASK_MIN", "claim_lines", "evaluate",
-           "gate_lines", "per_task_plasticity"]
+__all__ = ["GATES", "KINDS", "MEMORY_GATES", "NOT_LEARNING", "REPORTED_ONLY", "SINGLE_TASK_MIN", "Gate",
+           "GateDeclarationError", "GateSpec", "SuiteGates", "claim_lines", "declared", "evaluate", "gate_lines",
+           "per_task_plasticity"]

@@ -2,7 +2,7 @@
 
 A suite whose memory keeps every pair cannot rank the rehearsal methods: ER then replays
 what joint trains on and GEM constrains on every past pair. Measured on the leaderboard rows
-(:mod:`llftc_bench.cli.leaderboard_rows`), on pi_theta alone, 90% paired two-level intervals;
+(:mod:`llftc_bench.analysis.leaderboard_rows`), on pi_theta alone, 90% paired two-level intervals;
 "bounded" rows are those whose buffer is shared (``buffer.per_task`` false) at the suite's
 own budget (its preset's ``buffer.capacity``, the binding budget):
 
@@ -25,7 +25,7 @@ from __future__ import annotations
 import math
 from collections.abc import Callable, Sequence
 
-from llftc_bench.cli.episode_stats import paired_to
+from llftc_bench.analysis.episode_stats import paired_to
 from llftc_bench.evaluation.statistics import Interval
 
 #: ``memory binds``: the largest kept / offered of a past task
@@ -55,9 +55,10 @@ def difference(a, b) -> Interval | None:
 
 
 def evaluate(rows: Sequence, capacity: int, add: Callable[[str, bool | None, str], None],
-             references: frozenset[str]) -> None:
+             references: frozenset[str], binds_at: float = BINDS_AT, headroom_min: float = HEADROOM_MIN) -> None:
     """Add the gates of the module docstring for the binding budget ``capacity`` (``add(name, passed, detail)``);
-    ``references``: the methods that are references or baselines, never "the best bounded method"."""
+    ``references``: the methods that are references or baselines, never "the best bounded method";
+    ``binds_at``, ``headroom_min``: the thresholds of ``memory binds`` and ``headroom``."""
     at = bounded(rows, capacity)
 
     worst, missing = [], []
@@ -72,11 +73,11 @@ def evaluate(rows: Sequence, capacity: int, add: Callable[[str, bool | None, str
         add("memory binds", None, f"no bounded row at {capacity} entries with buffer_stats")
     else:
         top = max(v for v, _ in worst)
-        detail = (f"largest kept/offered of a task but the last, <= {BINDS_AT} in every run: "
+        detail = (f"largest kept/offered of a task but the last, <= {binds_at} in every run: "
                   + "; ".join(f"{name} {v:.2f}" for v, name in worst))
         if missing:
             detail += f"; no buffer_stats: {', '.join(missing)}"
-        add("memory binds", top <= BINDS_AT and not missing, detail)
+        add("memory binds", top <= binds_at and not missing, detail)
 
     learners = [r for r in at if r.method not in references]
     joints = [r for r in rows if r.method == "joint" and r.outcomes is not None]
@@ -88,9 +89,9 @@ def evaluate(rows: Sequence, capacity: int, add: Callable[[str, bool | None, str
         if d is None:
             add("headroom", None, f"joint and {best.method} share no seed")
         else:
-            add("headroom", d.value >= HEADROOM_MIN and d.low > 0.0,
+            add("headroom", d.value >= headroom_min and d.low > 0.0,
                 f"joint ({joints[0].memory.label}) - best bounded, {best.method} ({best.memory.label}, ACC "
-                f"{best.acc:.2f}): {_iv(d)}; mean >= {HEADROOM_MIN} and low end > 0")
+                f"{best.acc:.2f}): {_iv(d)}; mean >= {headroom_min} and low end > 0")
 
     paper_rule = {r.method: r for r in at if r.memory.selection == "b"}
     parts, apart = [], False
