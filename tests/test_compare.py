@@ -105,7 +105,7 @@ def test_reference_grid_covers_every_method():
     assert [(r.seed, r.method) for r in runs[:10]] == [(0, m) for m in s.methods] + [(1, s.methods[0])]
 
 
-@pytest.mark.parametrize("suite", ["paper", "rooms", "goals", "long"])
+@pytest.mark.parametrize("suite", ["paper", "paper_learns", "rooms", "goals", "long"])
 def test_each_suites_grid_is_every_method_5_seeds_2_orders(suite):
     from llftc_bench.protocol.plan import method_names
 
@@ -143,7 +143,7 @@ def test_bad_sweep_lists_every_problem(tmp_path):
         "seeds = [0, 0]",
         "orders.a.tasks",
         "flags.seed",
-        "suite = 'kitchens': expected one of ['paper', 'rooms', 'goals', 'long', 'budget']",
+        "suite = 'kitchens': expected one of ['paper', 'paper_learns', 'rooms', 'goals', 'long', 'budget']",
     ):
         assert needle in text
     assert len(e.value.problems) == 7

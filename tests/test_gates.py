@@ -31,16 +31,17 @@ def gates_of(rows, suite="goals"):
 
 
 def test_each_suites_preset_declares_its_gates_and_their_kinds():
-    assert leaderboard_suites() == ("paper", "rooms", "goals", "long", "budget")
+    assert leaderboard_suites() == ("paper", "paper_learns", "rooms", "goals", "long", "budget")
     kinds = {s: {g.name: g.gated for g in suite_gates(s).gates} for s in leaderboard_suites()}
     assert kinds["goals"] == {"single-task": True, "joint on top": True, "finetune forgets": True,
                               "GEM, ER beat finetune": True}
     assert kinds["rooms"] == {**kinds["goals"], "finetune forgets": False}
-    assert kinds["paper"] == kinds["long"] == {**kinds["rooms"], "single-task": False}
+    assert kinds["paper"] == kinds["paper_learns"] == kinds["long"] == {**kinds["rooms"], "single-task": False}
     assert kinds["budget"] == {"single-task": False, "memory binds": True, "headroom": True,
                                "rehearsal told apart": True, "b vs reservoir": False, "finetune forgets": False,
                                "GEM, ER beat finetune": True}
-    assert [s for s in leaderboard_suites() if suite_gates(s).claims] == ["paper"]
+    assert [s for s in leaderboard_suites() if suite_gates(s).claims] == ["paper", "paper_learns"]
+    assert suite_gates("paper_learns").spec("single-task").threshold == 0.5   # its tuning's floor
     assert suite_gates("budget").capacity == 300 and suite_gates("goals").capacity is None
     assert suite_gates("budget").spec("headroom").threshold == 0.05
 

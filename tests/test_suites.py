@@ -17,7 +17,7 @@ from llftc_bench.llftc.features import feature_dim, features, needs_extras
 from llftc_bench.resources import CONFIG_DIR
 from llftc_bench.sim.layout import load_layout
 
-SUITES = ("budget", "goals", "long", "paper", "rooms")
+SUITES = ("budget", "goals", "long", "paper", "paper_learns", "rooms")
 REPO = Path(__file__).resolve().parents[1]
 
 
@@ -31,7 +31,7 @@ def test_each_suite_loads_and_validates(name):
     validate(cfg)  # every scene file loads and every goal task fits its scene
     assert cfg.sources["scenes"].endswith(f"suites/{name}.yaml")
     assert cfg.eval.test_episodes >= 10 and cfg.eval.start == "lattice"
-    if name != "paper":  # learnable: pi_theta is trained from where it is tested
+    if not name.startswith("paper"):  # learnable: pi_theta is trained from where it is tested
         assert cfg.protocol == "sequential" and cfg.env.train_start == "lattice"
         assert needs_extras(cfg.policy.features)
 
@@ -45,7 +45,7 @@ def pi_success():
     return module.pi_success
 
 
-@pytest.mark.parametrize("name", [s for s in SUITES if s != "budget"])  # budget: goals' tasks
+@pytest.mark.parametrize("name", [s for s in SUITES if s not in ("budget", "paper_learns")])  # their tasks: goals', paper's
 def test_no_task_of_a_suite_is_dead(name, pi_success):
     # benchmarks/pi_success.py on the real scenes: pi completes each task in most of the
     # suite's first 10 training episodes (the trainer's seeds and starts) within the budget
@@ -56,7 +56,7 @@ def test_no_task_of_a_suite_is_dead(name, pi_success):
 
 
 def test_an_unknown_suite_lists_the_suites():
-    with pytest.raises(ConfigError, match=r"--suite 'nope': no such suite; the suites are \['budget', 'goals', 'long', 'paper', 'rooms'\]"):
+    with pytest.raises(ConfigError, match=r"--suite 'nope': no such suite; the suites are \['budget', 'goals', 'long', 'paper', 'paper_learns', 'rooms'\]"):
         parse_cli(["--suite", "nope"])
     with pytest.raises(ConfigError, match="give one of them"):
         parse_cli(["--suite", "rooms", "--config", "configs/smoke.yaml"])
@@ -72,6 +72,24 @@ def test_paper_is_the_paper_preset_but_for_pis_one_heuristic_and_three_apples():
                                eval=paper.eval, wandb=paper.wandb, checkpoint_every=paper.checkpoint_every, sources={})
     assert same.to_dict() == dataclasses.replace(paper, sources={}).to_dict()
     assert suite.policy.features == "paper" and feature_dim("paper") == 3
+
+
+def test_paper_learns_is_paper_but_for_the_optimizer_steps_and_learning_rate():
+    learns, paper = load_preset(suite_preset("paper_learns")), load_preset(suite_preset("paper"))
+    assert (learns.buffer.capacity, learns.buffer.per_task, learns.buffer.selection) == (300, False, "b")
+    assert (learns.policy.optimizer, learns.policy.steps, learns.policy.lr) != (paper.policy.optimizer,
+                                                                              paper.policy.steps, paper.policy.lr)
+    policy = dataclasses.replace(learns.policy, optimizer=paper.policy.optimizer, steps=paper.policy.steps,
+                                 lr=paper.policy.lr)
+    assert dataclasses.replace(learns, policy=policy, sources={}) == dataclasses.replace(paper, sources={})
+    # the values are the tuning file's best mean pi_theta ACC, none of whose values reached its floor
+    import json
+    record = json.loads((REPO / "baselines" / "tuning" / "paper_learns-single-optimizer-steps-lr.json").read_text())
+    best = max(record["values"], key=lambda v: v["acc_mean"])
+    assert best["value"] == {"policy.optimizer": learns.policy.optimizer, "policy.steps": learns.policy.steps,
+                             "policy.lr": learns.policy.lr}
+    assert record["task_floor"] == 0.5 and record["chosen"] is None and record["seeds"] == [1000, 1001]
+    assert all(min(v["task_acc"]) < 0.5 for v in record["values"])
 
 
 def test_rooms_is_the_apple_in_five_rooms_seen_egocentrically():

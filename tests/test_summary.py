@@ -39,7 +39,7 @@ def test_table_has_a_cell_per_method_and_suite_and_names_what_is_missing(tmp_pat
     assert lines[2] == "| gem | 0.60 [0.50, 0.70] / 0.00 [-0.10, 0.10] | 0.50 [0.40, 0.60] / n/a |"
     assert lines[3] == "| er | 0.70 [0.60, 0.80] / 0.00 [0.00, 0.00] | - |"
     assert lines[4] == "| finetune | 0.40 [0.30, 0.50] / -0.20 [-0.30, -0.10] | - |"
-    assert "rooms: sequential, 2-5 runs per method" in lines[-2] and lines[-1] == "Not measured yet: paper, long, budget."
+    assert "rooms: sequential, 2-5 runs per method" in lines[-2] and lines[-1] == "Not measured yet: paper, paper_learns, long, budget."
     assert "goals: sequential, 5 runs per method (seeds x task orders), 10 test episodes per cell" in lines[-2]
 
 
