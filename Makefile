@@ -4,6 +4,8 @@ PY     := $(VENV)/bin/python
 STAMP  := $(VENV)/.installed
 VULKAN := $(VENV)/.vulkan-ok
 METHOD ?= gem
+# test workers (pytest-xdist): auto = one per core; TEST_WORKERS=0 runs the tests in one process
+TEST_WORKERS ?= auto
 # the run `make bench` times with benchmarks/suite_cost.py (episodes against their PhysX time)
 SUITE_COST ?= --suite goals --method gem --epochs 2
 
@@ -26,8 +28,10 @@ $(VULKAN): $(STAMP) .ci/setup_vulkan.sh
 	bash .ci/setup_vulkan.sh $(PY)
 	touch $@
 
+# a test file runs in one worker (its module fixtures, such as shared scenes, built once);
+# the slowest tests are listed at the end
 test: setup
-	$(PY) -m pytest -q
+	$(PY) -m pytest -q -n $(TEST_WORKERS) --dist loadfile --durations=15
 
 run: setup
 	$(PY) -m llftc_bench.run --method $(METHOD)

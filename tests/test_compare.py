@@ -206,6 +206,7 @@ def test_ray_launcher_gives_the_local_leaderboard(local_sweep, tmp_path):
         str(tmp_path / "runs"),
         "--leaderboard-out",
         str(tmp_path / "lb"),
+        timeout=600,   # a Ray instance starting beside other test workers on 2 cores
     )
     assert p.returncode == 0, p.stdout + p.stderr
     assert "launcher ray, 2 worker(s)" in p.stdout
