@@ -60,7 +60,8 @@ def test_random_actor_is_seeded_as_the_random_method_was_and_survives_a_checkpoi
 
 
 def test_pass_matrices_chain_the_passes():
-    from llftc_bench.protocol.results import PolicyResults, pass_matrices
+    from llftc_bench.protocol.assemble import pass_matrices
+    from llftc_bench.protocol.results import PolicyResults
 
     # T = 2, 3 passes; pass 1 = rows 0..2, pass 2 starts from pass 1's last row, pass 3 from pass 2's
     m = {"success": [[0, 0], [1, 0], [1, 1]], "actions": [[9, 9], [5, 9], [5, 4]],

@@ -6,16 +6,9 @@ import math
 
 import pytest
 
+from llftc_bench.protocol.assemble import cell_sample, combined_vs_pi, curve, libero_curves, policy_metrics
 from llftc_bench.protocol.plan import LEARNING
-from llftc_bench.protocol.results import (
-    EpisodeRecord,
-    PolicyResults,
-    cell_sample,
-    combined_vs_pi,
-    curve,
-    libero_curves,
-    policy_metrics,
-)
+from llftc_bench.protocol.results import EpisodeRecord, PolicyResults
 from llftc_bench.protocol.schedule import TestRow, TestStep, build_schedule
 from llftc_bench.protocol.schedule import tested_rows as rows_of
 

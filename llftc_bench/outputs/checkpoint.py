@@ -3,7 +3,7 @@ read back as plain data only.
 
 :class:`Checkpoints` is what the CLI passes as the trainer's ``on_checkpoint``:
 :meth:`Checkpoints.save` writes the trainer's state dict (plus the config hash and a format
-mark) to ``checkpoint.pt`` and the results so far (:func:`llftc_bench.protocol.results.assemble`)
+mark) to ``checkpoint.pt`` and the results so far (:func:`llftc_bench.protocol.assemble.assemble`)
 to ``results.json``: both go to temporary files first, and only when both are complete are
 they renamed over the old ones, so a kill never leaves a half-written file and a failed
 write (a full disk) leaves the previous checkpoint as it was, removes the temporary files
@@ -36,7 +36,8 @@ from typing import Any
 
 import torch
 
-from llftc_bench.protocol.results import RunMeta, RunResults, assemble, results_text
+from llftc_bench.protocol.assemble import assemble
+from llftc_bench.protocol.results import RunMeta, RunResults, results_text
 from llftc_bench.protocol.trainer import Trainer
 
 CHECKPOINT = "checkpoint.pt"
@@ -154,7 +155,7 @@ class Checkpoints:
 
     def results(self) -> RunResults:
         """The results of the trainer's steps so far."""
-        return assemble(self.trainer, self.meta)
+        return assemble(self.trainer.progress(), self.meta)
 
     def save(self) -> None:
         """Write ``checkpoint.pt`` and ``results.json`` for the steps done.

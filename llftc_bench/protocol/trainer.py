@@ -51,6 +51,7 @@ from llftc_bench.agents.rollout import EpisodeResult, buffer_entries, erase_loop
 from llftc_bench.env.llftc_env import LLfTCEnv
 from llftc_bench.llftc.buffer import SharedBuffer
 from llftc_bench.methods.base import Method
+from llftc_bench.protocol.assemble import RunProgress
 from llftc_bench.protocol.faults import simulator_fault
 from llftc_bench.protocol.plan import TestPlan
 from llftc_bench.protocol.policies import build_actor
@@ -224,6 +225,14 @@ class Trainer:
     @property
     def finished(self) -> bool:
         return self.cursor >= len(self.schedule)
+
+    def progress(self) -> RunProgress:
+        """What the run has done so far, as typed data (:func:`llftc_bench.protocol.assemble.assemble` reads it)."""
+        return RunProgress(n_tasks=len(self.slots), schedule=self.schedule, cursor=self.cursor,
+                           episodes=list(self.episodes), plan=self.plan, protocol=self.protocol, epochs=self.epochs,
+                           test_max_actions=self.test_max_actions, test_episodes=self.test_episodes,
+                           wall_time=self.wall_time, method_stats=dict(self.method_stats),
+                           buffer_stats=self.buffer.stats())
 
     def _checkpoint(self) -> None:
         if self.on_checkpoint is not None:
