@@ -151,7 +151,7 @@ def test_single_task_pi_theta_on_a_goals_task_reaches_the_gate_on_a_short_budget
     finally:
         for env in parts.envs:
             env.close()
-    success = parts.checkpoints.results().to_json()["policies"]["pi_theta"]["success"]
+    success = parts.checkpoints.results(parts.trainer).to_json()["policies"]["pi_theta"]["success"]
     assert success[0] == [0.0] and success[1][0] >= 0.8, success
 
 

@@ -132,7 +132,7 @@ def test_a_run_on_transformed_envs_equals_the_plain_run(tmp_path):
         if wrap is not None:
             assert all(isinstance(e, TransformedEnv) for e in parts.envs)
         parts.trainer.run()
-        res = parts.checkpoints.results().to_json()
+        res = parts.checkpoints.results(parts.trainer).to_json()
         for env in parts.envs:
             env.close()
         results.append(stable({k: v for k, v in res.items() if k not in ("meta", "run")})["episodes"])

@@ -46,7 +46,7 @@ def close(envs) -> None:
 def test_stop_after_then_resume_equals_uninterrupted(tmp_path, method):
     parts = make(tmp_path / "a" / "run", "--method", method)
     parts.trainer.run()
-    full = parts.checkpoints.results().to_json()
+    full = parts.checkpoints.results(parts.trainer).to_json()
     close(parts.envs)
     assert full["status"] == "finished"
     assert sum(e["success"] for e in full["episodes"] if e["phase"] == "train") >= 2  # it learned something
@@ -58,11 +58,11 @@ def test_stop_after_then_resume_equals_uninterrupted(tmp_path, method):
     assert torch.load(parts.checkpoints.path, weights_only=True)["cursor"] == FIRST_TRAIN + 3
 
     parts = make(tmp_path / "b" / "run", "--method", method)
-    parts.checkpoints.resume()
+    parts.checkpoints.resume(parts.trainer)
     trainer = parts.trainer
     assert trainer.cursor == FIRST_TRAIN + 3 and len(trainer.buffer) > 0
     trainer.run()
-    resumed = parts.checkpoints.results().to_json()
+    resumed = parts.checkpoints.results(parts.trainer).to_json()
     close(parts.envs)
     assert stable(resumed) == stable(full)
 

@@ -114,7 +114,8 @@ def build(cfg: Config, run_dir: Path, on_episode: Callable | None = None,
     from llftc_bench.outputs.video import TestVideos
     from llftc_bench.protocol.plan import plan_for
     from llftc_bench.protocol.results import RunMeta
-    from llftc_bench.protocol.trainer import TaskSlot, Trainer
+    from llftc_bench.protocol.schedule import build_schedule
+    from llftc_bench.protocol.trainer import TaskSlot, Trainer, TrainerHooks, TrainerOptions
 
     # one seed for everything (each episode also reseeds its scene and its own generators)
     random.seed(cfg.seed)
@@ -143,17 +144,20 @@ def build(cfg: Config, run_dir: Path, on_episode: Callable | None = None,
     meta = RunMeta(run=run_dir.name, method=cfg.method, protocol=cfg.protocol, seed=cfg.seed,
                    task_order=[s.scene for s in slots], tasks=list(cfg.tasks), config=recorded_config(cfg),
                    config_hash=config_hash(cfg), git_commit=git_commit(), versions=versions())
-    trainer = Trainer(slots=slots, method=method, plan=plan, buffer=buffer, make_pi=INITIAL_POLICIES[cfg.policy.initial],
-                      feature_set=cfg.policy.features, protocol=cfg.protocol, epochs=cfg.epochs,
-                      max_actions=e.max_actions, seed=cfg.seed, test_episodes=cfg.eval.test_episodes,
-                      test_seed_offset=cfg.eval.seed_offset, every_cycle=cfg.eval.every_cycle,
-                      test_start=cfg.eval.start, train_start=e.train_start, cut_loops=cfg.eval.cut_loops,
-                      escape_loops=cfg.eval.escape_loops,
-                      test_max_actions=cfg.eval.max_actions, pass_rows=cfg.eval.pass_rows, side_rows=cfg.eval.side_rows,
-                      checkpoint_every=cfg.checkpoint_every, on_episode=on_episode)
+    ev = cfg.eval
+    schedule = build_schedule(len(slots), cfg.protocol, cfg.epochs, plan, ev.test_episodes, ev.every_cycle,
+                              ev.pass_rows, ev.side_rows)
+    options = TrainerOptions(feature_set=cfg.policy.features, protocol=cfg.protocol, epochs=cfg.epochs,
+                             test_episodes=ev.test_episodes, max_actions=e.max_actions, seed=cfg.seed,
+                             test_seed_offset=ev.seed_offset, test_start=ev.start, train_start=e.train_start,
+                             cut_loops=ev.cut_loops, escape_loops=ev.escape_loops, test_max_actions=ev.max_actions,
+                             checkpoint_every=cfg.checkpoint_every)
+    test_hook = None
     if cfg.video:
         filmed = ("llftc",) if "llftc" in plan.policies else (plan.main,)  # the combined test: 2 rows, not every row
-        trainer.test_hook = TestVideos(slots, run_dir / "videos", filmed, cfg.eval.test_episodes)
-    checkpoints = Checkpoints(trainer, run_dir, meta)
-    trainer.on_checkpoint = checkpoints.save
+        test_hook = TestVideos(slots, run_dir / "videos", filmed, ev.test_episodes)
+    checkpoints = Checkpoints(run_dir, meta)
+    trainer = Trainer(slots=slots, method=method, plan=plan, buffer=buffer, make_pi=INITIAL_POLICIES[cfg.policy.initial],
+                      schedule=schedule, options=options,
+                      hooks=TrainerHooks(on_episode=on_episode, on_checkpoint=checkpoints.save, test_hook=test_hook))
     return RunParts(trainer, checkpoints, meta, trainer.envs)

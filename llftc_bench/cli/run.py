@@ -213,14 +213,14 @@ def _locked(argv: list[str], lock) -> int:
     try:
         if cfg.resume:
             try:
-                ckpt.resume(state)
+                ckpt.resume(trainer, state)
             except ValueError as e:
                 raise UsageError(f"cannot resume {run_dir}: {e}") from None
             if trainer.finished:
                 bar.close()
                 print(f"{run_dir} is a finished run; nothing to resume (pass --overwrite without --resume "
                       "to run it again)", file=sys.stderr)
-                print(tables(ckpt.results()))
+                print(tables(ckpt.results(trainer)))
                 return 0
             lock.claim()
             trim_scalars(run_dir, trainer.cursor)
@@ -280,7 +280,7 @@ def _locked(argv: list[str], lock) -> int:
             print(f"error: {what} failed after step {trainer.cursor} of {total}: {e.strerror or e}. "
                   f"The run stopped; {kept}", file=sys.stderr)
             return EXIT_WRITE_FAILED
-        results = ckpt.results()
+        results = ckpt.results(trainer)
         log_results(logger, results, matrix_rows(len(trainer.slots), trainer.schedule))
         log_media(logger, run_dir)
     finally:

@@ -135,10 +135,11 @@ def read_checkpoint(path: Path | str, config_hash: str | None = None) -> dict[st
 
 
 class Checkpoints:
-    """Saves and restores ``trainer`` in ``run_dir``; ``meta`` is the result file's fixed part."""
+    """Saves and restores a run's trainer in ``run_dir``; ``meta`` is the result file's fixed part.
+    :meth:`save` is the trainer's ``on_checkpoint`` hook."""
 
-    def __init__(self, trainer: Trainer, run_dir: Path, meta: RunMeta):
-        self.trainer, self.run_dir, self.meta = trainer, Path(run_dir), meta
+    def __init__(self, run_dir: Path, meta: RunMeta):
+        self.run_dir, self.meta = Path(run_dir), meta
         #: wall seconds of each save() of this process, and the last checkpoint's size in bytes
         self.times: list[float] = []
         self.bytes = 0
@@ -153,22 +154,22 @@ class Checkpoints:
     def results_path(self) -> Path:
         return self.run_dir / RESULTS
 
-    def results(self) -> RunResults:
-        """The results of the trainer's steps so far."""
-        return assemble(self.trainer.progress(), self.meta)
+    def results(self, trainer: Trainer) -> RunResults:
+        """The results of ``trainer``'s steps so far."""
+        return assemble(trainer.progress(), self.meta)
 
-    def save(self) -> None:
-        """Write ``checkpoint.pt`` and ``results.json`` for the steps done.
+    def save(self, trainer: Trainer) -> None:
+        """Write ``checkpoint.pt`` and ``results.json`` for ``trainer``'s steps done.
 
         Both are written to ``.tmp`` files first, then renamed (checkpoint first): a failed
         write removes the temporary files and raises :class:`CheckpointWriteError`, leaving
         the previous checkpoint (and results) as they were."""
         t0 = time.perf_counter()
         self.run_dir.mkdir(parents=True, exist_ok=True)
-        state = {**self.trainer.state_dict(), "config_hash": self.meta.config_hash, "format": FORMAT}
+        state = {**trainer.state_dict(), "config_hash": self.meta.config_hash, "format": FORMAT}
         archive = io.BytesIO()
         torch.save(state, archive)  # in memory: see the module docstring
-        text = results_text(self.results())
+        text = results_text(self.results(trainer))
         tmp_ckpt = self.path.with_name(CHECKPOINT + ".tmp")
         tmp_res = self.results_path.with_name(RESULTS + ".tmp")
         writing = self.path
@@ -179,7 +180,7 @@ class Checkpoints:
             tmp_res.write_text(text)
             writing = self.path
             os.replace(tmp_ckpt, self.path)
-            self.saved_cursor = self.trainer.cursor  # (results.json may now lag one checkpoint: resume reads both)
+            self.saved_cursor = trainer.cursor  # (results.json may now lag one checkpoint: resume reads both)
             writing = self.results_path
             os.replace(tmp_res, self.results_path)
         except OSError as e:
@@ -191,21 +192,21 @@ class Checkpoints:
             raise CheckpointWriteError(e.errno, e.strerror or str(e), str(writing)) from e
         self.times.append(time.perf_counter() - t0)
         self.bytes = self.path.stat().st_size
-        self.saved_cursor = self.trainer.cursor
+        self.saved_cursor = trainer.cursor
 
-    def resume(self, state: dict[str, Any] | None = None) -> None:
-        """Load ``state`` (default: :func:`read_checkpoint` of ``run_dir``) into the trainer;
+    def resume(self, trainer: Trainer, state: dict[str, Any] | None = None) -> None:
+        """Load ``state`` (default: :func:`read_checkpoint` of ``run_dir``) into ``trainer``;
         its next ``run`` continues there. :class:`CheckpointError` when it does not fit."""
         if state is None:
             state = read_checkpoint(self.path)
-        if state["config_hash"] != self.meta.config_hash or state["schedule_len"] != len(self.trainer.schedule):
+        if state["config_hash"] != self.meta.config_hash or state["schedule_len"] != len(trainer.schedule):
             raise CheckpointError(f"{self.path} is a checkpoint of config {state['config_hash']} "
                                   f"({state['schedule_len']} steps); this run's config is {self.meta.config_hash} "
-                                  f"({len(self.trainer.schedule)} steps): resume with the same config "
+                                  f"({len(trainer.schedule)} steps): resume with the same config "
                                   f"(see {self.results_path}: 'config') or start a new run")
         try:
-            self.trainer.load_state_dict(state)
+            trainer.load_state_dict(state)
         except (KeyError, TypeError, ValueError, RuntimeError, IndexError, AttributeError) as e:
             raise CheckpointError(f"{self.path} does not fit this run ({type(e).__name__}: "
                                   f"{str(e).splitlines()[0][:300] if str(e) else e!r}). {FIX}") from None
-        self.saved_cursor = self.trainer.cursor
+        self.saved_cursor = trainer.cursor

@@ -13,7 +13,7 @@ step -> episode -> buffer -> ``method.update`` -> callbacks:
   task j's own of ``single``.
 
 Then ``on_episode(record, done, total)`` and, every ``checkpoint_every`` steps, at the end
-and at a stop, ``on_checkpoint()`` (the CLI writes ``checkpoint.pt`` and ``results.json``
+and at a stop, ``on_checkpoint(trainer)`` (the CLI writes ``checkpoint.pt`` and ``results.json``
 there: :mod:`llftc_bench.outputs.checkpoint`). What is checkpointed is
 :meth:`Trainer.state_dict`: cursor, episodes, method, buffer, the random actor's generator.
 
@@ -56,7 +56,7 @@ from llftc_bench.protocol.faults import simulator_fault
 from llftc_bench.protocol.plan import TestPlan
 from llftc_bench.protocol.policies import build_actor
 from llftc_bench.protocol.results import EpisodeRecord
-from llftc_bench.protocol.schedule import Step, TestStep, TrainStep, build_schedule
+from llftc_bench.protocol.schedule import Step, TestStep, TrainStep
 
 TRAIN_SEED_BASE = 1_000_003  # episode seed = seed * TRAIN_SEED_BASE + episode number (no overlap with tests)
 #: method stats summed over the run into ``method_stats`` of the results
@@ -93,8 +93,51 @@ class EpisodeHook(Protocol):
     def finish(self) -> None: ...
 
 
+@dataclass(frozen=True)
+class TrainerOptions:
+    """How a run's episodes are played and reported.
+
+    ``feature_set``: pi_theta's input features (``llftc.features``); ``protocol``, ``epochs``,
+    ``test_episodes``: those the schedule was built with (the results report them);
+    ``max_actions``: actions per training episode (paper: 200); ``seed``: the run's seed
+    (episode seeds derive from it; it seeds the random actor); ``test_seed_offset``: test
+    episode seeds start there (apart from training seeds); ``test_start``: how a test episode
+    starts (``lattice``: anywhere on the reachable lattice, objects varied; ``jitter``: the
+    training start; :mod:`llftc_bench.env.start`); ``train_start``: how a training episode
+    starts (default ``jitter``, the paper's); ``cut_loops``: end a pi_theta test episode
+    whose state repeats, ``escape_loops``: take the next-best verb there instead, until every
+    verb was taken (``run_episode``); ``test_max_actions``: the test episodes' budget (None:
+    ``max_actions``); ``checkpoint_every``: steps between two ``on_checkpoint`` calls.
+    """
+
+    feature_set: str
+    protocol: str
+    epochs: int
+    test_episodes: int
+    max_actions: int
+    seed: int
+    test_seed_offset: int = 100000
+    test_start: str = "lattice"
+    train_start: str = "jitter"
+    cut_loops: bool = True
+    escape_loops: bool = False
+    test_max_actions: int | None = None
+    checkpoint_every: int = 1
+
+
+@dataclass(frozen=True)
+class TrainerHooks:
+    """What the trainer calls: ``on_episode(record, steps done, total)`` after each episode,
+    ``on_checkpoint(trainer)`` when a checkpoint is due, ``test_hook(step)`` at each test
+    step (an :class:`EpisodeHook` it returns sees the episode)."""
+
+    on_episode: Callable[[EpisodeRecord, int, int], None] | None = None
+    on_checkpoint: Callable[[Trainer], None] | None = None
+    test_hook: Callable[[TestStep], EpisodeHook | None] | None = None
+
+
 class Trainer:
-    """Runs a schedule of train and test episodes for one run on a task sequence.
+    """Works off a schedule of train and test episodes for one run on a task sequence.
 
     Args:
         slots: the task sequence (scene + env factory per task).
@@ -103,36 +146,18 @@ class Trainer:
         plan: whether the run learns and which policies it tests (``protocol.plan``).
         buffer: the one shared replay buffer.
         make_pi: builds a fresh initial policy (pi) for an episode.
-        feature_set: pi_theta's input features (``llftc.features``).
-        protocol, epochs, every_cycle, pass_rows, side_rows: the schedule (``protocol.schedule``).
-        max_actions: actions per episode (paper: 200).
-        seed: the run's seed (episode seeds derive from it; it seeds the random actor).
-        test_episodes: test episodes per (row, task, policy); test_seed_offset: test
-            episode seeds start there (apart from training seeds); test_start: how a test
-            episode starts (``lattice``: anywhere on the reachable lattice, objects varied;
-            ``jitter``: the training start; :mod:`llftc_bench.env.start`); train_start: how a
-            training episode starts (default ``jitter``, the paper's); cut_loops: end a
-            pi_theta test episode whose state repeats, escape_loops: take the next-best verb there
-            instead, until every verb was taken (``run_episode``); test_max_actions: the
-            test episodes' budget (None: ``max_actions``).
-        checkpoint_every: steps between two ``on_checkpoint`` calls.
-        on_episode: called with each episode's record, the steps done and the total.
-        on_checkpoint: called when a checkpoint is due.
-        test_hook: called with each test step; an :class:`EpisodeHook` it returns sees the episode.
+        schedule: the steps (``protocol.schedule.build_schedule``), built by the run's builder.
+        options: :class:`TrainerOptions`.
+        hooks: :class:`TrainerHooks` (default: none).
     """
 
     def __init__(self, *, slots: list[TaskSlot], method: Method | None, plan: TestPlan, buffer: SharedBuffer,
-                 make_pi: Callable[[], object], feature_set: str, protocol: str, epochs: int, max_actions: int,
-                 seed: int, test_episodes: int, test_seed_offset: int, every_cycle: bool, checkpoint_every: int = 1,
-                 test_start: str = "lattice", train_start: str = "jitter", cut_loops: bool = True,
-                 escape_loops: bool = False,
-                 test_max_actions: int | None = None, pass_rows: bool = True, side_rows: str = "ends",
-                 on_episode: Callable[[EpisodeRecord, int, int], None] | None = None,
-                 on_checkpoint: Callable[[], None] | None = None,
-                 test_hook: Callable[[TestStep], EpisodeHook | None] | None = None):
-        if epochs < 1 or test_episodes < 0 or checkpoint_every < 1:
-            raise ValueError(f"epochs={epochs} (>= 1), test_episodes={test_episodes} (>= 0), "
-                             f"checkpoint_every={checkpoint_every} (>= 1): a value is out of range")
+                 make_pi: Callable[[], object], schedule: list[Step], options: TrainerOptions,
+                 hooks: TrainerHooks | None = None):
+        o = options
+        if o.epochs < 1 or o.test_episodes < 0 or o.checkpoint_every < 1:
+            raise ValueError(f"epochs={o.epochs} (>= 1), test_episodes={o.test_episodes} (>= 0), "
+                             f"checkpoint_every={o.checkpoint_every} (>= 1): a value is out of range")
         if plan.learns and method is None:
             raise ValueError("a plan that learns needs a method (a learning rule); pass one, or a plan without learning")
         self.slots, self.method, self.plan, self.buffer = slots, method, plan, buffer
@@ -144,17 +169,12 @@ class Trainer:
                 slot.env = built[id(slot.make_env)]
         #: the distinct envs of the run (close them when done)
         self.envs: list[EnvBase] = list({id(s.env): s.env for s in slots}.values())
-        self.make_pi, self.feature_set = make_pi, feature_set
-        self.protocol, self.epochs, self.max_actions, self.seed = protocol, epochs, max_actions, seed
-        self.test_episodes, self.test_seed_offset, self.test_start = test_episodes, test_seed_offset, test_start
-        self.cut_loops, self.escape_loops, self.train_start = cut_loops, escape_loops, train_start
-        self.test_max_actions = test_max_actions or max_actions
-        self.checkpoint_every = checkpoint_every
-        self.on_episode, self.on_checkpoint, self.test_hook = on_episode, on_checkpoint, test_hook
-        self.schedule: list[Step] = build_schedule(len(slots), protocol, epochs, plan, test_episodes, every_cycle,
-                                                   pass_rows, side_rows)
+        self.make_pi, self.options, self.hooks = make_pi, options, hooks or TrainerHooks()
+        self.feature_set, self.seed = o.feature_set, o.seed
+        self.test_max_actions = o.test_max_actions or o.max_actions
+        self.schedule: list[Step] = schedule
         #: one random actor for the whole run: its generator runs on across test episodes
-        self.random_actor = RandomActor(seed) if "random" in plan.policies else None
+        self.random_actor = RandomActor(o.seed) if "random" in plan.policies else None
         self.cursor = 0
         self.episodes: list[EpisodeRecord] = []
         self.train_episode = 0
@@ -181,9 +201,9 @@ class Trainer:
             self.method.before_task(k, self.buffer)
         seed = self.seed * TRAIN_SEED_BASE + self.train_episode
         rng = np.random.default_rng([self.seed, self.train_episode, 1])
-        res = run_episode(slot.env, ExploreActor(self.make_pi(), rng), seed, self.max_actions,
+        res = run_episode(slot.env, ExploreActor(self.make_pi(), rng), seed, self.options.max_actions,
                           self.feature_set, keep_pairs=True, on_step=lambda env, n: simulator_fault(env),
-                          start=self.train_start)
+                          start=self.options.train_start)
         pairs = erase_loops(res.pairs) if res.success else []
         if pairs:
             self.buffer.extend(buffer_entries(pairs, task=k, epoch=e, episode=self.train_episode))
@@ -200,9 +220,9 @@ class Trainer:
 
     def _test(self, step: TestStep) -> EpisodeRecord:
         j, i = step.task, step.i
-        seed = self.seed * TRAIN_SEED_BASE + self.test_seed_offset + j * 1000 + i
+        seed = self.seed * TRAIN_SEED_BASE + self.options.test_seed_offset + j * 1000 + i
         rng = np.random.default_rng([self.seed, j, i, 2])
-        hook = self.test_hook(step) if self.test_hook is not None else None
+        hook = self.hooks.test_hook(step) if self.hooks.test_hook is not None else None
 
         def on_step(env: LLfTCEnv, n: int) -> str | None:
             if hook is not None:
@@ -210,8 +230,8 @@ class Trainer:
             return simulator_fault(env)
 
         res = run_episode(self.slots[j].env, self._actor(step.policy, rng, j), seed, self.test_max_actions,
-                          self.feature_set, on_step=on_step, start=self.test_start,
-                          cut_loops=self.cut_loops, escape_loops=self.escape_loops)  # only the greedy actor has a decision_key
+                          self.feature_set, on_step=on_step, start=self.options.test_start,
+                          cut_loops=self.options.cut_loops, escape_loops=self.options.escape_loops)  # only the greedy actor has a decision_key
         if hook is not None:
             hook.finish()
         return self._record(j, "test", step.policy, seed, res, row=step.row)
@@ -229,14 +249,15 @@ class Trainer:
     def progress(self) -> RunProgress:
         """What the run has done so far, as typed data (:func:`llftc_bench.protocol.assemble.assemble` reads it)."""
         return RunProgress(n_tasks=len(self.slots), schedule=self.schedule, cursor=self.cursor,
-                           episodes=list(self.episodes), plan=self.plan, protocol=self.protocol, epochs=self.epochs,
-                           test_max_actions=self.test_max_actions, test_episodes=self.test_episodes,
+                           episodes=list(self.episodes), plan=self.plan, protocol=self.options.protocol,
+                           epochs=self.options.epochs, test_max_actions=self.test_max_actions,
+                           test_episodes=self.options.test_episodes,
                            wall_time=self.wall_time, method_stats=dict(self.method_stats),
                            buffer_stats=self.buffer.stats())
 
     def _checkpoint(self) -> None:
-        if self.on_checkpoint is not None:
-            self.on_checkpoint()
+        if self.hooks.on_checkpoint is not None:
+            self.hooks.on_checkpoint(self)
 
     def run(self, stop_after: int | None = None) -> None:
         """Work off the schedule from the cursor.
@@ -256,12 +277,12 @@ class Trainer:
             self.cursor += 1
             done_now += 1
             self.wall_time += time.perf_counter() - t0
-            if self.on_episode is not None:
-                self.on_episode(rec, self.cursor, total)
-            if self.cursor % self.checkpoint_every == 0 or self.cursor == total:
+            if self.hooks.on_episode is not None:
+                self.hooks.on_episode(rec, self.cursor, total)
+            if self.cursor % self.options.checkpoint_every == 0 or self.cursor == total:
                 self._checkpoint()
             if self.cursor < total and (self.stop_requested or (stop_after is not None and done_now >= stop_after)):
-                if self.cursor % self.checkpoint_every != 0:
+                if self.cursor % self.options.checkpoint_every != 0:
                     self._checkpoint()
                 raise RunInterrupted(f"stopped after step {self.cursor} of {total}"
                                      + (f" ({self.stop_requested})" if self.stop_requested else ""))
