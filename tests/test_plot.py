@@ -10,7 +10,7 @@ import matplotlib.pyplot as plt
 import numpy as np
 import pytest
 
-from llftc_bench.cli import plot
+from llftc_bench.cli import plot, plot_boards
 from llftc_bench.cli.leaderboard import main as leaderboard_main
 
 ORDER = ["kitchen", "kitchen_island", "dining", "living", "studio"]
@@ -253,7 +253,7 @@ def test_budget_plot_has_a_line_per_method_and_rule_at_its_capacities(tmp_path):
         w.writerow(cols)
         for m, cap, per_task, rule, acc in table:
             w.writerow([m, "sequential", "h", acc, acc - 0.1, acc + 0.05, acc, acc - 0.1, acc + 0.05, cap, per_task, rule])
-    series, refs = plot._budget_series(plot._read_leaderboard(path))
+    series, refs = plot_boards._budget_series(plot_boards.read_leaderboard(path))
     assert list(series) == [("er", "reservoir"), ("gem", "b")]
     assert series[("er", "reservoir")] == [pytest.approx((300, 0.7, 0.6, 0.75)), pytest.approx((1000, 0.75, 0.65, 0.8))]
     assert series[("gem", "b")] == [pytest.approx((300, 0.8, 0.7, 0.85)), pytest.approx((1000, 0.9, 0.8, 0.95))]
