@@ -78,3 +78,15 @@ def test_lattice_objects_vary_within_the_test_spread(env_cache):
 def test_unknown_start_mode_is_named(env_cache):
     with pytest.raises(ValueError, match="start='grid'"):
         env_cache("kitchen", "teleport").reset(seed=0, start="grid")
+
+
+def test_the_reachable_starts_are_computed_once_per_layout_and_equal_a_fresh_grid(env_cache):
+    from llftc_bench.env.navgrid import NavGrid
+    from llftc_bench.env.start import reachable_starts
+
+    layout = env_cache("kitchen").layout
+    grid = NavGrid(layout, (*layout.robot_position, layout.robot_yaw), 0.25)
+    fresh = [grid.world(c) for c in reachable_cells(grid)]
+    first = reachable_starts(layout, 0.25)
+    assert first == fresh and reachable_starts(layout, 0.25) is first   # the second call is the cached list
+    assert reachable_starts(layout, 0.5) is not first                    # another move step: another lattice

@@ -48,15 +48,32 @@ def reachable_cells(grid: NavGrid, start: Cell = (0, 0)) -> list[Cell]:
     return sorted(seen)
 
 
+#: per (layout, move step): the layout and the world positions of its reachable cells, in
+#: :func:`reachable_cells` order. A layout is immutable and every episode of a run draws from the
+#: same lattice, so it is computed once per layout (a layout holds a dict: not hashable, hence its id,
+#: with the layout kept beside the result so that an id reused by another object is not mistaken)
+_REACHABLE: dict[tuple[int, float], tuple[SceneLayout, list[tuple[float, float]]]] = {}
+
+
+def reachable_starts(layout: SceneLayout, move_step: float) -> list[tuple[float, float]]:
+    """The world positions of the lattice cells reachable from ``layout``'s start, sorted by cell."""
+    key = (id(layout), float(move_step))
+    hit = _REACHABLE.get(key)
+    if hit is None or hit[0] is not layout:
+        grid = NavGrid(layout, (*layout.robot_position, layout.robot_yaw), move_step)
+        hit = (layout, [grid.world(c) for c in reachable_cells(grid)])
+        _REACHABLE[key] = hit
+    return hit[1]
+
+
 def lattice_start(layout: SceneLayout, move_step: float, seed: int) -> tuple[float, float, float]:
     """The start pose (x, y, yaw) of a ``lattice`` episode with ``seed`` (see the module docstring)."""
-    grid = NavGrid(layout, (*layout.robot_position, layout.robot_yaw), move_step)
-    cells = reachable_cells(grid)
+    starts = reachable_starts(layout, move_step)
     rng = np.random.default_rng([int(seed) & 0xFFFFFFFF, LATTICE_STREAM])
-    x, y = grid.world(cells[int(rng.integers(len(cells)))])
+    x, y = starts[int(rng.integers(len(starts)))]
     yaw = layout.robot_yaw + int(rng.integers(4)) * math.pi / 2
     yaw = math.atan2(math.sin(yaw), math.cos(yaw))
     return x, y, yaw
 
 
-__all__ = ["LATTICE_STREAM", "START_MODES", "lattice_start", "reachable_cells"]
+__all__ = ["LATTICE_STREAM", "START_MODES", "lattice_start", "reachable_cells", "reachable_starts"]
