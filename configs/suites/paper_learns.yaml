@@ -1,6 +1,6 @@
 # Suite `paper_learns` (docs/suites.md): the `paper` suite with a training budget under which
-# pi_theta learns. Everything the paper designed stays: 300 pairs shared by the five scenes and
-# kept by the optimality B, Table 1's (x, y, z) features, Eq. 4 at test, pi = rrt_paper, cyclic,
+# pi_theta learns more than under the authors' (not to 0.5 on every task: see `policy` below).
+# Everything the paper designed stays: 300 pairs shared by the five scenes and kept by the optimality B, Table 1's (x, y, z) features, Eq. 4 at test, pi = rrt_paper, cyclic,
 # 10 epochs. Only the optimizer, the gradient steps per update and the learning rate differ
 # from `paper` (one SGD step at lr 0.001 per scene visit, the authors' code), chosen on
 # validation seeds by single-task pi_theta (`policy` below).
@@ -17,7 +17,7 @@ policy:
   initial: rrt_paper
   features: paper
   hidden: [100, 100]
-  optimizer: sgd         # optimizer, steps and lr: the best single-task pi_theta ACC of the grid {sgd, adam} x {20, 100} x {0.001, 0.01} on validation seeds 1000, 1001: python -m llftc_bench.tune --config configs/suites/paper.yaml --method single --param policy.optimizer --values sgd,adam --param policy.steps --values 20,100 --param policy.lr --values 0.001,0.01 --seeds 1000,1001 --task-floor 0.5 --output tuning/paper_learns (baselines/tuning/paper_learns-single-optimizer-steps-lr.json). ACC 0.35 (paper's settings: 0.05); final accuracy per task 0.10, 0.00, 0.55, 0.45, 0.65. No value of the grid reaches 0.5 on every task: kitchen and kitchen_island stay at 0.00-0.15 under all eight, whose pi_theta is trained on the pairs of lowest B the 300 shared entries keep (those nearest the apple) and tested from anywhere on the lattice
+  optimizer: sgd         # optimizer, steps and lr: the best single-task pi_theta ACC of the grid {sgd, adam} x {20, 100} x {0.001, 0.01} on validation seeds 1000, 1001: python -m llftc_bench.tune --config configs/suites/paper.yaml --method single --param policy.optimizer --values sgd,adam --param policy.steps --values 20,100 --param policy.lr --values 0.001,0.01 --seeds 1000,1001 --task-floor 0.5 --output tuning/paper_learns (baselines/tuning/paper_learns-single-optimizer-steps-lr.json). ACC 0.35 (the grid's value nearest the paper's one step, sgd / 20 / 0.001: 0.09); final accuracy per task 0.10, 0.00, 0.55, 0.45, 0.65. No value of the grid reaches 0.5 on every task: kitchen and kitchen_island stay at 0.00-0.15 under all eight, whose pi_theta is trained on the pairs of lowest B the 300 shared entries keep (those nearest the apple) and tested from anywhere on the lattice
   steps: 100
   lr: 0.001
   batch_size: null
