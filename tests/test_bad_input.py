@@ -184,6 +184,7 @@ def outcomes(work):
     return out, before, _digest(run)
 
 
+@pytest.mark.slow
 def test_no_payload_of_a_crafted_file_ran(work, outcomes):
     assert not (work[0] / "pwned").exists()
 

@@ -193,6 +193,7 @@ def test_ray_missing_gives_the_install_hint(monkeypatch, capsys, tmp_path):
 # ----------------------------------------------------------------------------- real sweeps
 
 
+@pytest.mark.slow
 def test_ray_launcher_gives_the_local_leaderboard(local_sweep, tmp_path):
     pytest.importorskip("ray", reason="the ray extra is not installed: pip install -e '.[ray]'")
     local_runs, local_lb = local_sweep
@@ -219,6 +220,7 @@ def test_ray_launcher_gives_the_local_leaderboard(local_sweep, tmp_path):
         assert (tmp_path / "runs" / run.name / "log.txt").read_text().count("--run-name " + run.name) == 1
 
 
+@pytest.mark.slow
 def test_relaunch_skips_finished_resumes_restarts_and_reports_failures(local_sweep, smoke_specs, tmp_path):
     local_runs, local_lb = local_sweep
     runs = tmp_path / "runs"

@@ -160,6 +160,7 @@ def test_resume_of_a_finished_run_changes_nothing(reference):
     assert (copy / "results.json").read_bytes() == before
 
 
+@pytest.mark.slow
 def test_video_records_the_test_episodes_and_changes_no_number(reference):
     import imageio.v2 as imageio
 

@@ -202,6 +202,7 @@ def refusals(reference, tmp_path_factory):
     return out, marker, state
 
 
+@pytest.mark.slow
 def test_the_crafted_payload_is_live(refusals, tmp_path):
     """The payload does run when unpickled without weights_only: the refusal below is not vacuous."""
     _, _, state = refusals
@@ -509,6 +510,7 @@ def _relaunch(args: tuple[str, ...], victim: str) -> subprocess.CompletedProcess
     return p
 
 
+@pytest.mark.slow
 def test_local_sweep_with_a_killed_run_relaunched_gives_the_same_leaderboard(uninterrupted_sweep, tmp_path):
     runs, args, victim = _kill_a_run_mid_sweep(tmp_path, "--launcher", "local")
     _relaunch(args, victim)
@@ -516,6 +518,7 @@ def test_local_sweep_with_a_killed_run_relaunched_gives_the_same_leaderboard(uni
     assert leaderboard(tmp_path / "lb") == uninterrupted_sweep
 
 
+@pytest.mark.slow
 def test_ray_sweep_with_a_killed_run_relaunched_gives_the_same_leaderboard(uninterrupted_sweep, tmp_path):
     pytest.importorskip("ray", reason="the ray extra is not installed: pip install -e '.[ray]'")
     runs, args, victim = _kill_a_run_mid_sweep(tmp_path, "--launcher", "ray")
