@@ -36,7 +36,7 @@ def suite_preset(name: str) -> Path:
 LEADERBOARD_KEY = "leaderboard"
 
 
-def _read_yaml(path: str | Path) -> tuple[Path, dict]:
+def _read_yaml(path: str | Path) -> Any:
     p = shipped_path(path)
     try:
         raw = yaml.safe_load(p.read_text())
@@ -48,7 +48,7 @@ def _read_yaml(path: str | Path) -> tuple[Path, dict]:
     except (OSError, UnicodeDecodeError, RecursionError) as e:  # a folder, unreadable, binary
         raise ConfigError([f"preset {p}: cannot be read ({type(e).__name__}: {e}); expected a YAML preset, "
                            "e.g. configs/smoke.yaml"]) from None
-    return p, {} if raw is None else raw
+    return {} if raw is None else raw
 
 
 def load_preset(path: str | Path) -> Config:
@@ -58,7 +58,7 @@ def load_preset(path: str | Path) -> Config:
     out. Raises :class:`ConfigError` naming the file for a missing file, invalid YAML, an
     unknown key or a wrong type. Values are not range-checked here: call :func:`validate`.
     """
-    _, raw = _read_yaml(path)
+    raw = _read_yaml(path)
     if isinstance(raw, dict):
         raw = {k: v for k, v in raw.items() if k != LEADERBOARD_KEY}
     return Config.from_dict(raw, source=str(path))
@@ -66,5 +66,5 @@ def load_preset(path: str | Path) -> Config:
 
 def suite_leaderboard(name: str) -> Any:
     """Suite ``name``'s ``leaderboard:`` section as written (None when absent); read by :mod:`llftc_bench.cli.suites`."""
-    _, raw = _read_yaml(suite_preset(name))
+    raw = _read_yaml(suite_preset(name))
     return raw.get(LEADERBOARD_KEY) if isinstance(raw, dict) else None

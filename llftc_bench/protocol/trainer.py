@@ -170,7 +170,7 @@ class Trainer:
         #: the distinct envs of the run (close them when done)
         self.envs: list[EnvBase] = list({id(s.env): s.env for s in slots}.values())
         self.make_pi, self.options, self.hooks = make_pi, options, hooks or TrainerHooks()
-        self.feature_set, self.seed = o.feature_set, o.seed
+        self.feature_set = o.feature_set  # read by the test policies' builders (protocol.policies.ActorInputs)
         self.test_max_actions = o.test_max_actions or o.max_actions
         self.schedule: list[Step] = schedule
         #: one random actor for the whole run: its generator runs on across test episodes
@@ -199,8 +199,8 @@ class Trainer:
         slot = self.slots[k]
         if step.first:
             self.method.before_task(k, self.buffer)
-        seed = self.seed * TRAIN_SEED_BASE + self.train_episode
-        rng = np.random.default_rng([self.seed, self.train_episode, 1])
+        seed = self.options.seed * TRAIN_SEED_BASE + self.train_episode
+        rng = np.random.default_rng([self.options.seed, self.train_episode, 1])
         res = run_episode(slot.env, ExploreActor(self.make_pi(), rng), seed, self.options.max_actions,
                           self.feature_set, keep_pairs=True, on_step=lambda env, n: simulator_fault(env),
                           start=self.options.train_start)
@@ -220,8 +220,8 @@ class Trainer:
 
     def _test(self, step: TestStep) -> EpisodeRecord:
         j, i = step.task, step.i
-        seed = self.seed * TRAIN_SEED_BASE + self.options.test_seed_offset + j * 1000 + i
-        rng = np.random.default_rng([self.seed, j, i, 2])
+        seed = self.options.seed * TRAIN_SEED_BASE + self.options.test_seed_offset + j * 1000 + i
+        rng = np.random.default_rng([self.options.seed, j, i, 2])
         hook = self.hooks.test_hook(step) if self.hooks.test_hook is not None else None
 
         def on_step(env: LLfTCEnv, n: int) -> str | None:
@@ -247,12 +247,13 @@ class Trainer:
         return self.cursor >= len(self.schedule)
 
     def progress(self) -> RunProgress:
-        """What the run has done so far, as typed data (:func:`llftc_bench.protocol.assemble.assemble` reads it)."""
+        """What the run has done so far, as typed data (:func:`llftc_bench.protocol.assemble.assemble` reads it and
+        copies what the results keep)."""
         return RunProgress(n_tasks=len(self.slots), schedule=self.schedule, cursor=self.cursor,
-                           episodes=list(self.episodes), plan=self.plan, protocol=self.options.protocol,
+                           episodes=self.episodes, plan=self.plan, protocol=self.options.protocol,
                            epochs=self.options.epochs, test_max_actions=self.test_max_actions,
                            test_episodes=self.options.test_episodes,
-                           wall_time=self.wall_time, method_stats=dict(self.method_stats),
+                           wall_time=self.wall_time, method_stats=self.method_stats,
                            buffer_stats=self.buffer.stats())
 
     def _checkpoint(self) -> None:
