@@ -1,6 +1,6 @@
 """Where the files shipped with llftc_bench are: the presets, scenes and goal tasks of ``configs/``.
 
-The one place the code looks them up (``config.py``, ``sim/layout.py`` and ``env/goals.py``
+The one place the code looks them up (``config.py``, ``sim/layout.py`` and ``sim/goals.py``
 take their folders from :data:`CONFIG_DIR`). ``configs/`` is a top-level folder of the
 repository; a built wheel carries the same files inside the package, as
 ``llftc_bench/configs`` (``setup.py`` maps the folder as package data). So:

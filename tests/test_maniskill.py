@@ -13,7 +13,7 @@ from mani_skill.utils.wrappers.record import RecordEpisode
 import llftc_bench  # noqa: F401  (registers the scenes)
 from llftc_bench.env.llftc_env import LLfTCEnv
 from llftc_bench.env.planner import plan_task
-from llftc_bench.sim.household import goal_predicates
+from llftc_bench.sim.goals import GoalError, Status, SubGoal
 from llftc_bench.sim.verbs import VerbWrapper
 from llftc_bench.sim.vocabulary import NUM_ACTIONS, Action
 
@@ -97,11 +97,34 @@ def test_record_episode_records_one_step_per_verb(tmp_path, living_plan):
         assert traj["success"][()].tolist() == [False] * (len(living_plan) - 1) + [True]
 
 
-def test_goal_kwarg_names_are_checked():
-    names = ("apple", "mug", "fridge", "light_switch", "dining_table")
-    assert goal_predicates("fridge_apple_to_table", names) == (
-        ("fridge", "Open", None), ("apple", "PickUp", None), ("apple", "Put", "dining_table"))
-    with pytest.raises(ValueError, match="no object 'banana'"):
-        goal_predicates({"object": "banana", "status": "PickUp"}, names)
-    with pytest.raises(ValueError, match="no goal-task file"):
-        goal_predicates("no_such_task", names)
+def test_goal_kwarg_is_parsed_and_checked_against_the_scene():
+    scene_env = gym.make("LLfTC-Dining-v0", goal="fridge_apple_to_table", **MAKE)
+    assert scene_env.unwrapped.goal.subgoals == (
+        SubGoal("fridge", Status.Open), SubGoal("apple", Status.PickUp),
+        SubGoal("apple", Status.Put, "dining_table"))
+    scene_env.close()
+    with pytest.raises(GoalError, match="no object 'banana'"):
+        gym.make("LLfTC-Dining-v0", goal={"object": "banana", "status": "PickUp"}, **MAKE)
+    with pytest.raises(GoalError, match="does not exist"):
+        gym.make("LLfTC-Dining-v0", goal="no_such_task", **MAKE)
+
+
+def test_evaluate_reads_and_record_progress_advances_in_order():
+    """Dining, Open(fridge) then PickUp(apple) then Put(apple -> dining_table): the door set
+    open by hand makes evaluate() report sub-goal 1 while the kept index stays 0, until
+    record_progress(); a later sub-goal that holds first does not count."""
+    scene_env = gym.make("LLfTC-Dining-v0", goal="fridge_apple_to_table", **MAKE)
+    scene = scene_env.unwrapped
+    scene_env.reset(seed=0)
+    assert scene.subgoal_index == 0 and int(scene.evaluate()["subgoal_index"]) == 0
+    scene.hold("apple")  # sub-goal 2 holds before sub-goal 1: still 0
+    assert int(scene.evaluate()["subgoal_index"]) == 0 and scene.record_progress() == 0
+    scene.release_held()
+    scene.set_door_angle(1.2)
+    assert [int(scene.evaluate()["subgoal_index"]) for _ in range(2)] == [1, 1] and scene.subgoal_index == 0
+    assert scene.record_progress() == 1 and scene.subgoal_index == 1
+    scene.hold("apple")
+    assert scene.record_progress() == 2 and not bool(scene.evaluate()["success"])
+    scene_env.reset(seed=0)
+    assert scene.subgoal_index == 0
+    scene_env.close()

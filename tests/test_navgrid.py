@@ -68,8 +68,8 @@ def _state(x: float, y: float, heading: float, visible=(), reachable=(), names=(
 
 
 def test_rrt_on_the_grid_turns_towards_its_path_and_seeks_a_seen_goal():
-    from llftc_bench.env.goals import parse_goal
     from llftc_bench.llftc.initial_policy import RRTPolicy
+    from llftc_bench.sim.goals import parse_goal
     from llftc_bench.sim.vocabulary import Action
 
     layout = parse_layout(ROOM, "box")

@@ -11,10 +11,10 @@ import torch
 
 from llftc_bench.config import ConfigError, load_preset, parse_cli, validate
 from llftc_bench.config.presets import suite_preset, suites
-from llftc_bench.env.goals import Status, goal_file, load_goal
 from llftc_bench.env.llftc_env import LLfTCEnv
 from llftc_bench.llftc.features import feature_dim, features, needs_extras
 from llftc_bench.resources import CONFIG_DIR
+from llftc_bench.sim.goals import Status, goal_file, load_goal
 from llftc_bench.sim.layout import load_layout
 
 SUITES = ("budget", "goals", "long", "paper", "paper_learns", "rooms")

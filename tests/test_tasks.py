@@ -4,11 +4,19 @@ from __future__ import annotations
 import json
 
 import pytest
-import torch
-from tensordict import TensorDict
 
-from llftc_bench.env.goals import GoalError, Status, load_goal, parse_goal, subgoal_done, validate_goal
 from llftc_bench.sim.catalog import scene_objects
+from llftc_bench.sim.goals import (
+    GOAL_DIR,
+    GoalError,
+    Status,
+    advance,
+    goal_task,
+    holds,
+    load_goal,
+    parse_goal,
+    validate_goal,
+)
 from llftc_bench.sim.layout import load_layout
 from llftc_bench.sim.vocabulary import Action
 
@@ -61,14 +69,50 @@ def test_bad_json_file(tmp_path):
         load_goal(p)
 
 
-def test_predicates_read_the_state():
-    names = ("apple", "fridge", "light_switch")
-    st = TensorDict({"held": torch.tensor([True, False, False]), "is_open": torch.tensor([False, True, False]),
-                     "is_on": torch.tensor([False, False, False])}, [])
-    assert subgoal_done(parse_goal({"object": "apple", "status": "PickUp"}).subgoals[0], st, names)
-    assert subgoal_done(parse_goal({"object": "fridge", "status": "Open"}).subgoals[0], st, names)
-    assert not subgoal_done(parse_goal({"object": "light_switch", "status": "ToggleOn"}).subgoals[0], st, names)
-    put = parse_goal({"object": "apple", "status": "Put", "receptacle": "table"}).subgoals[0]
-    assert not subgoal_done(put, st, names, {("apple", "table"): True})  # still held: not put
-    st["held"][0] = False
-    assert subgoal_done(put, st, names, {("apple", "table"): True})
+class Facts:
+    """A scene's facts set by hand (what the predicates read, :class:`SceneFacts`)."""
+
+    def __init__(self, held=None, open_=(), on=(), resting=()):
+        self.held, self._open, self._on, self._resting = held, set(open_), set(on), set(resting)
+
+    def on_receptacle(self, obj, receptacle):
+        return (obj, receptacle) in self._resting
+
+    def is_open(self, name):
+        return name in self._open
+
+    def is_on(self, name):
+        return name in self._on
+
+
+def test_predicates_read_the_scene():
+    sub = lambda **raw: parse_goal(raw).subgoals[0]  # noqa: E731
+    facts = Facts(held="apple", open_={"fridge"}, resting={("apple", "table")})
+    assert holds(sub(object="apple", status="PickUp"), facts)
+    assert not holds(sub(object="mug", status="PickUp"), facts)
+    assert holds(sub(object="fridge", status="Open"), facts) and not holds(sub(object="fridge", status="Close"), facts)
+    assert not holds(sub(object="light_switch", status="ToggleOn"), facts)
+    assert holds(sub(object="light_switch", status="ToggleOff"), facts)
+    put = sub(object="apple", status="Put", receptacle="table")
+    assert not holds(put, facts)  # resting there but still held: not put
+    facts.held = None
+    assert holds(put, facts)
+
+
+def test_advance_counts_sub_goals_in_order():
+    task = goal_task("fridge_apple_to_table")  # Open(fridge), PickUp(apple), Put(apple -> dining_table)
+    assert advance(task, 0, Facts(held="apple")) == 0  # the second holds, the first does not
+    assert advance(task, 0, Facts(held="apple", open_={"fridge"})) == 2
+    assert advance(task, 1, Facts(held="apple")) == 2  # the door closed again after it counted
+    assert advance(task, 2, Facts(resting={("apple", "dining_table")})) == 3
+    assert advance(task, 3, Facts()) == 3
+
+
+def test_goal_task_forms_agree():
+    by_name = goal_task("fridge_apple_to_table")
+    path = GOAL_DIR / "fridge_apple_to_table.json"
+    raw = json.loads(path.read_text())
+    assert goal_task(by_name) is by_name
+    assert goal_task(path).subgoals == goal_task(str(path)).subgoals == by_name.subgoals
+    assert goal_task(raw).subgoals == goal_task(raw["subgoals"]).subgoals == by_name.subgoals
+    assert goal_task(raw["subgoals"][0]).subgoals == (by_name.subgoals[0],)

@@ -26,13 +26,13 @@ import numpy as np
 import torch
 from tensordict import TensorDict
 
-from llftc_bench.env.goals import SubGoal
 from llftc_bench.env.llftc_env import LLfTCEnv
 from llftc_bench.llftc.initial_policy import applicable_verbs
 from llftc_bench.llftc.optimality import optimality
 from llftc_bench.llftc.policy_module import pi_theta_policy
 from llftc_bench.llftc.policy_net import PolicyNet
 from llftc_bench.sim import state as S
+from llftc_bench.sim.goals import SubGoal
 from llftc_bench.sim.vocabulary import NUM_ACTIONS, TAKES_OBJECT, Action
 
 #: decimals of the float state entries in :meth:`GreedyActor.decision_key` (m, rad)

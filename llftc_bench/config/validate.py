@@ -54,8 +54,8 @@ def validate(config: Config) -> None:
     came from (``config.sources``, else "default"). Scenes are loaded from their layout
     files and each goal task is checked against its scene's objects (``validate_goal``).
     """
-    from llftc_bench.env.goals import GoalError, goal_file, load_goal, validate_goal
     from llftc_bench.sim.catalog import scene_objects
+    from llftc_bench.sim.goals import GoalError, goal_file, load_goal, validate_goal
     from llftc_bench.sim.layout import LayoutError, load_layout, shipped_scenes
 
     problems: list[str] = []

@@ -58,7 +58,6 @@ from torchrl.data import Bounded, Categorical, Composite, NonTensor, Unbounded
 from torchrl.envs import EnvBase
 
 import llftc_bench.sim.household  # noqa: F401  (registers the LLfTC-* ManiSkill envs)
-from llftc_bench.env.goals import GoalTask, SubGoal, goal_file, load_goal, subgoal_done, validate_goal
 from llftc_bench.env.navgrid import NavGrid
 from llftc_bench.env.observation import GOAL as GOAL_KEY
 from llftc_bench.env.observation import GOAL_DIM, NUM_RAYS, RANGES, SEEN, SEEN_POS, TARGET, Observer
@@ -66,10 +65,12 @@ from llftc_bench.env.start import START_MODES, lattice_start
 from llftc_bench.sim import state as S
 from llftc_bench.sim.catalog import scene_objects
 from llftc_bench.sim.drive import ActionResult
-from llftc_bench.sim.executor import ActionExecutor, Snapshot
+from llftc_bench.sim.executor import ActionExecutor
+from llftc_bench.sim.goals import GoalTask, SubGoal, goal_file, load_goal, validate_goal
 from llftc_bench.sim.household import SCENE_IDS
 from llftc_bench.sim.layout import SCENE_DIR, load_layout
 from llftc_bench.sim.perception import Perception
+from llftc_bench.sim.executor import Snapshot  # TMP
 from llftc_bench.sim.vocabulary import MOVEMENT, NUM_ACTIONS, Action
 
 STEP_PENALTY = 0.01
@@ -135,8 +136,7 @@ class LLfTCEnv(EnvBase):
         env_id = SCENE_IDS.get(self.layout.name) if shipped else None
         kwargs = dict(obs_mode="state", control_mode="discrete", sim_backend="cpu",
                       render_backend="cpu" if render else "none", render_mode="rgb_array" if render else None,
-                      goal=[{"object": g.object, "status": g.status.value, "receptacle": g.receptacle}
-                            for g in self.goal.subgoals])  # the scene's evaluate() reports the same goal
+                      goal=self.goal)  # the scene keeps the progress and its evaluate() reports it
         if env_id is None:
             self.gym_env = gym.make("LLfTC-Household-v0", layout=self.layout, **kwargs)
         else:
@@ -149,7 +149,6 @@ class LLfTCEnv(EnvBase):
         self.executor = ActionExecutor(self.sim_env, self.perception, navigation, grasp, move_step,
                                        rotate_degrees, look_degrees)
         self.object_names: tuple[str, ...] = self.sim_env.object_names
-        self.subgoal_index = 0
         self.steps = 0
         self._navgrid: NavGrid | None = None
         self.observer = Observer(self.layout, self.object_names) if observe else None
@@ -202,21 +201,23 @@ class LLfTCEnv(EnvBase):
         return self.goal.subgoals[min(self.subgoal_index, len(self.goal.subgoals) - 1)]
 
     @property
+    def subgoal_index(self) -> int:
+        """Sub-goals reached in this episode: the scene's own count
+        (:meth:`~llftc_bench.sim.household.HouseholdScene.record_progress`)."""
+        return self.sim_env.subgoal_index
+
+    @subgoal_index.setter
+    def subgoal_index(self, index: int) -> None:
+        self.sim_env.subgoal_index = index
+
+    @property
     def complete(self) -> bool:
         return self.subgoal_index >= len(self.goal.subgoals)
 
-    def _on_receptacle(self) -> dict[tuple[str, str], bool]:
-        return {(g.object, g.receptacle): self.sim_env.on_receptacle(g.object, g.receptacle)
-                for g in self.goal.subgoals if g.receptacle is not None}
-
     def _advance(self) -> int:
         """Advance past every sub-goal that now holds; returns how many completed."""
-        done = 0
-        while not self.complete and subgoal_done(self.subgoal, self.state, self.object_names,
-                                                 self._on_receptacle()):
-            self.subgoal_index += 1
-            done += 1
-        return done
+        before = self.subgoal_index
+        return self.sim_env.record_progress() - before
 
     # ------------------------------------------------------------------ action masks
     def action_masks(self) -> tuple[torch.Tensor, torch.Tensor]:
@@ -276,8 +277,7 @@ class LLfTCEnv(EnvBase):
         self.gym_env.reset(seed=seed, options=options)
         self.executor.reset()
         self._navgrid = None
-        self.steps = 0
-        self.subgoal_index = 0
+        self.steps = 0  # the scene's reset zeroed subgoal_index
         self._perceive(None)
         td = self._observation(None)
         td.update({"done": torch.tensor([False]), "terminated": torch.tensor([False]),

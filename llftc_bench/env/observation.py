@@ -34,10 +34,10 @@ import numpy as np
 import torch
 from tensordict import TensorDict
 
-from llftc_bench.env.goals import Status, SubGoal
 from llftc_bench.sim import state as S
 from llftc_bench.sim.assets import footprints
 from llftc_bench.sim.catalog import FIXTURES, FURNITURE_KINDS, PICKABLE_KINDS
+from llftc_bench.sim.goals import Status, SubGoal
 from llftc_bench.sim.layout import SceneLayout
 
 RANGES, GOAL, TARGET, SEEN, SEEN_POS = "ranges", "goal", "target", "seen", "seen_pos"

@@ -37,10 +37,10 @@ from collections.abc import Callable, Collection, Mapping, Sequence
 import numpy as np
 from tensordict import TensorDictBase
 
-from llftc_bench.env.goals import SubGoal
 from llftc_bench.env.navgrid import NavGrid
 from llftc_bench.sim import state as S
 from llftc_bench.sim.catalog import SWITCHED
+from llftc_bench.sim.goals import SubGoal
 from llftc_bench.sim.vocabulary import NAVIGATION, Action
 
 Choice = tuple[Action, int]

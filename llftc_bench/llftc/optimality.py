@@ -11,9 +11,9 @@ import math
 import torch
 from tensordict import TensorDictBase
 
-from llftc_bench.env.goals import SubGoal
 from llftc_bench.llftc.diff import VISIBLE_WEIGHT
 from llftc_bench.sim import state as S
+from llftc_bench.sim.goals import SubGoal
 from llftc_bench.sim.vocabulary import IRREVERSIBLE, MOVEMENT, TAKES_OBJECT, Action
 
 #: floor (m) on the agent-to-goal-object distance that normalises a move's B; guards the
@@ -29,7 +29,7 @@ def _target_index(subgoal: SubGoal, object_names: tuple[str, ...]) -> int:
     except ValueError:
         raise ValueError(
             f"sub-goal {subgoal.describe()} targets {subgoal.target!r}, which is not in the scene's "
-            f"object_names {list(object_names)}; validate the task against the scene (env.goals.validate_goal)"
+            f"object_names {list(object_names)}; validate the task against the scene (sim.goals.validate_goal)"
         ) from None
 
 

@@ -10,15 +10,15 @@ in :mod:`.catalog` (``HouseholdScene.objects``). It runs with
 The five shipped scenes are subclasses registered as ``LLfTC-<Scene>-v0``; any scene
 file runs as ``gym.make("LLfTC-Household-v0", layout="path/to/scene.yaml")``.
 
-ManiSkill's task API: the scene is given its goal task (``goal=``: a goal-task name such as
-``"pickup_apple"``, a JSON path, or the JSON's decoded list of sub-goals; default the scene
-file's ``task``); :meth:`HouseholdScene.evaluate` reports ``success`` (every sub-goal reached,
-in order, as :class:`~llftc_bench.env.llftc_env.LLfTCEnv` counts them), ``fail`` (a pickable
-object of the goal task lies on the floor before success: dropped, nothing can reach it
-again),
-``goal_progress`` (sub-goals reached) and ``light_on``, so gymnasium's ``info["success"]``
-works. The dense reward is ``goal_progress`` (normalised: divided by the number of
-sub-goals). ``max_episode_steps`` is :data:`~llftc_bench.sim.registration.MAX_EPISODE_STEPS`
+ManiSkill's task API: the scene is given its goal task (``goal=``: a
+:class:`~llftc_bench.sim.goals.GoalTask`, a goal-task name such as ``"pickup_apple"``, a JSON
+path, or the JSON's decoded content; default the scene file's ``task``), validated against
+the scene. :meth:`HouseholdScene.evaluate` reads the scene and reports ``success`` (every
+sub-goal reached, in order), ``fail`` (a pickable object of the goal task lies on the floor
+before success: dropped, nothing can reach it again), ``subgoal_index`` (sub-goals reached)
+and ``light_on``, so gymnasium's ``info["success"]`` works; the progress is kept by
+:meth:`HouseholdScene.record_progress`, once per verb (both from :mod:`.goals`). The dense
+reward is ``subgoal_index`` (normalised: divided by the number of sub-goals). ``max_episode_steps`` is :data:`~llftc_bench.sim.registration.MAX_EPISODE_STEPS`
 = 200, the paper's verb budget: one episode step is one verb of the vocabulary, executed by
 :class:`~llftc_bench.sim.verbs.VerbWrapper` (ManiSkill's own ``step`` drives the robot's
 joints for one control step and is not how the benchmark acts).
@@ -49,25 +49,27 @@ from mani_skill.utils.structs import Pose
 from mani_skill.utils.structs.types import SimConfig
 
 from llftc_bench.sim import assets
-from llftc_bench.sim.assets import DOOR_OPEN_ABOVE, FRIDGE_SHELF, HANDLE_IN_DOOR, WALL_H, WALL_T, rot2
+from llftc_bench.sim.assets import WALL_H, WALL_T
 from llftc_bench.sim.catalog import FRIDGE, LIGHT_SWITCH, PICKABLE_KINDS, SceneObjects, scene_objects
 from llftc_bench.sim.fetch import ARM_TUCK, LLfTCFetch
+from llftc_bench.sim.goals import GoalTask, advance, goal_task, validate_goal
 from llftc_bench.sim.headless import cpu_scene_without_renderer, without_render_materials
 from llftc_bench.sim.layout import SceneLayout, load_layout
+from llftc_bench.sim.props import HOLD_BIT, SceneProps
 from llftc_bench.sim.registration import MAX_EPISODE_STEPS, release
 
-#: collision group-2 bit shared by the robot and a held object, so they ignore each other
-HOLD_BIT = 28
 #: metres a test episode's pickable stays inside its support's top edge, and apart from another on it
 PLACE_MARGIN = 0.08
 PLACE_APART = 0.15
 
 
-class HouseholdScene(BaseEnv):
+class HouseholdScene(SceneProps, BaseEnv):
     """A household room from a layout file, with the Fetch robot (``llftc_fetch``).
 
     Objects (``object_names``, the index of every per-object state entry): the pickable
     objects of the layout, ``fridge``, ``light_switch``, then the furniture in file order.
+    What the objects are and do once built (supports, the door, the switch, holding) is
+    :class:`~llftc_bench.sim.props.SceneProps`'.
     """
 
     SUPPORTED_ROBOTS = ["llftc_fetch"]
@@ -75,7 +77,7 @@ class HouseholdScene(BaseEnv):
     layout_name: str | None = None  # set by the registered subclasses
 
     def __init__(self, *args, layout: str | SceneLayout | None = None, robot_uids="llftc_fetch",
-                 camera_size: int = 128, goal: str | list | None = None, **kwargs):
+                 camera_size: int = 128, goal: GoalTask | str | list | dict | None = None, **kwargs):
         layout = layout if layout is not None else self.layout_name
         if layout is None:
             raise ValueError("LLfTC-Household-v0 needs layout=<scene name or .yaml path>, "
@@ -92,9 +94,11 @@ class HouseholdScene(BaseEnv):
         self.light_on = False
         self.held: str | None = None
         self.held_magic = True
-        #: the goal task's sub-goals as (object, status, receptacle), what evaluate() checks
-        self.goal = goal_predicates(goal if goal is not None else lay.default_goal, self.object_names)
-        self.goal_progress = 0
+        #: the goal task evaluate() checks (:mod:`.goals`), validated against the scene
+        self.goal: GoalTask = goal_task(goal if goal is not None else lay.default_goal)
+        validate_goal(self.goal, lay.name, self.objects)
+        #: sub-goals reached so far in this episode (:meth:`record_progress`)
+        self.subgoal_index = 0
         with cpu_scene_without_renderer():  # no sapien.Device("cpu"), no Vulkan (.headless)
             super().__init__(*args, robot_uids=robot_uids, **kwargs)
 
@@ -165,80 +169,12 @@ class HouseholdScene(BaseEnv):
         self._door_joint_px = self.fridge_door._objs[0]
         self._tcp_px = self.agent.tcp._objs[0]
 
-    # ------------------------------------------------------------------ geometry
-    def support_height(self, support: str) -> float:
-        return FRIDGE_SHELF if support == FRIDGE else self.layout.furniture_by_name[support].height
-
-    def support_frame(self, support: str) -> tuple[np.ndarray, np.ndarray, float]:
-        """(centre xy, half size xy, yaw) of a support's top surface."""
-        if support == FRIDGE:
-            yaw = self.layout.fridge_yaw
-            c = np.asarray(self.layout.fridge_center) + rot2(yaw) @ np.array([-0.03, 0.0])
-            return c, np.array([0.22, 0.25]), yaw
-        f = self.layout.furniture_by_name[support]
-        return np.asarray(f.center, dtype=float), np.asarray(f.half_size, dtype=float), f.yaw
-
-    def support_point(self, support: str, local_xy=(0.0, 0.0)) -> np.ndarray:
-        """World point on a support's top surface at ``local_xy`` from its centre."""
-        c, _, yaw = self.support_frame(support)
-        xy = c + rot2(yaw) @ np.asarray(local_xy, dtype=float)
-        return np.array([xy[0], xy[1], self.support_height(support)])
-
-    def object_half_height(self, name: str) -> float:
-        return assets.half_height(PICKABLE_KINDS[name])
-
-    def upright(self, name: str) -> list[float]:
-        return assets.upright(PICKABLE_KINDS[name])
-
-    def reference_point(self, name: str) -> np.ndarray:
-        """An object's reference point (the ``object_pos`` state key): a pickable object's
-        centre, the fridge's handle, the switch's plate, a piece of furniture's top centre."""
-        if name in self._pickable_entities:
-            return self._pickable_entities[name].pose.p.astype(np.float64)
-        if name == FRIDGE:
-            return np.asarray((self._door_link_px.entity_pose * HANDLE_IN_DOOR).p, dtype=np.float64)
-        if name == LIGHT_SWITCH:
-            return self._switch_entity.pose.p.astype(np.float64)
-        return self.support_point(name)
-
-    def on_receptacle(self, obj: str, receptacle: str) -> bool:
-        """Whether ``obj`` rests on ``receptacle``'s top (within its footprint, at its height)."""
-        p = self._pickable_entities[obj].pose.p
-        c, h, yaw = self.support_frame(receptacle)
-        local = rot2(yaw).T @ (p[:2] - c)
-        z_ok = abs(p[2] - self.support_height(receptacle) - self.object_half_height(obj)) < 0.03
-        return bool(np.all(np.abs(local) <= h) and z_ok)
-
-    # ------------------------------------------------------------------ the openable and the toggleable
-    @property
-    def door_angle(self) -> float:
-        """The fridge door's angle (rad, 0 = closed)."""
-        return float(self._fridge_px.qpos[0])
-
-    def is_open(self, name: str) -> bool:
-        """Whether openable object ``name`` is open (False for anything not openable)."""
-        return name in self.objects.openable and self.door_angle > DOOR_OPEN_ABOVE
-
-    def is_on(self, name: str) -> bool:
-        """Whether toggleable object ``name`` is on (False for anything not toggleable)."""
-        return name in self.objects.toggleable and self.light_on
-
-    def set_door_angle(self, angle: float) -> None:
-        """Put the door of the openable object at ``angle`` (rad), at rest."""
-        self._fridge_px.qpos = np.array([angle], dtype=np.float32)
-        self._fridge_px.qvel = np.zeros(1, dtype=np.float32)
-
-    def hold_door(self, angle: float) -> None:
-        """A stiff position drive holds the door at ``angle`` (where the last Open/Close left it)."""
-        self._door_joint_px.set_drive_properties(200.0, 40.0, 200.0, "force")
-        self._door_joint_px.drive_target = np.array([angle], dtype=np.float32)
-
     # ------------------------------------------------------------------ episodes
     def _initialize_episode(self, env_idx: torch.Tensor, options: dict):
         rng = self._episode_rng
         lay = self.layout
         j = lay.jitter_position
-        self.goal_progress = 0
+        self.subgoal_index = 0
         start = options.get("start_pose") if options else None  # (x, y, yaw): a test episode's start
         spread = options.get("object_spread") if options else None  # metres: a test episode's placements
         self.release_held()
@@ -288,109 +224,34 @@ class HouseholdScene(BaseEnv):
         others.append(local)
         return local
 
-    # ------------------------------------------------------------------ holding
-    def hold(self, name: str, magic: bool = True) -> None:
-        """Mark ``name`` as held. ``magic`` (like AI2-THOR's pickup): the object becomes
-        kinematic and rides with the gripper, and it and the robot ignore each other's
-        collisions. Otherwise the fingers hold it by friction (it stays dynamic)."""
-        self.held, self.held_magic = name, magic
-        if magic:
-            obj = self.pickables[name]
-            obj.set_collision_group_bit(group=2, bit_idx=HOLD_BIT, bit=1)
-            for b in obj._bodies:
-                b.kinematic = True
-            self.carry_held()
-
-    def carry_held(self) -> None:
-        """Put a magically held object at the gripper (call after the robot moved)."""
-        if self.held is None or not self.held_magic:
-            return
-        tcp = self._tcp_px.entity_pose
-        self._pickable_entities[self.held].pose = sapien.Pose(np.asarray((tcp * sapien.Pose([0.02, 0, 0])).p),
-                                                             self.upright(self.held))
-
-    def place_held(self, pose: sapien.Pose) -> None:
-        """Put the held object at ``pose``, at rest (the executor carries a friction-held
-        object along when it teleports the base)."""
-        obj = self.pickables[self.held]
-        obj.set_pose(pose)
-        obj.set_linear_velocity(torch.zeros(1, 3))
-        obj.set_angular_velocity(torch.zeros(1, 3))
-
-    def release_held(self) -> None:
-        """Let go of the held object (it becomes dynamic again where it is)."""
-        if self.held is None:
-            return
-        obj = self.pickables[self.held]
-        if self.held_magic:
-            for b in obj._bodies:
-                b.kinematic = False
-            obj.set_collision_group_bit(group=2, bit_idx=HOLD_BIT, bit=0)
-        obj.set_linear_velocity(torch.zeros(1, 3))
-        obj.set_angular_velocity(torch.zeros(1, 3))
-        self.held = None
-
     # ------------------------------------------------------------------ ManiSkill task API
-    def subgoal_holds(self, obj: str, status: str, receptacle: str | None = None) -> bool:
-        """Whether sub-goal (``obj`` reaches ``status``, onto ``receptacle`` for Put) holds now
-        (the predicates of :func:`llftc_bench.env.goals.subgoal_done`, read off the scene)."""
-        if status == "PickUp":
-            return self.held == obj
-        if status == "Put":
-            return self.held != obj and self.on_receptacle(obj, receptacle)
-        if status in ("Open", "Close"):
-            return self.is_open(obj) == (status == "Open")
-        return self.is_on(obj) == (status == "ToggleOn")
+    def record_progress(self) -> int:
+        """Advance :attr:`subgoal_index` past every sub-goal that now holds, in order
+        (:func:`~llftc_bench.sim.goals.advance`), and return it. Called once after each verb
+        (:class:`~llftc_bench.sim.verbs.VerbWrapper`, :class:`~llftc_bench.env.llftc_env.LLfTCEnv`),
+        the one place the progress changes; :meth:`evaluate` only reads."""
+        self.subgoal_index = advance(self.goal, self.subgoal_index, self)
+        return self.subgoal_index
 
     def evaluate(self):
-        """``success``, ``fail``, ``goal_progress`` and ``light_on`` (module docstring);
-        advances ``goal_progress`` past every sub-goal that now holds, in order."""
-        while self.goal_progress < len(self.goal) and self.subgoal_holds(*self.goal[self.goal_progress]):
-            self.goal_progress += 1
-        dropped = any(status in ("PickUp", "Put") and self.held != obj
-                      and float(self.pickables[obj].pose.p[0, 2]) < self.object_half_height(obj) + 0.03
-                      for obj, status, _ in self.goal)
-        success = self.goal_progress == len(self.goal)
+        """``success``, ``fail``, ``subgoal_index`` and ``light_on`` of the scene as it is
+        (module docstring); reads the scene and changes nothing, as ManiSkill's ``evaluate``."""
+        index = advance(self.goal, self.subgoal_index, self)
+        dropped = any(g.status in ("PickUp", "Put") and self.held != g.object
+                      and float(self.pickables[g.object].pose.p[0, 2]) < self.object_half_height(g.object) + 0.03
+                      for g in self.goal.subgoals)
+        success = index == len(self.goal.subgoals)
         return dict(success=torch.tensor([success]), fail=torch.tensor([dropped and not success]),
-                    goal_progress=torch.tensor([self.goal_progress]), light_on=torch.tensor([self.light_on]))
+                    subgoal_index=torch.tensor([index]), light_on=torch.tensor([self.light_on]))
 
     def _get_obs_extra(self, info: dict):
         return dict(fridge_qpos=self.fridge.qpos, light_on=torch.tensor([[float(self.light_on)]]))
 
     def compute_dense_reward(self, obs, action, info):
-        return info["goal_progress"].to(torch.float32)
+        return info["subgoal_index"].to(torch.float32)
 
     def compute_normalized_dense_reward(self, obs, action, info):
-        return self.compute_dense_reward(obs, action, info) / len(self.goal)
-
-
-def goal_predicates(goal: str | list | dict, names: tuple[str, ...]) -> tuple[tuple[str, str, str | None], ...]:
-    """A goal task as ``(object, status, receptacle)`` triples: ``goal`` is a goal-task name
-    (``configs/tasks/<name>.json``), a ``.json`` path, or the file's decoded content (one
-    sub-goal, a list of them, or ``{"subgoals": [...]}``). Full validation against the object
-    catalog is :func:`llftc_bench.env.goals.validate_goal`'s; here only the names are checked."""
-    import json
-    from pathlib import Path
-
-    from llftc_bench.resources import CONFIG_DIR
-
-    if isinstance(goal, str | Path):
-        path = Path(goal) if str(goal).endswith(".json") else CONFIG_DIR / "tasks" / f"{goal}.json"
-        if not path.is_file():
-            raise ValueError(f"goal={goal!r}: no goal-task file {path}; name one of configs/tasks/*.json")
-        goal = json.loads(path.read_text())
-    subs = goal["subgoals"] if isinstance(goal, dict) and "subgoals" in goal else goal
-    subs = [subs] if isinstance(subs, dict) else list(subs)
-    out = []
-    for g in subs:
-        obj, status, rec = g["object"], g["status"], g.get("receptacle")
-        for name in (obj, rec):
-            if name is not None and name not in names:
-                raise ValueError(f"goal={goal!r}: the scene has no object {name!r}; it has {list(names)}")
-        out.append((obj, status, rec))
-    if not out:
-        raise ValueError(f"goal={goal!r}: expected at least one sub-goal")
-    return tuple(out)
+        return self.compute_dense_reward(obs, action, info) / len(self.goal.subgoals)
 
 
 def _scene_class(env_id: str, layout_name: str, doc: str) -> type[HouseholdScene]:

@@ -87,6 +87,7 @@ class VerbWrapper(gym.Wrapper):
         result = self.executor.execute(verb, obj)
         self.verbs += 1
         scene = self.env.unwrapped
+        scene.record_progress()
         info = scene.evaluate()
         info.update(elapsed_steps=torch.tensor([self.verbs]), action_success=torch.tensor([result.success]),
                     reason=result.reason)

@@ -1,4 +1,9 @@
-"""Goal tasks (paper section 3.2): what must become true in a scene.
+"""Goal tasks (paper section 3.2): what must become true in a scene, and how far an episode got.
+
+The one place of the benchmark's goal logic: parsing and validating goal-task files, the
+predicate of each sub-goal (:func:`holds`, read off a scene) and the progress through the
+ordered sub-goals (:func:`advance`). The ManiSkill scene's ``evaluate`` and the TorchRL
+env's ``subgoal_index`` both come from these two functions.
 
 A goal task is a JSON file under ``configs/tasks/``::
 
@@ -16,7 +21,7 @@ the object by an AI2-THOR object id with its position baked in ("Apple - x - y -
 so a goal task could silently never finish in a scene that lacks that id; here objects are
 named by their scene name and a goal task is validated against the scene before anything
 runs (:func:`validate_goal`). Completion is a predicate on simulator state
-(:func:`subgoal_done`), never a flag a policy sets.
+(:func:`holds`), never a flag a policy sets.
 
 Names: a *goal task* (:class:`GoalTask`, ``goal``) is what must become true; a *task*
 is a scene with a goal task (the unit of continual learning); ``goal_file`` is a goal
@@ -26,15 +31,12 @@ task's JSON file. Which object can reach which status comes from the object cata
 from __future__ import annotations
 
 import json
-from collections.abc import Mapping
 from dataclasses import dataclass
 from enum import StrEnum
 from pathlib import Path
-
-from tensordict import TensorDictBase
+from typing import Protocol
 
 from llftc_bench.resources import CONFIG_DIR
-from llftc_bench.sim import state as S
 from llftc_bench.sim.catalog import Capability, SceneObjects
 from llftc_bench.sim.vocabulary import Action
 
@@ -184,24 +186,53 @@ def validate_goal(goal: GoalTask, scene: str, objects: SceneObjects) -> None:
         raise GoalError("goal task does not fit its scene:\n  " + "\n  ".join(problems))
 
 
-def subgoal_done(goal: SubGoal, state: TensorDictBase, names: tuple[str, ...],
-                 on_receptacle: Mapping[tuple[str, str], bool] | None = None) -> bool:
-    """Whether ``goal`` holds in ``state`` (a state TensorDict read off the simulator).
+def goal_task(goal: GoalTask | str | Path | list | dict) -> GoalTask:
+    """A :class:`GoalTask` from any of the forms a scene accepts: the task itself, a goal-task
+    name (``configs/tasks/<name>.json``), a ``.json`` path, or the file's decoded content (one
+    sub-goal, a list of them, or ``{"subgoals": [...]}``)."""
+    if isinstance(goal, GoalTask):
+        return goal
+    if isinstance(goal, str | Path):
+        return load_goal(goal_file(str(goal)))
+    if isinstance(goal, list):
+        return parse_goal({"subgoals": goal})
+    return parse_goal(goal)
 
-    ``on_receptacle[(object, receptacle)]`` is the simulator's resting-contact test, needed
-    only for Put.
-    """
-    i = names.index(goal.object)
+
+class SceneFacts(Protocol):
+    """What the sub-goal predicates read off a scene (:class:`~llftc_bench.sim.household.HouseholdScene`)."""
+
+    held: str | None
+
+    def on_receptacle(self, obj: str, receptacle: str) -> bool: ...
+
+    def is_open(self, name: str) -> bool: ...
+
+    def is_on(self, name: str) -> bool: ...
+
+
+def holds(goal: SubGoal, scene: SceneFacts) -> bool:
+    """Whether ``goal`` holds in ``scene`` now: PickUp, the object is held; Put, it rests on
+    the receptacle and is not held; Open/Close and ToggleOn/ToggleOff, the object's flag."""
     if goal.status is Status.PickUp:
-        return bool(state[S.HELD][i])
-    if goal.status is Status.Open:
-        return bool(state[S.IS_OPEN][i])
-    if goal.status is Status.Close:
-        return not bool(state[S.IS_OPEN][i])
-    if goal.status is Status.ToggleOn:
-        return bool(state[S.IS_ON][i])
-    if goal.status is Status.ToggleOff:
-        return not bool(state[S.IS_ON][i])
-    assert on_receptacle is not None, "Put needs the simulator's on_receptacle test"
-    return bool(on_receptacle[(goal.object, goal.receptacle)]) and not bool(state[S.HELD][i])
+        return scene.held == goal.object
+    if goal.status is Status.Put:
+        return scene.held != goal.object and scene.on_receptacle(goal.object, goal.receptacle)
+    if goal.status in (Status.Open, Status.Close):
+        return scene.is_open(goal.object) == (goal.status is Status.Open)
+    return scene.is_on(goal.object) == (goal.status is Status.ToggleOn)
 
+
+def advance(goal: GoalTask, index: int, scene: SceneFacts) -> int:
+    """The sub-goal index after ``index`` sub-goals were reached and ``scene`` is as it is now:
+    past every following sub-goal that holds, in order (sub-goals are completed in turn, so a
+    later one that holds before its predecessors does not count). ``len(goal.subgoals)``: the
+    task is complete."""
+    subs = goal.subgoals
+    while index < len(subs) and holds(subs[index], scene):
+        index += 1
+    return index
+
+
+__all__ = ["GOAL_DIR", "STATUS_CAPABILITY", "STATUS_VERB", "GoalError", "GoalTask", "SceneFacts", "Status",
+           "SubGoal", "advance", "goal_file", "goal_task", "holds", "load_goal", "parse_goal", "validate_goal"]
