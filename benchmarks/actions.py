@@ -51,7 +51,7 @@ def state_before(scene: str, task: str, grasp: str = "magic") -> tuple[LLfTCEnv,
 
 def raw_physx_ms(env: LLfTCEnv, n_substeps: int, repeats: int) -> float:
     """Median wall time (ms) of ``n_substeps`` bare ``px.step()`` calls with the base driving."""
-    ex = env.executor
+    ex = env.executor.drive
     snap = env.snapshot()
     times = []
     for _ in range(repeats):

@@ -90,7 +90,7 @@ def test_move_into_wall_fails_and_leaves_pose(env_cache, navigation):
     # face south (start heading ~0 rad, RotateRight = -90 deg) and drive to the wall at y = -2
     assert env.step_action(Action.RotateRight)[0].success
     for _ in range(10):
-        before = env.executor.base_pose()
+        before = env.executor.drive.base_pose()
         state_before = env.state.clone()
         result, _ = env.step_action(Action.MoveAhead)
         if not result.success:
@@ -98,7 +98,7 @@ def test_move_into_wall_fails_and_leaves_pose(env_cache, navigation):
     else:
         pytest.fail("never reached the wall")
     assert result.reason == "blocked by wall_s"
-    after = env.executor.base_pose()
+    after = env.executor.drive.base_pose()
     assert np.allclose(before, after, atol=2e-3), (before, after)
     assert torch.allclose(env.state["agent_pos"], state_before["agent_pos"], atol=2e-3)
     assert after[1] - (-2.0) < 0.6  # it really is at the south wall
@@ -262,7 +262,7 @@ def test_physx_state_is_maniskills_state_dict_bit_for_bit(env_cache):
     for verb, obj in plan_task(env):
         env.step_action(verb, obj)
     sim = env.sim_env
-    ps = env.executor.physx_state
+    ps = env.executor.undo.physx_state
     ref = sim.get_state_dict()
     mine = ps.capture()
     ref_rows = [v[0].numpy() for v in ref["actors"].values()] + [v[0].numpy() for v in ref["articulations"].values()]

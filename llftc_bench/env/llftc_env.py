@@ -70,7 +70,7 @@ from llftc_bench.sim.goals import GoalTask, SubGoal, goal_file, load_goal, valid
 from llftc_bench.sim.household import SCENE_IDS
 from llftc_bench.sim.layout import SCENE_DIR, load_layout
 from llftc_bench.sim.perception import Perception
-from llftc_bench.sim.executor import Snapshot  # TMP
+from llftc_bench.sim.undo import Snapshot
 from llftc_bench.sim.vocabulary import MOVEMENT, NUM_ACTIONS, Action
 
 STEP_PENALTY = 0.01

@@ -16,6 +16,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from llftc_bench.sim.fetch import ARM_TUCK, BODY_REST
 from llftc_bench.sim.household import HouseholdScene
 from llftc_bench.sim.navigation import wrap
 
@@ -38,13 +39,16 @@ class FetchDrive:
     PhysX entity names of the robot's links).
 
     ``arm_target``, ``body_target``, ``grip`` and ``nominal`` are the targets the drives
-    hold; the subclass sets them before the first :meth:`control_step`.
+    hold, ``door_target`` the angle the fridge door's drive holds (where the last
+    Open/Close left it); the executor sets them (``reset``) before the first
+    :meth:`control_step`.
     """
 
     arm_target: np.ndarray
     body_target: np.ndarray
     grip: float
     nominal: tuple[float, float, float]
+    door_target: float
 
     def __init__(self, sim_env: HouseholdScene, robot_entities: set[str]):
         self.sim_env = sim_env
@@ -61,6 +65,17 @@ class FetchDrive:
         self.robot_entities = robot_entities
         self.ground_entity = sim_env.ground._objs[0].name
         self._steps, self._extra_px = 0, 0
+
+    def reset_targets(self) -> None:
+        """The targets of an episode's start: arm tucked, body at rest, gripper open, door
+        closed, the nominal pose where the base is."""
+        self.arm_target = ARM_TUCK.copy()
+        self.body_target = BODY_REST.copy()
+        self.grip = 0.05
+        self.door_target = 0.0
+        self.nominal = self.base_pose()
+        self.apply_targets()
+        self.sync_queries()
 
     def start_action(self) -> None:
         """Zero the step counts: an action begins."""
@@ -81,7 +96,7 @@ class FetchDrive:
         return float(q[0]), float(q[1]), float(q[2])
 
     def apply_targets(self) -> None:
-        """Set the arm, body and gripper drive targets to the executor's targets."""
+        """Set the arm, body and gripper drives to :attr:`arm_target`, :attr:`body_target` and :attr:`grip`."""
         for i, q in zip(self.arm_idx, self.arm_target, strict=True):
             self.joints[i].set_drive_target(float(q))
         for i, q in zip(self.body_idx, self.body_target, strict=True):
@@ -158,6 +173,25 @@ class FetchDrive:
         if rel is not None:
             sim.place_held(sim.agent.tcp.pose.sp * rel)
         sim.carry_held()
+
+    def swing_door(self, door: set[str], target: float, n_poses: int) -> bool:
+        """Swing the door (PhysX entities ``door``) to ``target`` along ``n_poses``
+        collision-checked angles, one substep each (like the teleport backend), its drive
+        holding each; False at the first angle where it touches the robot (the caller
+        restores). A door driven by its motor instead fell asleep or stalled half open
+        after snapshot restores."""
+        sim = self.sim_env
+        start = sim.door_angle
+        for i in range(1, n_poses + 1):
+            q = start + (target - start) * i / n_poses
+            sim.set_door_angle(q)
+            sim.hold_door(q)
+            self.substep()
+            if self.contacts() & door:
+                return False
+        self.door_target = target
+        self.sync_queries()
+        return True
 
     def finish(self, ok: bool, reason: str = "") -> ActionResult:
         """The result of the action under way, with its step counts."""

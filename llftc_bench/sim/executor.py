@@ -12,50 +12,35 @@ backend (:mod:`.navigation`: ``physical`` or ``teleport``) and one grasp backend
 (:mod:`.grasp`: ``magic`` or ``physical``) that carry the motion out. :meth:`ActionExecutor.using`
 swaps them for the length of a ``with`` block (the planner searches with ``teleport``).
 
-The robot's joints are driven through PhysX directly by the base class
-:class:`~llftc_bench.sim.drive.FetchDrive`.
+Its components: the robot's drives in PhysX (:class:`~llftc_bench.sim.drive.FetchDrive`,
+``drive``) and the scene's snapshots (:class:`~llftc_bench.sim.undo.SceneUndo`, ``undo``).
+The backends get these two, not the executor.
 """
 from __future__ import annotations
 
 import math
 from collections.abc import Iterator
 from contextlib import contextmanager
-from dataclasses import dataclass
 
 import numpy as np
 
 from llftc_bench.sim.assets import DOOR_OPEN_ANGLE
 from llftc_bench.sim.drive import ActionResult, FetchDrive
-from llftc_bench.sim.fetch import ARM_TUCK, BODY_REST, HEAD_TILT_LIMITS
+from llftc_bench.sim.fetch import HEAD_TILT_LIMITS
 from llftc_bench.sim.grasp import GRASP_BACKENDS, GraspBackend
 from llftc_bench.sim.household import HouseholdScene
 from llftc_bench.sim.navigation import NAVIGATION_BACKENDS, NavigationBackend
 from llftc_bench.sim.perception import Perception
-from llftc_bench.sim.physx_state import PhysxState, State
+from llftc_bench.sim.undo import SceneUndo, Snapshot
 from llftc_bench.sim.vocabulary import TAKES_OBJECT, Action
 
-__all__ = ["ActionExecutor", "Snapshot"]
+__all__ = ["ActionExecutor"]
 
 MOVES = {Action.MoveAhead: 0.0, Action.MoveBack: math.pi, Action.MoveLeft: math.pi / 2,
          Action.MoveRight: -math.pi / 2}
 
 
-@dataclass
-class Snapshot:
-    """Everything needed to put the scene and the executor back exactly as they were."""
-
-    sim: State  # the scene's dynamic state (PhysxState.capture: what ManiSkill's get_state_dict holds)
-    light_on: bool
-    held: str | None
-    held_magic: bool
-    nominal: tuple[float, float, float]
-    arm_target: np.ndarray
-    body_target: np.ndarray
-    grip: float
-    door_target: float
-
-
-class ActionExecutor(FetchDrive):
+class ActionExecutor:
     """Executes discrete actions on a scene.
 
     Args:
@@ -67,7 +52,8 @@ class ActionExecutor(FetchDrive):
         rotate_degrees: degrees per RotateLeft/RotateRight (AI2-THOR: 90).
         look_degrees: degrees per LookUp/LookDown (AI2-THOR: 30).
 
-    ``navigation`` and ``grasp`` are the backends in use (objects with a ``name``).
+    ``navigation`` and ``grasp`` are the backends in use (objects with a ``name``);
+    ``drive`` and ``undo`` the components they move the robot and undo a failure with.
     """
 
     def __init__(self, sim_env: HouseholdScene, perception: Perception, navigation: str = "physical",
@@ -76,9 +62,9 @@ class ActionExecutor(FetchDrive):
         if not (0 < move_step <= 1.0) or not (0 < rotate_degrees <= 180) or not (0 < look_degrees <= 90):
             raise ValueError(f"move_step={move_step} (0, 1] m, rotate_degrees={rotate_degrees} (0, 180], "
                              f"look_degrees={look_degrees} (0, 90]: a value is out of range")
-        super().__init__(sim_env, perception.robot_entities)
-        self.perception = perception
-        self.physx_state = PhysxState(sim_env.scene)
+        self.sim_env, self.perception = sim_env, perception
+        self.drive = FetchDrive(sim_env, perception.robot_entities)
+        self.undo = SceneUndo(sim_env, self.drive)
         self.move_step, self.rotate = move_step, math.radians(rotate_degrees)
         self.look = math.radians(look_degrees)
         self._backends: dict[str, NavigationBackend | GraspBackend] = {}
@@ -94,7 +80,7 @@ class ActionExecutor(FetchDrive):
             raise ValueError(f"{kind}={name!r}: expected one of {list(registry)}")
         key = f"{kind}:{name}"
         if key not in self._backends:
-            self._backends[key] = registry[name](self)
+            self._backends[key] = registry[name](self.drive, self.undo)
         return self._backends[key]
 
     @contextmanager
@@ -113,50 +99,34 @@ class ActionExecutor(FetchDrive):
     # ------------------------------------------------------------------ state
     def reset(self) -> None:
         """Call after the scene's reset: the nominal pose is the start pose."""
-        self.arm_target = ARM_TUCK.copy()
-        self.body_target = BODY_REST.copy()
-        self.grip = 0.05
-        self.door_target = 0.0
-        self.nominal = self.base_pose()
-        self.apply_targets()
-        self.sync_queries()
+        self.drive.reset_targets()
+
+    @property
+    def nominal(self) -> tuple[float, float, float]:
+        """The robot's nominal base pose (x, y, yaw): the grid pose the last move reached."""
+        return self.drive.nominal
 
     def snapshot(self) -> Snapshot:
-        sim = self.sim_env
-        return Snapshot(self.physx_state.capture(), sim.light_on, sim.held, sim.held_magic, self.nominal,
-                        self.arm_target.copy(), self.body_target.copy(), self.grip, self.door_target)
+        return self.undo.snapshot()
 
     def restore(self, snap: Snapshot) -> None:
-        """Put the scene and the executor back as ``snap`` has them (the action's step
-        counts are kept)."""
-        sim = self.sim_env
-        if sim.held != snap.held or sim.held_magic != snap.held_magic:
-            sim.release_held()
-            if snap.held is not None:
-                sim.hold(snap.held, magic=snap.held_magic)
-        self.physx_state.apply(snap.sim)
-        sim.light_on = snap.light_on
-        self.nominal = snap.nominal
-        self.arm_target, self.body_target = snap.arm_target.copy(), snap.body_target.copy()
-        self.grip, self.door_target = snap.grip, snap.door_target
-        self.apply_targets()
-        sim.hold_door(self.door_target)
-        self.sync_queries()
+        """Put the scene and the executor back as ``snap`` has them (:class:`~.undo.SceneUndo`)."""
+        self.undo.restore(snap)
 
     # ------------------------------------------------------------------ dispatch
     def execute(self, verb: Action, obj: int = -1) -> ActionResult:
         """Run one action; ``obj`` indexes ``sim_env.object_names`` (ignored by verbs
         without an object)."""
-        self.start_action()
+        self.drive.start_action()
         verb = Action(verb)
         name = None
         if verb in TAKES_OBJECT:
             names = self.sim_env.object_names
             if not 0 <= obj < len(names):
-                return self.finish(False, f"{verb.name} needs an object index in [0, {len(names)}), got {obj}")
+                return self.drive.finish(False, f"{verb.name} needs an object index in [0, {len(names)}), got {obj}")
             name = names[obj]
         if verb is Action.Done:
-            return self.finish(True)
+            return self.drive.finish(True)
         if verb in MOVES:
             return self.move(MOVES[verb])
         if verb in (Action.RotateLeft, Action.RotateRight):
@@ -176,23 +146,23 @@ class ActionExecutor(FetchDrive):
     # ------------------------------------------------------------------ navigation
     def move(self, direction: float) -> ActionResult:
         """Translate ``move_step`` along ``direction`` (rad, relative to the heading)."""
-        x0, y0, yaw0 = self.nominal
+        x0, y0, yaw0 = self.drive.nominal
         tx = x0 + self.move_step * math.cos(yaw0 + direction)
         ty = y0 + self.move_step * math.sin(yaw0 + direction)
         return self.navigation.go(tx, ty, yaw0, max(1, math.ceil(self.move_step / 0.1)))
 
     def turn(self, angle: float) -> ActionResult:
-        x0, y0, yaw0 = self.nominal
+        x0, y0, yaw0 = self.drive.nominal
         return self.navigation.go(x0, y0, yaw0 + angle, max(1, math.ceil(abs(angle) / math.radians(15))))
 
     def tilt(self, delta: float) -> ActionResult:
         """LookUp (delta < 0) / LookDown (delta > 0) within the head's joint limits."""
-        cur = self.body_target[1]
+        cur = self.drive.body_target[1]
         new = min(max(cur + delta, HEAD_TILT_LIMITS[0]), HEAD_TILT_LIMITS[1])
         if abs(new - cur) < 1e-6:
-            return self.finish(False, "head tilt at its limit")
-        self.body_target[1] = new
-        self.apply_targets()
+            return self.drive.finish(False, "head tilt at its limit")
+        self.drive.body_target[1] = new
+        self.drive.apply_targets()
         return self.navigation.tilt_head(new)
 
     # ------------------------------------------------------------------ interactions
@@ -207,25 +177,25 @@ class ActionExecutor(FetchDrive):
     def pickup(self, name: str) -> ActionResult:
         sim = self.sim_env
         if sim.held is not None:
-            return self.finish(False, f"the hand already holds {sim.held}")
+            return self.drive.finish(False, f"the hand already holds {sim.held}")
         if name not in sim.pickables:
-            return self.finish(False, f"{name} cannot be picked up (pickable: {list(sim.pickables)})")
+            return self.drive.finish(False, f"{name} cannot be picked up (pickable: {list(sim.pickables)})")
         why = self._interactable(name)
         if why:
-            return self.finish(False, why)
+            return self.drive.finish(False, why)
         return self.grasp.pickup(name)
 
     def put(self, receptacle: str) -> ActionResult:
         sim = self.sim_env
         if sim.held is None:
-            return self.finish(False, "the hand is empty")
+            return self.drive.finish(False, "the hand is empty")
         if receptacle not in sim.receptacle_names:
-            return self.finish(False, f"{receptacle} is not a receptacle (receptacles: {list(sim.receptacle_names)})")
+            return self.drive.finish(False, f"{receptacle} is not a receptacle (receptacles: {list(sim.receptacle_names)})")
         if receptacle in sim.objects.openable and not sim.is_open(receptacle):
-            return self.finish(False, f"the {receptacle} is closed")
+            return self.drive.finish(False, f"the {receptacle} is closed")
         why = self._interactable(receptacle)
         if why:
-            return self.finish(False, why)
+            return self.drive.finish(False, why)
         obj = sim.held
         if receptacle in sim.furniture_names:  # the point of the top nearest to the robot
             top = self.perception.nearest_point(receptacle)
@@ -237,49 +207,39 @@ class ActionExecutor(FetchDrive):
     def drop(self) -> ActionResult:
         sim = self.sim_env
         if sim.held is None:
-            return self.finish(False, "the hand is empty")
+            return self.drive.finish(False, "the hand is empty")
         sim.release_held()
-        self.grip = 0.05
-        self.apply_targets()
+        self.drive.grip = 0.05
+        self.drive.apply_targets()
         for _ in range(10):
-            self.control_step()
-        return self.finish(True)
+            self.drive.control_step()
+        return self.drive.finish(True)
 
     def open_close(self, name: str, open_: bool, n_poses: int = 8) -> ActionResult:
-        """The door swings along ``n_poses`` collision-checked angles (one PhysX substep
-        each, like the teleport backend), then a drive holds it. A door driven by its
-        motor instead fell asleep or stalled half open after snapshot restores."""
+        """The door swings along ``n_poses`` collision-checked angles, then a drive holds it
+        (:meth:`~.drive.FetchDrive.swing_door`)."""
         sim = self.sim_env
         if name not in sim.objects.openable:
-            return self.finish(False, f"{name} cannot be opened or closed (openable: {sorted(sim.objects.openable)})")
+            return self.drive.finish(False, f"{name} cannot be opened or closed (openable: {sorted(sim.objects.openable)})")
         if sim.is_open(name) == open_:
-            return self.finish(False, f"the {name} is already {'open' if open_ else 'closed'}")
+            return self.drive.finish(False, f"the {name} is already {'open' if open_ else 'closed'}")
         why = self._interactable(name)
         if why:
-            return self.finish(False, why)
+            return self.drive.finish(False, why)
         snap = self.snapshot()
-        start, target = sim.door_angle, (DOOR_OPEN_ANGLE if open_ else 0.0)
-        entities = sim.entity_names[name]
-        for i in range(1, n_poses + 1):
-            q = start + (target - start) * i / n_poses
-            sim.set_door_angle(q)
-            sim.hold_door(q)
-            self.substep()
-            if self.contacts() & entities:
-                self.restore(snap)
-                return self.finish(False, "the door would hit the robot")
-        self.door_target = target
-        self.sync_queries()
-        return self.finish(True)
+        if not self.drive.swing_door(sim.entity_names[name], DOOR_OPEN_ANGLE if open_ else 0.0, n_poses):
+            self.restore(snap)
+            return self.drive.finish(False, "the door would hit the robot")
+        return self.drive.finish(True)
 
     def toggle(self, name: str, on: bool) -> ActionResult:
         sim = self.sim_env
         if name not in sim.objects.toggleable:
-            return self.finish(False, f"{name} cannot be toggled (toggleable: {sorted(sim.objects.toggleable)})")
+            return self.drive.finish(False, f"{name} cannot be toggled (toggleable: {sorted(sim.objects.toggleable)})")
         if sim.is_on(name) == on:
-            return self.finish(False, f"the light is already {'on' if on else 'off'}")
+            return self.drive.finish(False, f"the light is already {'on' if on else 'off'}")
         why = self._interactable(name)
         if why:
-            return self.finish(False, why)
+            return self.drive.finish(False, why)
         sim.light_on = on
-        return self.finish(True)
+        return self.drive.finish(True)

@@ -25,8 +25,8 @@ from llftc_bench.sim.fetch import ARM_CARRY, ARM_LIMITS, ARM_TUCK, ARM_WAYPOINTS
 from llftc_bench.sim.navigation import wrap
 
 if TYPE_CHECKING:
-    from llftc_bench.sim.drive import ActionResult
-    from llftc_bench.sim.executor import ActionExecutor
+    from llftc_bench.sim.drive import ActionResult, FetchDrive
+    from llftc_bench.sim.undo import SceneUndo
 
 QY90 = sapien.Pose(q=[0.7071068, 0, 0.7071068, 0])  # gripper x-axis -> world -z (top-down)
 CONTINUOUS_ARM_JOINTS = (2, 4, 6)
@@ -35,12 +35,13 @@ SHELF_BAND = (0.7, 0.85)
 
 
 class GraspBackend:
-    """Moves an object into and out of the gripper for one executor."""
+    """Moves an object into and out of the gripper with one robot's ``drive``, undoing a failed
+    grasp with the scene's ``undo``."""
 
     name: ClassVar[str]
 
-    def __init__(self, executor: ActionExecutor):
-        self.ex = executor
+    def __init__(self, drive: FetchDrive, undo: SceneUndo):
+        self.drive, self.undo = drive, undo
 
     def pickup(self, name: str) -> ActionResult:
         """Take pickable ``name`` (visible and reachable, the hand empty) into the hand."""
@@ -57,19 +58,20 @@ class MagicGrasp(GraspBackend):
     name = "magic"
 
     def pickup(self, name: str) -> ActionResult:
-        ex = self.ex
-        ex.sim_env.hold(name, magic=True)
-        ex.control_step()
-        return ex.finish(True)
+        drive = self.drive
+        drive.sim_env.hold(name, magic=True)
+        drive.control_step()
+        return drive.finish(True)
 
     def put(self, obj: str, receptacle: str, place: np.ndarray) -> ActionResult:
-        ex, sim = self.ex, self.ex.sim_env
+        drive = self.drive
+        sim = drive.sim_env
         sim.release_held()
         sim.pickables[obj].set_pose(sapien.Pose(place, sim.upright(obj)))
         for _ in range(3):
-            ex.control_step()
+            drive.control_step()
         ok = sim.on_receptacle(obj, receptacle)
-        return ex.finish(ok, "" if ok else f"{obj} did not come to rest on {receptacle}")
+        return drive.finish(ok, "" if ok else f"{obj} did not come to rest on {receptacle}")
 
 
 class PhysicalGrasp(GraspBackend):
@@ -77,14 +79,14 @@ class PhysicalGrasp(GraspBackend):
 
     name = "physical"
 
-    def __init__(self, executor: ActionExecutor):
-        super().__init__(executor)
+    def __init__(self, drive: FetchDrive, undo: SceneUndo):
+        super().__init__(drive, undo)
         self._pinocchio = None
 
     @property
     def pinocchio(self):
         if self._pinocchio is None:
-            robot = self.ex.sim_env.agent.robot
+            robot = self.drive.sim_env.agent.robot
             self._pinocchio = robot.create_pinocchio_model()
             self._gripper_link = [lk.name for lk in robot.links].index("gripper_link")
         return self._pinocchio
@@ -94,23 +96,23 @@ class PhysicalGrasp(GraspBackend):
         """Arm joints putting the gripper at ``p`` (+dz): top-down, or from the side along
         ``yaw`` backed off by ``back``. Pinocchio's CLIK ignores joint limits and wraps
         continuous joints, so results are checked against the limits over several seeds."""
-        ex = self.ex
+        drive = self.drive
         pm = self.pinocchio
-        qfull = ex.art.get_qpos().astype(np.float64)
+        qfull = drive.art.get_qpos().astype(np.float64)
         qz = [math.cos(yaw / 2), 0, 0, math.sin(yaw / 2)]
         if side:
             goal = sapien.Pose([p[0] - back * math.cos(yaw), p[1] - back * math.sin(yaw), p[2] + dz], qz)
         else:
             goal = sapien.Pose([p[0], p[1], p[2] + dz], qz) * QY90
         mask = np.zeros(len(qfull), dtype=np.int32)
-        mask[ex.arm_idx] = 1
-        seeds = ([seed] if seed is not None else []) + [ARM_CARRY, qfull[ex.arm_idx]]
+        mask[drive.arm_idx] = 1
+        seeds = ([seed] if seed is not None else []) + [ARM_CARRY, qfull[drive.arm_idx]]
         for sd in seeds:
             q0 = qfull.copy()
-            q0[ex.arm_idx] = sd
+            q0[drive.arm_idx] = sd
             q, ok, _ = pm.compute_inverse_kinematics(self._gripper_link, goal, initial_qpos=q0,
                                                      active_qmask=mask, max_iterations=300)
-            qa = np.asarray(q)[ex.arm_idx].copy()
+            qa = np.asarray(q)[drive.arm_idx].copy()
             for i in CONTINUOUS_ARM_JOINTS:
                 qa[i] = sd[i] + wrap(qa[i] - sd[i])
             if ok and np.all(qa >= ARM_LIMITS[:, 0]) and np.all(qa <= ARM_LIMITS[:, 1]):
@@ -118,21 +120,21 @@ class PhysicalGrasp(GraspBackend):
         return None
 
     def _arm_to(self, q_arm: np.ndarray, max_dq: float = 0.08, tol: float = 0.02) -> None:
-        ex = self.ex
-        start = ex.art.get_qpos()[ex.arm_idx]
+        drive = self.drive
+        start = drive.art.get_qpos()[drive.arm_idx]
         n = max(1, math.ceil(float(np.max(np.abs(q_arm - start))) / max_dq))
         for i in range(1, n + 1):
-            ex.arm_target = start + (q_arm - start) * i / n
-            ex.apply_targets()
-            ex.control_step()
+            drive.arm_target = start + (q_arm - start) * i / n
+            drive.apply_targets()
+            drive.control_step()
         for _ in range(40):
-            if np.max(np.abs(ex.art.get_qpos()[ex.arm_idx] - q_arm)) < tol:
+            if np.max(np.abs(drive.art.get_qpos()[drive.arm_idx] - q_arm)) < tol:
                 break
-            ex.control_step()
+            drive.control_step()
 
     def _via_waypoints(self, to_carry: bool) -> None:
-        ex = self.ex
-        tucked = np.max(np.abs(ex.art.get_qpos()[ex.arm_idx] - ARM_TUCK)) < 0.1
+        drive = self.drive
+        tucked = np.max(np.abs(drive.art.get_qpos()[drive.arm_idx] - ARM_TUCK)) < 0.1
         if to_carry and tucked:
             for wp in ARM_WAYPOINTS:
                 self._arm_to(wp, max_dq=0.12, tol=0.1)
@@ -146,8 +148,9 @@ class PhysicalGrasp(GraspBackend):
     def _plan(self, name: str, p: np.ndarray) -> tuple | None:
         """(pre, grasp, lift, back) arm poses: top-down (back None), or from the side for an
         object on the shelf inside an openable receptacle or where top-down fails."""
-        ex, sim = self.ex, self.ex.sim_env
-        x, y, yaw = ex.base_pose()
+        drive = self.drive
+        sim = drive.sim_env
+        x, y, yaw = drive.base_pose()
         on_shelf = (sim.layout.objects[name].support in sim.objects.openable
                     and SHELF_BAND[0] < p[2] < SHELF_BAND[1])
         if not on_shelf:
@@ -164,22 +167,23 @@ class PhysicalGrasp(GraspBackend):
         return (pre, grasp, lift, back) if back is not None else None
 
     def pickup(self, name: str) -> ActionResult:
-        ex, sim = self.ex, self.ex.sim_env
+        drive = self.drive
+        sim = drive.sim_env
         obj = sim.pickables[name]
         p = obj.pose.p[0].numpy().astype(np.float64)
         plan = self._plan(name, p)
         if plan is None:
-            return ex.finish(False, f"no arm pose reaches {name} (IK failed)")
-        snap = ex.snapshot()
+            return drive.finish(False, f"no arm pose reaches {name} (IK failed)")
+        snap = self.undo.snapshot()
         pre, grasp, lift, back = plan
-        ex.grip = 0.05
+        drive.grip = 0.05
         self._via_waypoints(to_carry=True)
         self._arm_to(pre)
         self._arm_to(grasp, max_dq=0.03)
-        ex.grip = -0.01
-        ex.apply_targets()
+        drive.grip = -0.01
+        drive.apply_targets()
         for _ in range(10):
-            ex.control_step()
+            drive.control_step()
         self._arm_to(lift, max_dq=0.03)
         if back is not None:
             self._arm_to(back, max_dq=0.03)
@@ -187,29 +191,30 @@ class PhysicalGrasp(GraspBackend):
         grasped = bool(sim.agent.is_grasping(obj).item())
         lifted = float(obj.pose.p[0, 2]) > p[2] + 0.05
         if not (grasped and lifted):
-            ex.restore(snap)
-            return ex.finish(False, f"the grasp of {name} slipped")
+            self.undo.restore(snap)
+            return drive.finish(False, f"the grasp of {name} slipped")
         sim.hold(name, magic=False)
-        return ex.finish(True)
+        return drive.finish(True)
 
     def put(self, obj: str, receptacle: str, place: np.ndarray) -> ActionResult:
-        ex, sim = self.ex, self.ex.sim_env
-        yaw = ex.base_pose()[2]
+        drive = self.drive
+        sim = drive.sim_env
+        yaw = drive.base_pose()[2]
         pre = self.ik(place, yaw, 0.12, seed=ARM_CARRY)
         down = self.ik(place, yaw, 0.0, seed=pre) if pre is not None else None
         if down is None:
-            return ex.finish(False, f"no arm pose reaches {receptacle} (IK failed)")
+            return drive.finish(False, f"no arm pose reaches {receptacle} (IK failed)")
         self._arm_to(pre)
         self._arm_to(down, max_dq=0.03)
         sim.release_held()
-        ex.grip = 0.05
-        ex.apply_targets()
+        drive.grip = 0.05
+        drive.apply_targets()
         for _ in range(8):
-            ex.control_step()
+            drive.control_step()
         self._arm_to(pre, max_dq=0.05)
         self._via_waypoints(to_carry=False)
         ok = sim.on_receptacle(obj, receptacle)
-        return ex.finish(ok, "" if ok else f"{obj} did not come to rest on {receptacle}")
+        return drive.finish(ok, "" if ok else f"{obj} did not come to rest on {receptacle}")
 
 
 #: name -> backend class, in the order the config lists them

@@ -23,8 +23,8 @@ from typing import TYPE_CHECKING, ClassVar
 from llftc_bench.sim.perception import TILT_QIDX
 
 if TYPE_CHECKING:
-    from llftc_bench.sim.drive import ActionResult
-    from llftc_bench.sim.executor import ActionExecutor
+    from llftc_bench.sim.drive import ActionResult, FetchDrive
+    from llftc_bench.sim.undo import SceneUndo
 
 #: the teleport backend also checks a pose this far past the target, covering the
 #: physical backend's overshoot, so that a plan found with one backend replays on the other
@@ -37,12 +37,13 @@ def wrap(a: float) -> float:
 
 
 class NavigationBackend:
-    """Moves the base to a pose and the head to a tilt for one executor."""
+    """Moves the base to a pose and the head to a tilt with one robot's ``drive``, undoing a
+    blocked move with the scene's ``undo``."""
 
     name: ClassVar[str]
 
-    def __init__(self, executor: ActionExecutor):
-        self.ex = executor
+    def __init__(self, drive: FetchDrive, undo: SceneUndo):
+        self.drive, self.undo = drive, undo
 
     def go(self, tx: float, ty: float, tyaw: float, n_checks: int) -> ActionResult:
         """Drive the base to ``(tx, ty, tyaw)``; ``n_checks`` poses along the way are
@@ -60,31 +61,31 @@ class TeleportNavigation(NavigationBackend):
     name = "teleport"
 
     def go(self, tx: float, ty: float, tyaw: float, n_checks: int) -> ActionResult:
-        ex = self.ex
-        snap = ex.snapshot()
-        x0, y0, yaw0 = ex.nominal
+        drive = self.drive
+        snap = self.undo.snapshot()
+        x0, y0, yaw0 = drive.nominal
         d = math.hypot(tx - x0, ty - y0)
         over = 1.0 + (TELEPORT_MARGIN / d if d > 0 else 0.0)
         for i in range(1, n_checks + 2):
             f = i / n_checks if i <= n_checks else over
-            ex.teleport_base(x0 + (tx - x0) * f, y0 + (ty - y0) * f, yaw0 + wrap(tyaw - yaw0) * f)
-            ex.substep()  # one substep to generate contacts
-            hits = ex.contacts()
+            drive.teleport_base(x0 + (tx - x0) * f, y0 + (ty - y0) * f, yaw0 + wrap(tyaw - yaw0) * f)
+            drive.substep()  # one substep to generate contacts
+            hits = drive.contacts()
             if hits:
-                ex.restore(snap)
-                return ex.finish(False, ex.blocked(hits))
-        ex.teleport_base(tx, ty, tyaw)  # undo the substeps' drift
-        ex.sync_queries()
-        ex.nominal = (tx, ty, tyaw)
-        return ex.finish(True)
+                self.undo.restore(snap)
+                return drive.finish(False, drive.blocked(hits))
+        drive.teleport_base(tx, ty, tyaw)  # undo the substeps' drift
+        drive.sync_queries()
+        drive.nominal = (tx, ty, tyaw)
+        return drive.finish(True)
 
     def tilt_head(self, tilt: float) -> ActionResult:
-        ex = self.ex
-        q = ex.art.get_qpos()
+        drive = self.drive
+        q = drive.art.get_qpos()
         q[TILT_QIDX] = tilt
-        ex.art.set_qpos(q)
-        ex.sync_queries()
-        return ex.finish(True)
+        drive.art.set_qpos(q)
+        drive.sync_queries()
+        return drive.finish(True)
 
 
 class PhysicalNavigation(NavigationBackend):
@@ -94,34 +95,34 @@ class PhysicalNavigation(NavigationBackend):
     max_steps = 60
 
     def go(self, tx: float, ty: float, tyaw: float, n_checks: int) -> ActionResult:
-        ex = self.ex
-        snap = ex.snapshot()
+        drive = self.drive
+        snap = self.undo.snapshot()
         for _ in range(self.max_steps):
-            x, y, yaw = ex.base_pose()
-            qv = ex.art.get_qvel()
+            x, y, yaw = drive.base_pose()
+            qv = drive.art.get_qvel()
             if (math.hypot(tx - x, ty - y) < 0.005 and abs(wrap(tyaw - yaw)) < 0.01
                     and math.hypot(qv[0], qv[1]) < 0.02 and abs(qv[2]) < 0.05):
-                ex.nominal = (tx, ty, tyaw)
-                return ex.finish(True)
-            ex.control_step(ex.track(tx, ty, tyaw))
-            hits = ex.contacts()
+                drive.nominal = (tx, ty, tyaw)
+                return drive.finish(True)
+            drive.control_step(drive.track(tx, ty, tyaw))
+            hits = drive.contacts()
             if hits:
-                ex.restore(snap)
-                return ex.finish(False, ex.blocked(hits))
-        x, y, yaw = ex.base_pose()
+                self.undo.restore(snap)
+                return drive.finish(False, drive.blocked(hits))
+        x, y, yaw = drive.base_pose()
         if math.hypot(tx - x, ty - y) < 0.02 and abs(wrap(tyaw - yaw)) < 0.03:
-            ex.nominal = (tx, ty, tyaw)
-            return ex.finish(True)
-        ex.restore(snap)
-        return ex.finish(False, f"did not reach the target pose (off by {math.hypot(tx - x, ty - y):.3f} m)")
+            drive.nominal = (tx, ty, tyaw)
+            return drive.finish(True)
+        self.undo.restore(snap)
+        return drive.finish(False, f"did not reach the target pose (off by {math.hypot(tx - x, ty - y):.3f} m)")
 
     def tilt_head(self, tilt: float) -> ActionResult:
-        ex = self.ex
+        drive = self.drive
         for _ in range(30):
-            ex.control_step()
-            if abs(float(ex.art.get_qpos()[TILT_QIDX]) - tilt) < 0.02:
+            drive.control_step()
+            if abs(float(drive.art.get_qpos()[TILT_QIDX]) - tilt) < 0.02:
                 break
-        return ex.finish(True)
+        return drive.finish(True)
 
 
 #: name -> backend class, in the order the config lists them
