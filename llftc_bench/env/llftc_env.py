@@ -51,35 +51,25 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import gymnasium as gym
-import numpy as np
 import torch
 from tensordict import TensorDict, TensorDictBase
-from torchrl.data import Bounded, Categorical, Composite, NonTensor, Unbounded
 from torchrl.envs import EnvBase
 
 import llftc_bench.sim.household  # noqa: F401  (registers the LLfTC-* ManiSkill envs)
 from llftc_bench.env.navgrid import NavGrid
-from llftc_bench.env.observation import GOAL as GOAL_KEY
-from llftc_bench.env.observation import GOAL_DIM, NUM_RAYS, RANGES, SEEN, SEEN_POS, TARGET, Observer
-from llftc_bench.env.start import START_MODES, lattice_start
-from llftc_bench.sim import state as S
-from llftc_bench.sim.catalog import scene_objects
+from llftc_bench.env.observation import Observer
+from llftc_bench.env.spaces import ACTION_MASK, OBJECT_MASK, ActionMasks, env_specs, sample_valid
+from llftc_bench.env.start import reset_options
 from llftc_bench.sim.drive import ActionResult
 from llftc_bench.sim.executor import ActionExecutor
-from llftc_bench.sim.goals import GoalTask, SubGoal, goal_file, load_goal, validate_goal
+from llftc_bench.sim.goals import GoalTask, SubGoal, goal_task
 from llftc_bench.sim.household import SCENE_IDS
-from llftc_bench.sim.layout import SCENE_DIR, load_layout
+from llftc_bench.sim.layout import SCENE_DIR, SceneLayout, load_layout
 from llftc_bench.sim.perception import Perception
 from llftc_bench.sim.undo import Snapshot
-from llftc_bench.sim.vocabulary import MOVEMENT, NUM_ACTIONS, Action
+from llftc_bench.sim.vocabulary import Action
 
 STEP_PENALTY = 0.01
-#: observation key: which verbs are valid now, bool ``(NUM_ACTIONS,)``
-ACTION_MASK = "action_mask"
-#: observation key: with which objects each verb is valid, bool ``(NUM_ACTIONS, N)``
-OBJECT_MASK = "object_mask"
-#: the verbs whose validity depends on an object's state flag: flag key -> (set verb, clear verb)
-_SWITCHED = ((S.IS_OPEN, Action.OpenObject, Action.CloseObject), (S.IS_ON, Action.ToggleObjectOn, Action.ToggleObjectOff))
 
 
 @dataclass
@@ -96,6 +86,19 @@ class EnvSnapshot:
 
 
 __all__ = ["ACTION_MASK", "OBJECT_MASK", "EnvSnapshot", "LLfTCEnv", "base_of"]
+
+
+def make_scene(layout: SceneLayout, goal: GoalTask, render: bool) -> gym.Env:
+    """The ManiSkill scene of ``layout`` with ``goal`` (it keeps the progress, its evaluate()
+    reports it): a shipped scene by its registered id, any other scene file through
+    ``LLfTC-Household-v0``."""
+    kwargs = dict(obs_mode="state", control_mode="discrete", sim_backend="cpu", goal=goal,
+                  render_backend="cpu" if render else "none", render_mode="rgb_array" if render else None)
+    shipped = Path(layout.source).resolve() == SCENE_DIR / f"{layout.name}.yaml"
+    env_id = SCENE_IDS.get(layout.name) if shipped else None
+    if env_id is None:
+        return gym.make("LLfTC-Household-v0", layout=layout, **kwargs)
+    return gym.make(env_id, **kwargs)
 
 
 class LLfTCEnv(EnvBase):
@@ -128,19 +131,8 @@ class LLfTCEnv(EnvBase):
         if max_actions < 1:
             raise ValueError(f"max_actions={max_actions}: expected a positive number of actions (paper: 200)")
         self.layout = load_layout(scene)
-        if goal is None:
-            goal = self.layout.default_goal
-        self.goal = goal if isinstance(goal, GoalTask) else load_goal(goal_file(goal))
-        validate_goal(self.goal, self.layout.name, scene_objects(self.layout))
-        shipped = Path(self.layout.source).resolve() == SCENE_DIR / f"{self.layout.name}.yaml"
-        env_id = SCENE_IDS.get(self.layout.name) if shipped else None
-        kwargs = dict(obs_mode="state", control_mode="discrete", sim_backend="cpu",
-                      render_backend="cpu" if render else "none", render_mode="rgb_array" if render else None,
-                      goal=self.goal)  # the scene keeps the progress and its evaluate() reports it
-        if env_id is None:
-            self.gym_env = gym.make("LLfTC-Household-v0", layout=self.layout, **kwargs)
-        else:
-            self.gym_env = gym.make(env_id, **kwargs)
+        self.goal = goal_task(goal if goal is not None else self.layout.default_goal)
+        self.gym_env = make_scene(self.layout, self.goal, render)  # validates the goal against the scene
         self.sim_env = self.gym_env.unwrapped
         self.max_actions = max_actions
         self._next_seed = seed
@@ -155,44 +147,14 @@ class LLfTCEnv(EnvBase):
         self.state = self.perception.read()
         if self.observer is not None:
             self.state = self.observer.extend(self.state, None, self.subgoal)
-        # which verbs each object has in the object catalog, (NUM_ACTIONS, N)
-        self._capable_np = np.zeros((NUM_ACTIONS, len(self.object_names)), dtype=bool)
-        for i, name in enumerate(self.object_names):
-            for verb in self.object_verbs.get(name, ()):
-                self._capable_np[int(verb), i] = True
-        self._movement_pairs = np.zeros_like(self._capable_np)  # movement verbs: valid with any object
-        self._movement_pairs[[int(v) for v in MOVEMENT]] = True
-        self._make_specs()
+        self._masks = ActionMasks(self.object_names, self.object_verbs)
+        (self.observation_spec, self.action_spec, self.reward_spec,
+         self.done_spec) = env_specs(len(self.object_names), len(self.goal.subgoals), observe)
 
     @property
     def base_env(self) -> LLfTCEnv:
         """This env: the end of a ``TransformedEnv``'s ``base_env`` chain (see :func:`base_of`)."""
         return self
-
-    # ------------------------------------------------------------------ specs
-    def _make_specs(self) -> None:
-        n = len(self.object_names)
-        b = lambda *shape: Categorical(2, shape=shape, dtype=torch.bool)  # noqa: E731
-        self.observation_spec = Composite({
-            S.AGENT_POS: Unbounded(shape=(3,), dtype=torch.float32),
-            S.HEADING: Bounded(-torch.pi, torch.pi, shape=(1,), dtype=torch.float32),
-            S.HEAD_TILT: Unbounded(shape=(1,), dtype=torch.float32),
-            S.VISIBLE: b(n), S.REACHABLE: b(n), S.HELD: b(n), S.IS_OPEN: b(n), S.IS_ON: b(n),
-            S.OBJECT_POS: Unbounded(shape=(n, 3), dtype=torch.float32),
-            "subgoal": Bounded(0, len(self.goal.subgoals), shape=(1,), dtype=torch.int64),
-            **({} if self.observer is None else {
-                RANGES: Unbounded(shape=(NUM_RAYS,), dtype=torch.float32),
-                GOAL_KEY: Unbounded(shape=(GOAL_DIM,), dtype=torch.float32),
-                TARGET: Bounded(0, n - 1, shape=(1,), dtype=torch.int64), SEEN: b(n),
-                SEEN_POS: Unbounded(shape=(n, 3), dtype=torch.float32)}),
-            ACTION_MASK: b(NUM_ACTIONS), OBJECT_MASK: b(NUM_ACTIONS, n),
-            "success": b(1), "action_success": b(1),
-            "reason": NonTensor(shape=(), example_data=""),
-        })
-        self.action_spec = Composite(action=Categorical(NUM_ACTIONS, shape=(), dtype=torch.int64),
-                                     object=Categorical(n, shape=(), dtype=torch.int64))
-        self.reward_spec = Unbounded(shape=(1,), dtype=torch.float32)
-        self.done_spec = Composite(done=b(1), terminated=b(1), truncated=b(1))
 
     # ------------------------------------------------------------------ goal
     @property
@@ -222,32 +184,13 @@ class LLfTCEnv(EnvBase):
     # ------------------------------------------------------------------ action masks
     def action_masks(self) -> tuple[torch.Tensor, torch.Tensor]:
         """``(action_mask, object_mask)`` of the current state (see the module docstring)."""
-        st = self.state  # numpy on these few small arrays: a few microseconds a step
-        pairs = self._movement_pairs.copy()
-        held = st[S.HELD].numpy()
-        reach = st[S.REACHABLE].numpy() & self._capable_np
-        if held.any():
-            pairs[int(Action.DropHandObject)] = True
-            pairs[int(Action.PutObject)] = reach[int(Action.PutObject)] & ~held
-        else:
-            pairs[int(Action.PickupObject)] = reach[int(Action.PickupObject)]
-        for flag, set_verb, clear_verb in _SWITCHED:
-            on = st[flag].numpy()
-            pairs[int(set_verb)] = reach[int(set_verb)] & ~on
-            pairs[int(clear_verb)] = reach[int(clear_verb)] & on
-        pairs = torch.from_numpy(pairs)
-        return pairs.any(-1), pairs
+        return self._masks(self.state)
 
     def rand_action(self, tensordict: TensorDictBase | None = None) -> TensorDictBase:
         """A uniformly random valid verb, then a uniformly random valid object for it, from the
         masks in ``tensordict`` (or of the current state); torch's global generator, as TorchRL's."""
-        if tensordict is not None and OBJECT_MASK in tensordict.keys():
-            pairs = tensordict[OBJECT_MASK]
-        else:
-            pairs = self.action_masks()[1]
-        verb = torch.multinomial(pairs.any(-1).float(), 1)[0]
-        obj = torch.multinomial(pairs[verb].float(), 1)[0]
-        action = TensorDict({"action": verb, "object": obj})
+        has_mask = tensordict is not None and OBJECT_MASK in tensordict.keys()
+        action = sample_valid(tensordict[OBJECT_MASK] if has_mask else self.action_masks()[1])
         if tensordict is None:
             return action
         return tensordict.update(action)
@@ -267,14 +210,7 @@ class LLfTCEnv(EnvBase):
         if seed is None:
             seed = self._next_seed
         self._next_seed = seed + 1
-        if start not in START_MODES:
-            raise ValueError(f"start={start!r}: expected one of {list(START_MODES)} (jitter: the layout's start "
-                             "+- its jitter, for training; lattice: a test episode's start, llftc_bench.env.start)")
-        options = None
-        if start == "lattice":
-            options = {"start_pose": lattice_start(self.layout, self.executor.move_step, seed),
-                       "object_spread": self.layout.test_spread}
-        self.gym_env.reset(seed=seed, options=options)
+        self.gym_env.reset(seed=seed, options=reset_options(start, self.layout, self.executor.move_step, seed))
         self.executor.reset()
         self._navgrid = None
         self.steps = 0  # the scene's reset zeroed subgoal_index

@@ -76,4 +76,15 @@ def lattice_start(layout: SceneLayout, move_step: float, seed: int) -> tuple[flo
     return x, y, yaw
 
 
-__all__ = ["LATTICE_STREAM", "START_MODES", "lattice_start", "reachable_cells", "reachable_starts"]
+__all__ = ["LATTICE_STREAM", "START_MODES", "lattice_start", "reachable_cells", "reachable_starts", "reset_options"]
+
+
+def reset_options(start: str, layout: SceneLayout, move_step: float, seed: int) -> dict | None:
+    """The scene's reset options of an episode started the ``start`` way (module docstring):
+    None for ``jitter``; for ``lattice`` the drawn start pose and the objects' test spread."""
+    if start not in START_MODES:
+        raise ValueError(f"start={start!r}: expected one of {list(START_MODES)} (jitter: the layout's start "
+                         "+- its jitter, for training; lattice: a test episode's start, llftc_bench.env.start)")
+    if start == "jitter":
+        return None
+    return {"start_pose": lattice_start(layout, move_step, seed), "object_spread": layout.test_spread}
