@@ -22,19 +22,15 @@ from __future__ import annotations
 
 import json
 import math
-import os
-import secrets
-import sys
 from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
 from torchrl.record.loggers import CSVLogger
 
-__all__ = ["RunLogger", "WANDB_ID_FILE", "WANDB_MODES"]
+from llftc_bench.outputs.wandb_link import WANDB_ID_FILE, WandbLink
 
-WANDB_ID_FILE = "wandb_id"
-"""The file of a run folder that holds its wandb run id (see :class:`RunLogger`)."""
+__all__ = ["RunLogger", "WANDB_ID_FILE", "WANDB_MODES"]
 
 WANDB_MODES = ("disabled", "offline", "online")
 """Accepted values of ``wandb_mode``."""
@@ -93,6 +89,19 @@ def episode_scalars(record: Mapping[str, Any]) -> dict[str, float]:
     return {(f"{prefix}/{k}" if prefix else k): v for k, v in out.items()}
 
 
+def _check_args(wandb_mode: str, run_name: str) -> None:
+    if wandb_mode not in WANDB_MODES:
+        raise ValueError(
+            f"wandb_mode = {wandb_mode!r}; expected one of {', '.join(WANDB_MODES)}. "
+            f"Fix: pass 'offline' (local, no network), 'online' (needs a wandb API key) or 'disabled'."
+        )
+    if not run_name or "/" in run_name or "\\" in run_name:
+        raise ValueError(
+            f"run_name = {run_name!r}; expected a non-empty folder name without path separators. "
+            f"Fix: pass e.g. 'gem-cyclic-s0-ab12cd34ef56' and put the parent folder in out_dir."
+        )
+
+
 class RunLogger:
     """Logs one run to CSV (always) and wandb (``wandb_mode`` offline/online).
 
@@ -125,119 +134,43 @@ class RunLogger:
         tags: Sequence[str] = (),
         init_timeout: float = 30.0,
     ) -> None:
-        if wandb_mode not in WANDB_MODES:
-            raise ValueError(
-                f"wandb_mode = {wandb_mode!r}; expected one of {', '.join(WANDB_MODES)}. "
-                f"Fix: pass 'offline' (local, no network), 'online' (needs a wandb API key) or 'disabled'."
-            )
-        if not run_name or "/" in run_name or "\\" in run_name:
-            raise ValueError(
-                f"run_name = {run_name!r}; expected a non-empty folder name without path separators. "
-                f"Fix: pass e.g. 'gem-cyclic-s0-ab12cd34ef56' and put the parent folder in out_dir."
-            )
+        _check_args(wandb_mode, run_name)
         self.out_dir = Path(out_dir)
         self.run_name = run_name
         self.run_dir = self.out_dir / run_name
         self.wandb_mode = wandb_mode
-        self.wandb_error: str | None = None
-        """Why wandb is off for this run (None while it works or when it was disabled)."""
         self._summary: dict[str, Any] = {}
         self._closed = False
         self._csv = CSVLogger(exp_name=run_name, log_dir=str(self.out_dir))
-        self._wandb = None  # torchrl WandbLogger, None when off
-        self._wandb_module = None
+        self._link = WandbLink(wandb_mode, run_name, self.run_dir)
         if wandb_mode != "disabled":
-            self._start_wandb(project, config, init_timeout,
-                              dict(entity=entity, group=group, tags=[str(t) for t in tags] or None))
+            self._link.start(project, _json_safe(config), init_timeout,
+                             dict(entity=entity, group=group, tags=[str(t) for t in tags] or None))
         self.log_config(config)
 
-    # ------------------------------------------------------------------ wandb plumbing
+    # ------------------------------------------------------------------ wandb (outputs/wandb_link)
 
     @property
     def wandb_active(self) -> bool:
         """Whether values still go to wandb."""
-        return self._wandb is not None
+        return self._link.active
 
-    def _wandb_off(self, what: str, err: BaseException | str) -> None:
-        """Switch wandb off with one line on stderr; CSV goes on."""
-        reason = f"{type(err).__name__}: {err}" if isinstance(err, BaseException) else str(err)
-        reason = " ".join(reason.split())  # one line, whatever the exception text holds
-        self.wandb_error = f"{what}: {reason}"
-        print(
-            f"[llftc_bench] wandb ({self.wandb_mode}) is off for run {self.run_name!r}, "
-            f"logging to CSV only in {self.run_dir} ({self.wandb_error})",
-            file=sys.stderr,
-            flush=True,
-        )
-        wb, self._wandb = self._wandb, None
-        if wb is not None:
-            try:
-                wb.experiment.finish(exit_code=1)
-            except Exception:  # noqa: BLE001 - already reporting a wandb failure
-                pass
+    @property
+    def wandb_error(self) -> str | None:
+        """Why wandb is off for this run (None while it works or when it was disabled)."""
+        return self._link.error
 
     def wandb_id(self) -> str:
         """This run folder's wandb run id: read from :data:`WANDB_ID_FILE`, or drawn and written there."""
-        path = self.run_dir / WANDB_ID_FILE
-        if path.is_file() and path.read_text().strip():
-            return path.read_text().strip()
-        run_id = secrets.token_hex(6)  # 12 lowercase hex characters: a valid wandb run id
-        self.run_dir.mkdir(parents=True, exist_ok=True)
-        path.write_text(run_id + "\n")
-        return run_id
-
-    def _start_wandb(self, project: str, config: dict, init_timeout: float, extra: dict) -> None:
-        try:
-            import wandb  # noqa: F401 - imported here only: "disabled" never imports it
-            from torchrl.record.loggers import WandbLogger
-        except ImportError as err:
-            self._wandb_off("the wandb package could not be imported (pip install 'llftc_bench[wandb]')", err)
-            return
-        self._wandb_module = wandb
-        save_dir = os.environ.get("WANDB_DIR") or str(self.run_dir)
-        previous_mode = os.environ.get("WANDB_MODE")
-        try:
-            settings = wandb.Settings(init_timeout=float(init_timeout), console="off", disable_git=True)
-            self._wandb = WandbLogger(
-                exp_name=self.run_name,
-                id=self.wandb_id(),  # torchrl passes resume="allow": the same id continues the run
-                offline=self.wandb_mode == "offline",
-                save_dir=save_dir,
-                project=project,
-                mode=self.wandb_mode,
-                settings=settings,
-                config=_json_safe(config),
-                # results.json records the versions that matter; the full package list is noise.
-                log_env_packages=False,
-                **{k: v for k, v in extra.items() if v is not None},
-            )
-        except BaseException as err:  # noqa: BLE001 - wandb must never stop a run
-            if isinstance(err, KeyboardInterrupt):
-                raise
-            self._wandb = None
-            self._wandb_off("wandb.init failed", err)
-        finally:
-            # torchrl's WandbLogger sets WANDB_MODE=dryrun process-wide when offline; undo it
-            # so that a later online logger in the same process is not silently offline.
-            if previous_mode is None:
-                os.environ.pop("WANDB_MODE", None)
-            else:
-                os.environ["WANDB_MODE"] = previous_mode
-
-    def _to_wandb(self, what: str, fn) -> None:
-        if self._wandb is None:
-            return
-        try:
-            fn(self._wandb)
-        except Exception as err:  # noqa: BLE001 - wandb must never stop a run
-            self._wandb_off(what, err)
+        return self._link.run_id()
 
     @property
     def wandb_run_dir(self) -> Path | None:
         """The wandb run's local folder (``.../wandb/offline-run-...``), None when wandb is off."""
-        if self._wandb is None:
-            return None
-        return Path(self._wandb.experiment.dir).parent
+        return self._link.run_folder
+
+    def _to_wandb(self, what: str, fn) -> None:
+        self._link.send(what, fn)
 
     # ------------------------------------------------------------------ API
 
@@ -285,7 +218,7 @@ class RunLogger:
         data = [[_json_safe(c) for c in row] for row in rows]
 
         def send(wb) -> None:
-            table = self._wandb_module.Table(columns=columns, data=data)
+            table = self._link.module.Table(columns=columns, data=data)
             wb.experiment.log({name: table})
 
         self._to_wandb("wandb table log failed", send)
@@ -320,7 +253,7 @@ class RunLogger:
         """Image files (``wandb.Image``) and video files (``wandb.Video``: mp4 or gif) under
         their names, to wandb only (the files stay where they are). Nothing when wandb is off."""
         def send(wb) -> None:
-            w = self._wandb_module
+            w = self._link.module
             payload = {n: w.Image(str(p)) for n, p in images.items()}
             payload.update({n: w.Video(str(p), format=Path(p).suffix.lstrip(".")) for n, p in videos.items()})
             if payload:
@@ -351,12 +284,7 @@ class RunLogger:
         if self._closed:
             return
         self._closed = True
-        wb, self._wandb = self._wandb, None
-        if wb is not None:
-            try:
-                wb.experiment.finish()
-            except Exception as err:  # noqa: BLE001 - wandb must never stop a run
-                self._wandb_off("wandb finish failed", err)
+        self._link.finish()
         for fh in list(self._csv.experiment.files.values()):
             fh.close()
         self._csv.experiment.files.clear()
