@@ -83,6 +83,48 @@ def _check_int(name: str, value: int, minimum: int, fix: str) -> int:
     return value
 
 
+def validate_pairs(td: TensorDict, feature_dim: int, device: torch.device) -> TensorDict:
+    """The pairs of ``td`` as the buffer stores them (float32 features and B, int64 ids), or a
+    ValueError naming the bad key, its shape or dtype and the fix."""
+    if not isinstance(td, TensorDict):
+        raise ValueError(f"extend got a {type(td).__name__}: expected a TensorDict with keys {list(INPUT_KEYS)} "
+                         "and batch_size [N]; build one with TensorDict({...}, batch_size=[N])")
+    if td.batch_dims != 1:
+        raise ValueError(f"extend got batch_size {list(td.batch_size)}: expected [N] (one row per pair); "
+                         "stack the pairs along dim 0")
+    missing = [k for k in INPUT_KEYS if k not in td.keys()]
+    if missing:
+        raise ValueError(f"extend: missing keys {missing}; expected {list(INPUT_KEYS)} (object=-1 if none)")
+    if SEQ in td.keys():
+        raise ValueError(f"extend: key {SEQ!r} is assigned by the buffer; remove it from the input")
+    n = td.batch_size[0]
+    feats = td.get(FEATURES)
+    if feats.shape != (n, feature_dim) or not feats.is_floating_point():
+        raise ValueError(f"extend: features has shape {tuple(feats.shape)} dtype {feats.dtype}: expected floating "
+                         f"({n}, {feature_dim}); build features with the buffer's feature_dim="
+                         f"{feature_dim} or make the buffer with feature_dim={feats.shape[-1]}")
+    if not torch.isfinite(feats).all():
+        raise ValueError(f"extend: features has {int((~torch.isfinite(feats)).any(-1).sum())} row(s) with NaN/inf: "
+                         "expected finite values; fix the state abstraction that built them")
+    out = {FEATURES: feats.to(torch.float32)}
+    for k in _INT_KEYS:
+        v = td.get(k)
+        if v.shape != (n,) or v.is_floating_point() or v.dtype == torch.bool:
+            raise ValueError(f"extend: {k} has shape {tuple(v.shape)} dtype {v.dtype}: expected integer ({n},); "
+                             f"pass one integer per pair")
+        out[k] = v.to(torch.int64)
+    b = td.get(B_KEY)
+    if b.shape != (n,) or not b.is_floating_point():
+        raise ValueError(f"extend: B has shape {tuple(b.shape)} dtype {b.dtype}: expected floating ({n},)")
+    if torch.isnan(b).any():
+        raise ValueError(f"extend: B has {int(torch.isnan(b).sum())} NaN value(s): expected a number or +inf; "
+                         "fix the optimality function (Eq. 2) for those pairs")
+    out[B_KEY] = b.to(torch.float32)
+    if (out[TASK] < 0).any():
+        raise ValueError(f"extend: task ids {out[TASK][out[TASK] < 0].tolist()}: expected ids >= 0")
+    return TensorDict(out, batch_size=[n], device=device)
+
+
 class SharedBuffer:
     """Replay buffer of (features, action, object, B, task, epoch, episode) rows, B-ranked.
 
@@ -125,43 +167,7 @@ class SharedBuffer:
 
     # ------------------------------------------------------------------ writing
     def _validate(self, td: TensorDict) -> TensorDict:
-        if not isinstance(td, TensorDict):
-            raise ValueError(f"extend got a {type(td).__name__}: expected a TensorDict with keys {list(INPUT_KEYS)} "
-                             "and batch_size [N]; build one with TensorDict({...}, batch_size=[N])")
-        if td.batch_dims != 1:
-            raise ValueError(f"extend got batch_size {list(td.batch_size)}: expected [N] (one row per pair); "
-                             "stack the pairs along dim 0")
-        missing = [k for k in INPUT_KEYS if k not in td.keys()]
-        if missing:
-            raise ValueError(f"extend: missing keys {missing}; expected {list(INPUT_KEYS)} (object=-1 if none)")
-        if SEQ in td.keys():
-            raise ValueError(f"extend: key {SEQ!r} is assigned by the buffer; remove it from the input")
-        n = td.batch_size[0]
-        feats = td.get(FEATURES)
-        if feats.shape != (n, self.feature_dim) or not feats.is_floating_point():
-            raise ValueError(f"extend: features has shape {tuple(feats.shape)} dtype {feats.dtype}: expected floating "
-                             f"({n}, {self.feature_dim}); build features with the buffer's feature_dim="
-                             f"{self.feature_dim} or make the buffer with feature_dim={feats.shape[-1]}")
-        if not torch.isfinite(feats).all():
-            raise ValueError(f"extend: features has {int((~torch.isfinite(feats)).any(-1).sum())} row(s) with NaN/inf: "
-                             "expected finite values; fix the state abstraction that built them")
-        out = {FEATURES: feats.to(torch.float32)}
-        for k in _INT_KEYS:
-            v = td.get(k)
-            if v.shape != (n,) or v.is_floating_point() or v.dtype == torch.bool:
-                raise ValueError(f"extend: {k} has shape {tuple(v.shape)} dtype {v.dtype}: expected integer ({n},); "
-                                 f"pass one integer per pair")
-            out[k] = v.to(torch.int64)
-        b = td.get(B_KEY)
-        if b.shape != (n,) or not b.is_floating_point():
-            raise ValueError(f"extend: B has shape {tuple(b.shape)} dtype {b.dtype}: expected floating ({n},)")
-        if torch.isnan(b).any():
-            raise ValueError(f"extend: B has {int(torch.isnan(b).sum())} NaN value(s): expected a number or +inf; "
-                             "fix the optimality function (Eq. 2) for those pairs")
-        out[B_KEY] = b.to(torch.float32)
-        if (out[TASK] < 0).any():
-            raise ValueError(f"extend: task ids {out[TASK][out[TASK] < 0].tolist()}: expected ids >= 0")
-        return TensorDict(out, batch_size=[n], device=self.device)
+        return validate_pairs(td, self.feature_dim, self.device)
 
     def extend(self, td: TensorDict) -> None:
         """Add a batch of pairs (keys :data:`INPUT_KEYS`, batch_size [N]); assigns ``seq``.

@@ -40,28 +40,29 @@ MOVES = {Action.MoveAhead: 0.0, Action.MoveBack: math.pi, Action.MoveLeft: math.
          Action.MoveRight: -math.pi / 2}
 
 
+def _check_steps(move_step: float, rotate_degrees: float, look_degrees: float) -> None:
+    if not (0 < move_step <= 1.0) or not (0 < rotate_degrees <= 180) or not (0 < look_degrees <= 90):
+        raise ValueError(f"move_step={move_step} (0, 1] m, rotate_degrees={rotate_degrees} (0, 180], "
+                         f"look_degrees={look_degrees} (0, 90]: a value is out of range")
+
+
 class ActionExecutor:
     """Executes discrete actions on a scene.
 
     Args:
         sim_env: the unwrapped ManiSkill env of the scene (control mode ``discrete``).
         perception: its :class:`Perception` (visibility and reachability decide interactions).
-        navigation: a name of :data:`NAVIGATION_BACKENDS` (``"physical"`` or ``"teleport"``).
-        grasp: a name of :data:`GRASP_BACKENDS` (``"magic"`` or ``"physical"``).
-        move_step: metres per MoveAhead/MoveBack/MoveLeft/MoveRight (AI2-THOR: 0.25).
-        rotate_degrees: degrees per RotateLeft/RotateRight (AI2-THOR: 90).
-        look_degrees: degrees per LookUp/LookDown (AI2-THOR: 30).
-
-    ``navigation`` and ``grasp`` are the backends in use (objects with a ``name``);
-    ``drive`` and ``undo`` the components they move the robot and undo a failure with.
+        navigation, grasp: names of :data:`NAVIGATION_BACKENDS` (``"physical"``, ``"teleport"``) and
+            :data:`GRASP_BACKENDS` (``"magic"``, ``"physical"``); the attributes of the same names
+            are the backends in use, ``drive`` and ``undo`` the components they act with.
+        move_step, rotate_degrees, look_degrees: metres per MoveAhead/Back/Left/Right, degrees
+            per RotateLeft/Right and per LookUp/Down (AI2-THOR: 0.25, 90, 30).
     """
 
     def __init__(self, sim_env: HouseholdScene, perception: Perception, navigation: str = "physical",
                  grasp: str = "magic", move_step: float = 0.25, rotate_degrees: float = 90.0,
                  look_degrees: float = 30.0):
-        if not (0 < move_step <= 1.0) or not (0 < rotate_degrees <= 180) or not (0 < look_degrees <= 90):
-            raise ValueError(f"move_step={move_step} (0, 1] m, rotate_degrees={rotate_degrees} (0, 180], "
-                             f"look_degrees={look_degrees} (0, 90]: a value is out of range")
+        _check_steps(move_step, rotate_degrees, look_degrees)
         self.sim_env, self.perception = sim_env, perception
         self.drive = FetchDrive(sim_env, perception.robot_entities)
         self.undo = SceneUndo(sim_env, self.drive)
