@@ -50,16 +50,17 @@ def test_a_budget_axis_shows_the_presets_buffer_and_a_methods_x_memory_table(tmp
 
     board(tmp_path, "budget", [mem("gem", 0.8, 300, False, "b"), mem("gem", 0.9, 1000, False, "b", seeds=4),
                                mem("er", 0.7, 300, False, "reservoir"), mem("er", 0.75, 300, False, "b"),
-                               mem("joint", 0.99, 2000, True, "b")])
+                               mem("joint", 0.99, 2000, True, "b"), mem("a_new_rule", 0.5, 300, False, "b")])
     lines = summary.table(tmp_path)
     # the suites table: each method's row at budget's own buffer (300 b), though gem's 1000 row is better
     assert lines[2] == "| gem | 0.80 [0.70, 0.90] / 0.00 [0.00, 0.00] |"
     assert lines[3] == "| er | 0.75 [0.65, 0.85] / 0.00 [0.00, 0.00] |"
     assert lines[4] == "| joint | 0.99 [0.89, 1.09] / 0.00 [0.00, 0.00] |"
     i = lines.index("| method | 300 b | 300 reservoir | 1000 b | 2000/task b |")
-    assert lines[i + 2:i + 5] == ["| gem | 0.80 [0.70, 0.90] (10) | - | 0.90 [0.80, 1.00] (4) | - |",
+    assert lines[i + 2:i + 6] == ["| gem | 0.80 [0.70, 0.90] (10) | - | 0.90 [0.80, 1.00] (4) | - |",
                                   "| er | 0.75 [0.65, 0.85] (10) | 0.70 [0.60, 0.80] (10) | - | - |",
-                                  "| joint | - | - | - | 0.99 [0.89, 1.09] (10) |"]
+                                  "| joint | - | - | - | 0.99 [0.89, 1.09] (10) |",
+                                  "| a_new_rule | 0.50 [0.40, 0.60] (10) | - | - | - |"]  # not in ORDER: last
     assert "Suites with several buffers show the rows with their preset's: budget 300 b." in lines
 
 

@@ -31,6 +31,11 @@ END = "<!-- end of suites table -->"
 ORDER = ("gem", "agem", "er", "ewc", "ewc_online", "finetune", "joint", "single", "pi_only", "random")
 
 
+def _ordered(methods: set[str]) -> list[str]:
+    """``methods`` in :data:`ORDER`, then any other (a method added since) by name."""
+    return [m for m in ORDER if m in methods] + sorted(methods - set(ORDER))
+
+
 def _num(s: str) -> float:
     return float(s) if s not in ("", None) else math.nan
 
@@ -89,7 +94,7 @@ def memory_table(suite: str, rows: list[dict[str, str]]) -> list[str]:
     if len(memories) < 2:
         return []
     cell = {(r["method"], _memory(r)): r for r in rows}
-    methods = [m for m in ORDER if any((m, k) in cell for k in memories)]
+    methods = _ordered({m for m, _ in cell})
     lines = ["", f"`{suite}`, methods x memory (capacity, `/task`: of each task, and selection rule), pi_theta ACC "
              f"[90% two-level interval], runs per cell in parentheses:", "",
              "| method | " + " | ".join(memories) + " |", "|---|" + "---|" * len(memories)]
@@ -107,8 +112,7 @@ def table(root: Path) -> list[str]:
         return ["No suite leaderboard yet (`<leaderboards>/<suite>/results.csv`): run "
                 "`python -m llftc_bench.compare baselines/<suite>.yaml`."]
     names = [s for s in leaderboard_suites() if s in suites]
-    methods = [m for m in ORDER if any(m in suites[s] for s in names)]
-    methods += sorted({m for s in names for m in suites[s]} - set(methods))
+    methods = _ordered({m for s in names for m in suites[s]})
     lines = ["| method | " + " | ".join(f"{s}: ACC / BWT" for s in names) + " |",
              "|---|" + "---|" * len(names)]
     for m in methods:
