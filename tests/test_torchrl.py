@@ -12,7 +12,7 @@ from conftest import stable
 from torchrl.envs import StepCounter, TransformedEnv
 from torchrl.envs.utils import check_env_specs
 
-from llftc_bench.agents.actors import GreedyActor
+from llftc_bench.agents.actors import VALID, GreedyActor
 from llftc_bench.cli import run
 from llftc_bench.config import parse_cli
 from llftc_bench.env.llftc_env import LLfTCEnv, base_of
@@ -106,6 +106,9 @@ def test_greedy_actor_equals_the_net_greedy_choice(env_cache):
         valid[list(failed)] = False
         valid[Action.Done] = False
         expect = net.greedy(features(env.state, "default"), valid)
+        td = env.state.copy()
+        td.set(VALID, valid)
+        assert int(actor.policy(td)["action"]) == expect  # the TorchRL policy of the same choice
         assert int(actor.propose(env, last_success=False).verb) == expect
 
 

@@ -27,6 +27,7 @@ import torch
 from tensordict import TensorDict
 
 from llftc_bench.env.llftc_env import LLfTCEnv
+from llftc_bench.llftc.features import features
 from llftc_bench.llftc.initial_policy import applicable_verbs
 from llftc_bench.llftc.optimality import optimality
 from llftc_bench.llftc.policy_module import pi_theta_policy
@@ -104,9 +105,11 @@ def _allowed(blocked: set[int]) -> torch.Tensor:
 class GreedyActor:
     """Test with pi_theta alone: the highest-logit verb that has not failed in this state.
 
-    It runs pi_theta as the TorchRL policy of :func:`~llftc_bench.llftc.policy_module.pi_theta_policy`
-    with its own mask (:data:`VALID`: every verb but ``Done`` and those that failed since the
-    last success) and applies the verb to :func:`object_for`'s object.
+    Its choice is that of the TorchRL policy :attr:`policy`
+    (:func:`~llftc_bench.llftc.policy_module.pi_theta_policy`) with its own mask (:data:`VALID`:
+    every verb but ``Done`` and those that failed since the last success): the same features,
+    net and masked arg-max, called directly on the state (a third of the time of the policy's
+    TensorDict path, once per action), and applied to :func:`object_for`'s object.
     """
 
     def __init__(self, net: PolicyNet, feature_set: str):
@@ -132,10 +135,9 @@ class GreedyActor:
         if not valid.any():
             self.failed = set()
             valid = _allowed(self.avoid)
-        td = env.state.copy()
-        td.set(VALID, valid)
         with torch.no_grad():
-            verb = Action(int(self.policy(td)["action"]))
+            logits = self.net(features(env.state, self.feature_set))
+        verb = Action(int(torch.argmax(logits.masked_fill(~valid, float("-inf")), dim=-1)))
         self.failed.add(int(verb))
         return Proposal(verb, object_for(verb, env), "pi_theta")
 
