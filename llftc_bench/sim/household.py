@@ -18,8 +18,9 @@ sub-goal reached, in order), ``fail`` (a pickable object of the goal task lies o
 before success: dropped, nothing can reach it again), ``subgoal_index`` (sub-goals reached)
 and ``light_on``, so gymnasium's ``info["success"]`` works; the progress is kept by
 :meth:`HouseholdScene.record_progress`, once per verb (both from :mod:`.goals`). The dense
-reward is ``subgoal_index`` (normalised: divided by the number of sub-goals). ``max_episode_steps`` is :data:`~llftc_bench.sim.registration.MAX_EPISODE_STEPS`
-= 200, the paper's verb budget: one episode step is one verb of the vocabulary, executed by
+reward is ``subgoal_index`` (normalised: divided by the number of sub-goals).
+``max_episode_steps`` is :data:`~llftc_bench.sim.registration.MAX_EPISODE_STEPS` = 200, the
+paper's verb budget: one episode step is one verb of the vocabulary, executed by
 :class:`~llftc_bench.sim.verbs.VerbWrapper` (ManiSkill's own ``step`` drives the robot's
 joints for one control step and is not how the benchmark acts).
 
@@ -68,8 +69,8 @@ class HouseholdScene(SceneProps, BaseEnv):
 
     Objects (``object_names``, the index of every per-object state entry): the pickable
     objects of the layout, ``fridge``, ``light_switch``, then the furniture in file order.
-    What the objects are and do once built (supports, the door, the switch, holding) is
-    :class:`~llftc_bench.sim.props.SceneProps`'.
+    What the objects are and do once built (supports, the door, the switch, holding) is in
+    its base :class:`~llftc_bench.sim.props.SceneProps`.
     """
 
     SUPPORTED_ROBOTS = ["llftc_fetch"]
