@@ -1,6 +1,6 @@
 """Where one real run's wall time goes: episodes against the PhysX time inside them.
 
-    python benchmarks/suite_cost.py [--suite NAME | --config YAML] [--method NAME] [--epochs N] [RUN FLAG ...]
+    python benchmarks/suite_cost.py [--suite NAME | --config YAML] [--method NAME] [--epochs N] [--breakdown] [RUN FLAG ...]
 
 Runs one benchmark run in this process, exactly as ``python -m llftc_bench.run`` with the
 same flags runs it (``llftc_bench.cli.run.main``), and prints:
@@ -16,7 +16,13 @@ same flags runs it (``llftc_bench.cli.run.main``), and prints:
 - the ratio episodes / PhysX (the performance issue's goal: <= 1.5), ms per action (and the
   PhysX part of it);
 - the process's peak resident memory (``resource.getrusage(RUSAGE_SELF).ru_maxrss``), which
-  includes importing torch, TorchRL, SAPIEN and ManiSkill.
+  includes importing torch, TorchRL, SAPIEN and ManiSkill;
+- with ``--breakdown``, where the episodes' time goes (:data:`BREAKDOWN`): LLfTC's Eq. 4
+  choice, pi's and pi_theta's proposals, the actions (the executor's verbs, perception, the
+  observation extras and their lidar), features, snapshots and restores, the escape-loop keys
+  and the fault checks, each as seconds, ms per action and share of the episodes' time. The
+  lines are inclusive and nest (a choice contains the actions it simulates); the timers add
+  about a microsecond per call.
 
 The timers wrap the methods for the duration of the run and call the originals with the same
 arguments: no result changes (``tests/test_suite_cost.py`` compares the result file with a
@@ -48,6 +54,24 @@ from collections.abc import Callable, Iterator
 PHYSX_METHODS = ("step", "raycast", "get_contacts")
 #: the goal of the performance issue for episodes / PhysX
 GOAL = 1.5
+#: ``--breakdown``'s lines: label -> (module, owner in it or None for a module function, name)
+#: for each place it is timed (a module function is timed where it is looked up when called)
+BREAKDOWN = {
+    "Eq. 4 choice (LLfTCActor.choose)": [("llftc_bench.agents.lookahead", "LLfTCActor", "choose")],
+    "pi's proposals (ExploreActor.propose)": [("llftc_bench.agents.actors", "ExploreActor", "propose")],
+    "pi_theta's proposals (GreedyActor.propose)": [("llftc_bench.agents.actors", "GreedyActor", "propose")],
+    "actions (LLfTCEnv.step_action)": [("llftc_bench.env.llftc_env", "LLfTCEnv", "step_action")],
+    "  the executor's verbs (execute)": [("llftc_bench.sim.executor", "ActionExecutor", "execute")],
+    "  perception (Perception.read)": [("llftc_bench.sim.perception", "Perception", "read")],
+    "  observation extras (Observer.extend)": [("llftc_bench.env.observation", "Observer", "extend")],
+    "    lidar ranges (ray_ranges)": [("llftc_bench.env.observation", None, "ray_ranges")],
+    "TorchRL env.step path (_torchrl_step)": [("llftc_bench.agents.rollout", None, "_torchrl_step")],
+    "features": [("llftc_bench.agents.rollout", None, "features"), ("llftc_bench.agents.actors", None, "features")],
+    "snapshots (LLfTCEnv.snapshot)": [("llftc_bench.env.llftc_env", "LLfTCEnv", "snapshot")],
+    "restores (LLfTCEnv.restore)": [("llftc_bench.env.llftc_env", "LLfTCEnv", "restore")],
+    "escape-loop keys (decision_key)": [("llftc_bench.agents.actors", "GreedyActor", "decision_key")],
+    "fault checks (simulator_fault)": [("llftc_bench.protocol.trainer", None, "simulator_fault")],
+}
 
 
 class Clock:
@@ -83,9 +107,12 @@ def _wrap(owner, name: str, make: Callable[[Callable], Callable]) -> Callable[[]
 
 
 @contextlib.contextmanager
-def timed_run(clock: Clock) -> Iterator[None]:
+def timed_run(clock: Clock, breakdown: bool = False) -> Iterator[None]:
     """The timers, installed for the block: PhysX calls (split in and outside episodes),
-    the trainer's episodes (and their actions), scene builds, learning updates, checkpoints."""
+    the trainer's episodes (and their actions), scene builds, learning updates, checkpoints;
+    with ``breakdown``, the places of :data:`BREAKDOWN` too."""
+    import importlib
+
     import sapien.physx
 
     from llftc_bench.env.llftc_env import LLfTCEnv
@@ -134,6 +161,10 @@ def timed_run(clock: Clock) -> Iterator[None]:
     undo = [_wrap(sapien.physx.PhysxCpuSystem, m, physx(m)) for m in PHYSX_METHODS]
     undo += [_wrap(trainer, "run_episode", episode), _wrap(LLfTCEnv, "__init__", plain("scene builds")),
              _wrap(Method, "update", plain("updates")), _wrap(Checkpoints, "save", plain("checkpoints"))]
+    for label, places in BREAKDOWN.items() if breakdown else ():
+        for module, owner, name in places:
+            mod = importlib.import_module(module)
+            undo.append(_wrap(getattr(mod, owner) if owner else mod, name, plain(label)))
     try:
         yield
     finally:
@@ -190,6 +221,11 @@ def report(clock: Clock, wall: float, what: str) -> str:
         f"ms per action            {1e3 * episodes / acts:9.3f}    (PhysX {1e3 * physx / acts:.3f})",
         f"peak memory              {peak:9.0f} MB (getrusage ru_maxrss)",
     ]
+    if any(label in clock.seconds for label in BREAKDOWN):
+        lines.append("breakdown of the episodes (inclusive wall time; indented lines are inside the line above)")
+        share = (lambda x: 100 * x / episodes) if episodes > 0 else (lambda x: 0.0)
+        lines += [f"  {label:44s} {clock.s(label):9.3f} s  {1e3 * clock.s(label) / acts:7.3f} ms/action  "
+                  f"{share(clock.s(label)):5.1f} %  ({clock.calls.get(label, 0)} calls)" for label in BREAKDOWN]
     return "\n".join(lines)
 
 
@@ -200,6 +236,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--config", default=None, help="a preset YAML (configs/smoke.yaml, ...)")
     ap.add_argument("--method", default=None, help="the run's method (default: the preset's)")
     ap.add_argument("--epochs", type=int, default=None, help="epochs (default: the preset's)")
+    ap.add_argument("--breakdown", action="store_true", help="also time where the episodes' time goes")
     args, rest = ap.parse_known_args(sys.argv[1:] if argv is None else argv)
     given = {a.split("=", 1)[0] for a in rest}
     tmp = None if "--output" in given else tempfile.mkdtemp(prefix="suite_cost_")
@@ -210,7 +247,7 @@ def main(argv: list[str] | None = None) -> int:
     clock = Clock()
     out = io.StringIO()
     try:
-        with timed_run(clock), contextlib.redirect_stdout(out):
+        with timed_run(clock, args.breakdown), contextlib.redirect_stdout(out):
             t0 = time.perf_counter()
             rc = run_cli.main(flags)
             wall = time.perf_counter() - t0

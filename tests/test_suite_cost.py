@@ -1,6 +1,7 @@
 """``benchmarks/suite_cost.py`` on the smoke preset: its figures are those of the run it
 made (every episode and action counted, PhysX time inside the episodes' time), and timing
-the run changes none of its results (the result file equals a plain run's)."""
+the run changes none of its results (the result file equals a plain run's), also with the
+``--breakdown`` timers, whose lines nest as they say."""
 from __future__ import annotations
 
 import json
@@ -28,7 +29,7 @@ def figure(text: str, pattern: str) -> float:
 
 
 def test_suite_cost_figures_are_the_runs_and_change_no_result(tmp_path):
-    p = _run("benchmarks/suite_cost.py", *SMOKE, "--output", str(tmp_path / "timed"), "--run-name", "r")
+    p = _run("benchmarks/suite_cost.py", *SMOKE, "--breakdown", "--output", str(tmp_path / "timed"), "--run-name", "r")
     assert p.returncode == 0, p.stderr
     out = p.stdout
     plain = _run("-m", "llftc_bench.run", *SMOKE, "--output", str(tmp_path / "plain"), "--run-name", "r")
@@ -54,3 +55,19 @@ def test_suite_cost_figures_are_the_runs_and_change_no_result(tmp_path):
     ms = figure(out, r"^ms per action\s+([\d.]+)")
     assert abs(ms - 1e3 * episodes / actions) < 0.01 + 0.01 * ms, out
     assert 100 < figure(out, r"^peak memory\s+(\d+) MB") < 100_000, out
+
+    def part(label: str) -> tuple[float, int]:
+        m = re.search(rf"^  {re.escape(label)}\s+([\d.]+) s\s+[\d.]+ ms/action\s+[\d.]+ %\s+\((\d+) calls\)", out,
+                      re.MULTILINE)
+        assert m, f"no breakdown line {label!r} in:\n{out}"
+        return float(m.group(1)), int(m.group(2))
+
+    step_s, step_n = part("actions (LLfTCEnv.step_action)")
+    verbs_s, verbs_n = part("  the executor's verbs (execute)")
+    read_s, read_n = part("  perception (Perception.read)")
+    choose_s, choose_n = part("Eq. 4 choice (LLfTCActor.choose)")
+    assert step_n >= actions and verbs_n == step_n and read_n >= step_n, out  # candidates simulated too
+    assert 0 < verbs_s < step_s < episodes and 0 < read_s < step_s, out
+    llftc = sum(e["actions"] for e in res["episodes"] if e["policy"] == "llftc")
+    assert choose_n == llftc > 0 and choose_s < episodes, out
+
