@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 import torch
 from conftest import stable
-from torchrl.envs import StepCounter, TransformedEnv
+from torchrl.envs import StepCounter, Transform, TransformedEnv
 from torchrl.envs.utils import check_env_specs
 
 from llftc_bench.agents.actors import VALID, GreedyActor
@@ -127,12 +127,31 @@ def test_base_of_reaches_the_llftc_env_through_transforms(env_cache):
         base_of(object())
 
 
+class CountSteps(Transform):
+    """Counts the TorchRL steps that pass through it."""
+
+    def __init__(self):
+        super().__init__()
+        self.steps = 0
+
+    def _step(self, tensordict, next_tensordict):
+        self.steps += 1
+        return next_tensordict
+
+
 def test_a_run_on_transformed_envs_equals_the_plain_run(tmp_path):
+    """A bare LLfTCEnv acts through step_action, a wrapped one through env.step (every
+    executed action of pi, pi_theta and random passes its transforms): the same episodes."""
     flags = ["--config", "configs/smoke.yaml", "--epochs", "1", "--env.max-actions", "60", "--wandb", "disabled"]
-    results = []
-    for name, wrap in (("plain", None), ("wrapped", lambda e: TransformedEnv(e, StepCounter()))):
-        parts = run.build(parse_cli(flags), tmp_path / name, wrap_env=wrap)
-        if wrap is not None:
+    results, counters = [], []
+
+    def wrap(e):
+        counters.append(CountSteps())
+        return TransformedEnv(e, counters[-1])
+
+    for name, wrapper in (("plain", None), ("wrapped", wrap)):
+        parts = run.build(parse_cli(flags), tmp_path / name, wrap_env=wrapper)
+        if wrapper is not None:
             assert all(isinstance(e, TransformedEnv) for e in parts.envs)
         parts.trainer.run()
         res = parts.checkpoints.results(parts.trainer).to_json()
@@ -140,3 +159,5 @@ def test_a_run_on_transformed_envs_equals_the_plain_run(tmp_path):
             env.close()
         results.append(stable({k: v for k, v in res.items() if k not in ("meta", "run")})["episodes"])
     assert results[0] == results[1] and len(results[0]) > 10
+    executed = sum(sum(e["chosen_by"].values()) for e in results[1] if e["policy"] != "llftc")
+    assert sum(c.steps for c in counters) == executed > 0

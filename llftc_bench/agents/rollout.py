@@ -14,8 +14,9 @@ read the documented extras of the LLfTCEnv under it (:func:`~llftc_bench.env.llf
 The lookahead of Eq. 4 simulates its candidates on that base env (snapshot, step, restore)
 and leaves it in the chosen candidate's state, so its executed action is not a TorchRL step.
 ``fast=True`` executes with ``LLfTCEnv.step_action`` instead of ``env.step`` (the same
-simulation, without building the step's TensorDicts); ``benchmarks/torchrl_path.py``
-measures both.
+simulation, without building the step's TensorDicts): the trainer's choice for a bare
+LLfTCEnv, where TorchRL's step bookkeeping took about a fifth of a pi_theta episode's time
+(``benchmarks/suite_cost.py --breakdown``); ``benchmarks/torchrl_path.py`` measures both.
 """
 from __future__ import annotations
 

@@ -48,7 +48,7 @@ from torchrl.envs import EnvBase
 
 from llftc_bench.agents.actors import ExploreActor, RandomActor
 from llftc_bench.agents.rollout import EpisodeResult, buffer_entries, erase_loops, run_episode
-from llftc_bench.env.llftc_env import LLfTCEnv
+from llftc_bench.env.llftc_env import LLfTCEnv, base_of
 from llftc_bench.llftc.buffer import SharedBuffer
 from llftc_bench.methods.base import Method
 from llftc_bench.protocol.assemble import RunProgress
@@ -91,6 +91,13 @@ class EpisodeHook(Protocol):
     def on_step(self, env: LLfTCEnv, actions: int) -> None: ...
 
     def finish(self) -> None: ...
+
+
+def _bare(env: EnvBase) -> bool:
+    """Whether ``env`` is an LLfTCEnv itself: its episodes act through ``step_action``
+    directly (the same simulation as ``env.step``, without TorchRL's TensorDicts of every
+    step); a wrapped env acts through ``env.step``, so that its transforms see every action."""
+    return base_of(env) is env
 
 
 @dataclass(frozen=True)
@@ -203,7 +210,7 @@ class Trainer:
         rng = np.random.default_rng([self.options.seed, self.train_episode, 1])
         res = run_episode(slot.env, ExploreActor(self.make_pi(), rng), seed, self.options.max_actions,
                           self.feature_set, keep_pairs=True, on_step=lambda env, n: simulator_fault(env),
-                          start=self.options.train_start)
+                          start=self.options.train_start, fast=_bare(slot.env))
         pairs = erase_loops(res.pairs) if res.success else []
         if pairs:
             self.buffer.extend(buffer_entries(pairs, task=k, epoch=e, episode=self.train_episode))
@@ -229,8 +236,9 @@ class Trainer:
                 hook.on_step(env, n)
             return simulator_fault(env)
 
-        res = run_episode(self.slots[j].env, self._actor(step.policy, rng, j), seed, self.test_max_actions,
-                          self.feature_set, on_step=on_step, start=self.options.test_start,
+        env = self.slots[j].env
+        res = run_episode(env, self._actor(step.policy, rng, j), seed, self.test_max_actions,
+                          self.feature_set, on_step=on_step, start=self.options.test_start, fast=_bare(env),
                           cut_loops=self.options.cut_loops, escape_loops=self.options.escape_loops)  # only the greedy actor has a decision_key
         if hook is not None:
             hook.finish()
