@@ -20,11 +20,13 @@ executed pair (Eq. 2 read as a cost: lower is better).
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cached_property
 from typing import Any
 
 import numpy as np
 import torch
 from tensordict import TensorDict
+from tensordict.nn import TensorDictSequential
 
 from llftc_bench.env.llftc_env import LLfTCEnv
 from llftc_bench.llftc.features import features
@@ -108,17 +110,21 @@ class GreedyActor:
     Its choice is that of the TorchRL policy :attr:`policy`
     (:func:`~llftc_bench.llftc.policy_module.pi_theta_policy`) with its own mask (:data:`VALID`:
     every verb but ``Done`` and those that failed since the last success): the same features,
-    net and masked arg-max, called directly on the state (a third of the time of the policy's
-    TensorDict path, once per action), and applied to :func:`object_for`'s object.
+    net and masked arg-max, called directly on the state (about two thirds of the time of the
+    policy's TensorDict path, once per action), and applied to :func:`object_for`'s object.
     """
 
     def __init__(self, net: PolicyNet, feature_set: str):
         self.net, self.feature_set = net, feature_set
-        self.policy = pi_theta_policy(net, feature_set, mask_key=VALID, object_mask_key=None)
         self.failed: set[int] = set()
         #: verbs not to choose at the next propose: those already taken from the same
         #: decision key in this episode (``run_episode``'s ``escape_loops``; empty otherwise)
         self.avoid: set[int] = set()
+
+    @cached_property
+    def policy(self) -> TensorDictSequential:
+        """The TorchRL policy of the same choice (built on first use: :meth:`propose` does not need it)."""
+        return pi_theta_policy(self.net, self.feature_set, mask_key=VALID, object_mask_key=None)
 
     def reset(self, env: LLfTCEnv) -> None:
         self.failed, self.avoid = set(), set()

@@ -76,8 +76,6 @@ def lattice_start(layout: SceneLayout, move_step: float, seed: int) -> tuple[flo
     return x, y, yaw
 
 
-__all__ = ["LATTICE_STREAM", "START_MODES", "lattice_start", "reachable_cells", "reachable_starts", "reset_options"]
-
 
 def reset_options(start: str, layout: SceneLayout, move_step: float, seed: int) -> dict | None:
     """The scene's reset options of an episode started the ``start`` way (module docstring):
@@ -88,3 +86,6 @@ def reset_options(start: str, layout: SceneLayout, move_step: float, seed: int) 
     if start == "jitter":
         return None
     return {"start_pose": lattice_start(layout, move_step, seed), "object_spread": layout.test_spread}
+
+
+__all__ = ["LATTICE_STREAM", "START_MODES", "lattice_start", "reachable_cells", "reachable_starts", "reset_options"]

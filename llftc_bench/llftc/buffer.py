@@ -166,16 +166,13 @@ class SharedBuffer:
         self._next_seq = 0
 
     # ------------------------------------------------------------------ writing
-    def _validate(self, td: TensorDict) -> TensorDict:
-        return validate_pairs(td, self.feature_dim, self.device)
-
     def extend(self, td: TensorDict) -> None:
         """Add a batch of pairs (keys :data:`INPUT_KEYS`, batch_size [N]); assigns ``seq``.
 
         Raises ValueError on bad keys, shapes, dtypes, NaN B, or if the storage
         (``capacity + headroom``) would overflow before the next :meth:`shrink`.
         """
-        rows = self._validate(td)
+        rows = validate_pairs(td, self.feature_dim, self.device)
         n = rows.batch_size[0]
         if n == 0:
             return

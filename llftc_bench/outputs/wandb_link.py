@@ -88,7 +88,6 @@ class WandbLink:
         except BaseException as err:  # noqa: BLE001 - wandb must never stop a run
             if isinstance(err, KeyboardInterrupt):
                 raise
-            self.logger = None
             self.off("wandb.init failed", err)
         finally:
             # torchrl's WandbLogger sets WANDB_MODE=dryrun process-wide when offline; undo it
