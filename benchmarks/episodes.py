@@ -45,8 +45,8 @@ from llftc_bench.agents.lookahead import LLfTCActor
 from llftc_bench.agents.rollout import run_episode
 from llftc_bench.env.llftc_env import LLfTCEnv
 from llftc_bench.llftc.features import feature_dim
-from llftc_bench.llftc.initial_policy import INITIAL_POLICIES
 from llftc_bench.llftc.policy_net import PolicyNet
+from llftc_bench.llftc.registry import INITIAL_POLICIES
 from llftc_bench.protocol.faults import simulator_fault
 from llftc_bench.sim.vocabulary import Action
 

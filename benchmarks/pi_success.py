@@ -21,7 +21,7 @@ from llftc_bench.agents.rollout import run_episode
 from llftc_bench.config import load_preset
 from llftc_bench.config.presets import suite_preset, suites
 from llftc_bench.env.llftc_env import LLfTCEnv
-from llftc_bench.llftc.initial_policy import INITIAL_POLICIES
+from llftc_bench.llftc.registry import INITIAL_POLICIES
 from llftc_bench.protocol.trainer import TRAIN_SEED_BASE
 
 

@@ -384,3 +384,34 @@ def test_hash_is_stable_across_sources(tmp_path):
     assert config_hash(from_cli) == config_hash(dataclasses.replace(load_preset(DEFAULT), policy=from_py.policy))
     # pinned: a change to the hash's recipe splits the leaderboard's averages, so it must be deliberate
     assert config_hash(Config()) == "2026e3ee9c69"  # buffer.per_task joined the config (before: a468d326f174, ee8b8da00bc7)
+
+
+#: what a refusal must not import: seconds each, and nothing of them is needed to check names
+HEAVY = ("torch", "torchrl", "tensordict", "sapien", "mani_skill")
+
+
+def test_a_refused_run_imports_no_torch_sapien_or_maniskill():
+    """The real CLI refuses bad values (one per registry) before the classes they name are
+    imported; the same check of a valid preset imports none of them either."""
+    code = (
+        "import sys\n"
+        "from llftc_bench.cli.run import main\n"
+        f"rc = main(['--config', {SMOKE!r}, '--wandb', 'disabled', '--method', 'gemm', '--env.grasp', 'glue', "
+        "'--env.navigation', 'fly', '--policy.initial', 'rt', '--policy.features', 'xyz', "
+        "'--buffer.selection', 'bb', '--eval.start', 'grid', '--epochs', '0'])\n"
+        "from llftc_bench.config import parse_cli\n"
+        f"parse_cli(['--config', {str(CONFIG_DIR / 'suites' / 'goals.yaml')!r}])\n"
+        f"print(rc, sorted(m for m in {HEAVY!r} if m in sys.modules))\n")
+    proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+    assert proc.stdout.split("\n")[0] == "2 []", proc.stdout + proc.stderr
+    for fragment in ("method = 'gemm'", "env.grasp = 'glue'", "env.navigation = 'fly'", "policy.initial = 'rt'",
+                     "policy.features = 'xyz'", "buffer.selection = 'bb'", "eval.start = 'grid'", "epochs = 0"):
+        assert fragment in proc.stderr, (fragment, proc.stderr)
+
+
+def test_a_balanced_selection_below_one_entry_per_task_is_refused():
+    """The one check that reads a selection rule's class (its quotas)."""
+    with pytest.raises(ConfigError) as e:
+        parse_cli(["--config", SMOKE, "--buffer.selection", "b_balanced", "--buffer.capacity", "1"])
+    assert "splits the capacity into equal quotas" in only(problems_of(e), "buffer.capacity")
+    parse_cli(["--config", SMOKE, "--buffer.selection", "b", "--buffer.capacity", "1"])

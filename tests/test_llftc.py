@@ -15,7 +15,6 @@ from tensordict import TensorDict
 from llftc_bench.llftc.diff import diff
 from llftc_bench.llftc.features import FEATURE_SETS, feature_dim, features
 from llftc_bench.llftc.initial_policy import (
-    INITIAL_POLICIES,
     FocusedRRTPolicy,
     PaperRRTPolicy,
     RandomPolicy,
@@ -24,6 +23,7 @@ from llftc_bench.llftc.initial_policy import (
 )
 from llftc_bench.llftc.optimality import MIN_GOAL_DISTANCE, goal_state, optimality
 from llftc_bench.llftc.policy_net import PolicyNet
+from llftc_bench.llftc.registry import INITIAL_POLICIES
 from llftc_bench.sim import state as S
 from llftc_bench.sim.goals import Status, SubGoal
 from llftc_bench.sim.vocabulary import NUM_ACTIONS, Action

@@ -107,8 +107,8 @@ def build(cfg: Config, run_dir: Path, on_episode: Callable | None = None,
     from llftc_bench.env.llftc_env import LLfTCEnv
     from llftc_bench.llftc.buffer import SharedBuffer
     from llftc_bench.llftc.features import feature_dim, needs_extras
-    from llftc_bench.llftc.initial_policy import INITIAL_POLICIES
     from llftc_bench.llftc.policy_net import PolicyNet
+    from llftc_bench.llftc.registry import INITIAL_POLICIES
     from llftc_bench.methods import make_method
     from llftc_bench.outputs.checkpoint import Checkpoints
     from llftc_bench.outputs.video import TestVideos

@@ -107,8 +107,9 @@ def main(argv: list[str] | None = None) -> int:
 
 def _prepare(argv: list[str]) -> tuple[Config, Path, object, dict | None]:
     """The config, the run folder, (resuming) the stored results and the checkpoint's state;
-    UsageError on bad input. Reads only: nothing in any folder is written."""
-    from llftc_bench.outputs.checkpoint import CheckpointError, read_checkpoint
+    UsageError on bad input. Reads only: nothing in any folder is written. The trainer's
+    modules (torch, TorchRL, SAPIEN: seconds to import) are imported only to read a checkpoint,
+    so that bad input is refused in a fraction of a second."""
     from llftc_bench.outputs.run_folder import RunFolderError, existing_run, read_for_resume
 
     stored = base = state = None
@@ -128,6 +129,8 @@ def _prepare(argv: list[str]) -> tuple[Config, Path, object, dict | None]:
     if cfg.resume:
         run_dir = Path(cfg.resume)
         check_resume(stored, base, cfg, run_dir)
+        from llftc_bench.outputs.checkpoint import CheckpointError, read_checkpoint
+
         try:
             state = read_checkpoint(run_dir / "checkpoint.pt", stored.meta.config_hash)
         except CheckpointError as e:

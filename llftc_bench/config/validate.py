@@ -1,9 +1,11 @@
 """Validation of a whole :class:`~llftc_bench.config.schema.Config`: every problem at once.
 
 The registries the values are checked against (method names, feature sets, initial
-policies, navigation and grasp backends, scene files and goal tasks) are imported when
-:func:`validate` or :func:`choices` first runs, since some of them import torch, SAPIEN
-and ManiSkill.
+policies, selection rules, navigation and grasp backends, scene files and goal tasks) are
+imported when :func:`validate` or :func:`choices` first runs. None of them imports torch,
+SAPIEN or ManiSkill (the classes they name are imported on first use,
+:class:`~llftc_bench.sim.registry.LazyRegistry`), so a command refuses bad input in a
+fraction of a second; ``tests/test_config.py`` checks it.
 """
 from __future__ import annotations
 
@@ -28,16 +30,12 @@ def not_a_folder(path: str | Path) -> Path | None:
 
 
 def choices() -> dict[str, list[str]]:
-    """The allowed names per field, from the registries that own them (imported lazily:
-    ``llftc_bench.sim.executor`` imports SAPIEN, the others torch)."""
+    """The allowed names per field, from the registries that own them."""
     from llftc_bench.env.start import START_MODES
-    from llftc_bench.llftc.features import FEATURE_SETS
-    from llftc_bench.llftc.initial_policy import INITIAL_POLICIES
-    from llftc_bench.llftc.selection import SELECTIONS
+    from llftc_bench.llftc.registry import FEATURE_SETS, INITIAL_POLICIES, SELECTIONS
     from llftc_bench.protocol.plan import method_names
     from llftc_bench.protocol.schedule import PROTOCOLS, SIDE_ROWS
-    from llftc_bench.sim.grasp import GRASP_BACKENDS
-    from llftc_bench.sim.navigation import NAVIGATION_BACKENDS
+    from llftc_bench.sim.registry import GRASP_BACKENDS, NAVIGATION_BACKENDS
 
     return {"method": method_names(), "protocol": list(PROTOCOLS), "wandb": list(WANDB_MODES),
             "env.navigation": list(NAVIGATION_BACKENDS), "env.grasp": list(GRASP_BACKENDS),
@@ -116,9 +114,10 @@ def validate(config: Config) -> None:
     if config.policy.batch_size is not None and config.policy.batch_size < 1:
         bad("policy.batch_size", "expected an integer >= 1, or none for all entries")
     at_least("buffer.capacity", 1, ", a positive number of entries (paper: 300)")
-    from llftc_bench.llftc.selection import SELECTIONS
-    rule = SELECTIONS.get(config.buffer.selection)
-    if rule is not None and rule.balanced and not config.buffer.per_task and 1 <= config.buffer.capacity < len(config.scenes):
+    from llftc_bench.llftc.registry import SELECTIONS
+    # the rule's class (torch) is imported only for a capacity below the number of tasks
+    if (not config.buffer.per_task and 1 <= config.buffer.capacity < len(config.scenes)
+            and config.buffer.selection in SELECTIONS and SELECTIONS[config.buffer.selection].balanced):
         bad("buffer.capacity", f"selection {config.buffer.selection!r} splits the capacity into equal quotas over the "
                                f"{len(config.scenes)} tasks, so it needs at least one entry per task: expected >= "
                                f"{len(config.scenes)}; raise buffer.capacity, set buffer.per_task, or use selection b or reservoir")

@@ -140,7 +140,7 @@ class SharedBuffer:
         num_tasks: the run's number of tasks (sizes the storage with ``per_task``, and counts
             :attr:`offered`).
         selection: the rule :meth:`shrink` keeps entries by, a key of
-            :data:`~llftc_bench.llftc.selection.SELECTIONS` (default ``b``, the paper's).
+            :data:`~llftc_bench.llftc.registry.SELECTIONS` (default ``b``, the paper's).
         seed: seeds a random rule (``reservoir``'s tags).
     """
 

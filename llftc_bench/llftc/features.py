@@ -34,6 +34,7 @@ import torch
 from tensordict import TensorDictBase
 
 from llftc_bench.env.observation import GOAL, GOAL_DIM, NUM_RAYS, RANGES, SEEN, SEEN_POS, TARGET
+from llftc_bench.llftc.registry import FEATURE_SETS
 from llftc_bench.sim import state as S
 
 _COMPONENTS: dict[str, Callable[[TensorDictBase], torch.Tensor]] = {
@@ -83,16 +84,6 @@ _VECTORS: dict[str, Callable[[TensorDictBase], torch.Tensor]] = {
 #: the components that read observation extras
 _EXTRA_COMPONENTS = frozenset({"ranges", "target_rel", "target_vec", "target_seen", "target_reachable", "goal"})
 
-#: name -> components, in vector order
-FEATURE_SETS: dict[str, tuple[str, ...]] = {
-    "paper": ("x", "y", "z"),
-    "default": ("x", "y", "z", "cos_heading", "sin_heading"),
-    "gaze": ("x", "y", "z", "cos_heading", "sin_heading", "head_tilt"),
-    "egocentric": ("ranges", "cos_heading", "sin_heading", "target_vec", "target_reachable", "holding"),
-    "egocentric_seen": ("ranges", "cos_heading", "sin_heading", "target_rel", "target_seen", "target_reachable",
-                        "holding"),
-    "goal": ("ranges", "cos_heading", "sin_heading", "target_vec", "target_reachable", "holding", "goal"),
-}
 #: widths of the vector components (the scalar ones are 1)
 _WIDTHS = {"ranges": NUM_RAYS, "target_rel": 2, "target_vec": 2, "goal": GOAL_DIM}
 

@@ -381,7 +381,3 @@ class FocusedRRTPolicy(RRTPolicy):
         kwargs.setdefault("p_look", 0.0)
         super().__init__(**kwargs)
 
-
-#: name -> class; the config's ``initial_policy`` picks one
-INITIAL_POLICIES: dict[str, type[_InitialPolicy]] = {"rrt": RRTPolicy, "random": RandomPolicy,
-                                                     "rrt_paper": PaperRRTPolicy, "rrt_focused": FocusedRRTPolicy}

@@ -45,6 +45,8 @@ from typing import ClassVar
 import numpy as np
 import torch
 
+from llftc_bench.llftc.registry import SELECTIONS
+
 
 def stratified_sizes(counts: list[int], total: int) -> list[int]:
     """``total`` split as evenly as possible over groups of ``counts`` entries (water-filling).
@@ -168,10 +170,6 @@ class Ring(Selection):
 
     def best(self, idx, b, seq, k):
         return _newest(idx, seq, k)
-
-
-#: the selection rules by name, the default first
-SELECTIONS: dict[str, type[Selection]] = {cls.name: cls for cls in (BRanked, BBalanced, Reservoir, Ring)}
 
 
 def make_selection(name: str, seed: int = 0) -> Selection:

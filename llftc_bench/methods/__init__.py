@@ -13,31 +13,39 @@ hyperparameters. May import ``sim`` and ``llftc`` only.
 """
 from __future__ import annotations
 
+import importlib
 import inspect
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
-import torch
+from llftc_bench.sim.registry import LazyRegistry
 
-from llftc_bench.methods.agem import AGEM
-from llftc_bench.methods.base import Method, NonFiniteLossError
-from llftc_bench.methods.er import ER
-from llftc_bench.methods.ewc import EWC, OnlineEWC
-from llftc_bench.methods.finetune import FineTune
-from llftc_bench.methods.gem import GEM
-from llftc_bench.methods.joint import Joint
-from llftc_bench.methods.single import Single
+if TYPE_CHECKING:
+    import torch
 
-#: the learning rules by CLI name, in the order ``--help`` lists them
-METHODS: dict[str, type[Method]] = {
-    "gem": GEM,
-    "finetune": FineTune,
-    "ewc": EWC,
-    "ewc_online": OnlineEWC,
-    "agem": AGEM,
-    "er": ER,
-    "joint": Joint,
-    "single": Single,
-}
+    from llftc_bench.methods.base import Method
+
+#: the learning rules by CLI name, in the order ``--help`` lists them; each class is imported
+#: on first use (listing and checking names imports no torch)
+METHODS = LazyRegistry({
+    "gem": "llftc_bench.methods.gem:GEM",
+    "finetune": "llftc_bench.methods.finetune:FineTune",
+    "ewc": "llftc_bench.methods.ewc:EWC",
+    "ewc_online": "llftc_bench.methods.ewc:OnlineEWC",
+    "agem": "llftc_bench.methods.agem:AGEM",
+    "er": "llftc_bench.methods.er:ER",
+    "joint": "llftc_bench.methods.joint:Joint",
+    "single": "llftc_bench.methods.single:Single",
+})
+#: the classes this package exports, by the module that defines each
+_EXPORTS = {"AGEM": "agem", "ER": "er", "EWC": "ewc", "GEM": "gem", "FineTune": "finetune", "Joint": "joint",
+            "Method": "base", "NonFiniteLossError": "base", "OnlineEWC": "ewc", "Single": "single"}
+
+
+def __getattr__(name: str) -> Any:
+    """``from llftc_bench.methods import GEM``: the class, its module imported then (PEP 562)."""
+    if name in _EXPORTS:
+        return getattr(importlib.import_module(f"{__name__}.{_EXPORTS[name]}"), name)
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 
 def accepted_arguments(cls: type[Method]) -> list[str]:

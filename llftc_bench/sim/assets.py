@@ -3,8 +3,8 @@
 Furniture is static boxes (a kind with ``legs`` gets a top on four legs, the others one
 solid block), the fridge an articulation with a revolute door and a shelf, the light
 switch a static plate, a pickable object a dynamic sphere or cylinder (its kind's shape
-in :mod:`.catalog`). :func:`footprints` gives the floor rectangles of everything static,
-for planning on the floor without a simulator.
+in :mod:`.catalog`). The floor rectangles of everything static, for planning on the floor
+without a simulator, are :func:`llftc_bench.sim.layout.footprints` (no SAPIEN import).
 """
 from __future__ import annotations
 
@@ -13,9 +13,8 @@ import sapien
 from mani_skill.utils.building import actors
 
 from llftc_bench.sim.catalog import FRIDGE, FURNITURE_KINDS, LIGHT_SWITCH, PickableKind
-from llftc_bench.sim.layout import Furniture, SceneLayout
+from llftc_bench.sim.layout import FRIDGE_D, FRIDGE_H, FRIDGE_SHELF, FRIDGE_W, Furniture, SceneLayout
 
-FRIDGE_W, FRIDGE_D, FRIDGE_H, FRIDGE_SHELF = 0.7, 0.6, 1.2, 0.75
 DOOR_OPEN_ANGLE = 1.57  # rad, where OpenObject leaves the door; it counts as open above DOOR_OPEN_ABOVE
 DOOR_OPEN_ABOVE = 1.0  # rad
 #: the fridge handle, in the door link's frame (the reference point of the fridge)
@@ -121,11 +120,3 @@ def build_pickable(sapien_scene, kind: PickableKind, name: str):
     return actors.build_cylinder(sapien_scene, radius=CYLINDER_R, half_length=CYLINDER_HALF_H,
                                  color=list(kind.color), name=name, initial_pose=sapien.Pose(p=[1, 0, 5]))
 
-
-def footprints(layout: SceneLayout) -> list[tuple[np.ndarray, np.ndarray, float]]:
-    """(centre xy, half size xy, yaw) of every static thing standing on the floor: the
-    furniture in file order, then the fridge's body."""
-    boxes = [(np.asarray(f.center, float), np.asarray(f.half_size, float), f.yaw) for f in layout.furniture]
-    boxes.append((np.asarray(layout.fridge_center, float), np.array([FRIDGE_D / 2, FRIDGE_W / 2]),
-                  layout.fridge_yaw))
-    return boxes

@@ -27,10 +27,11 @@ import numpy as np
 from llftc_bench.sim.assets import DOOR_OPEN_ANGLE
 from llftc_bench.sim.drive import ActionResult, FetchDrive
 from llftc_bench.sim.fetch import HEAD_TILT_LIMITS
-from llftc_bench.sim.grasp import GRASP_BACKENDS, GraspBackend
+from llftc_bench.sim.grasp import GraspBackend
 from llftc_bench.sim.household import HouseholdScene
-from llftc_bench.sim.navigation import NAVIGATION_BACKENDS, NavigationBackend
+from llftc_bench.sim.navigation import NavigationBackend
 from llftc_bench.sim.perception import Perception
+from llftc_bench.sim.registry import GRASP_BACKENDS, NAVIGATION_BACKENDS
 from llftc_bench.sim.undo import SceneUndo, Snapshot
 from llftc_bench.sim.vocabulary import TAKES_OBJECT, Action
 

@@ -11,7 +11,7 @@ object goes; a backend then moves the object.
   inside an openable receptacle, side) grasp, the fingers close and friction holds the
   object. Reliable for objects on tables and counters.
 
-:data:`GRASP_BACKENDS` maps each name to its class (the config's ``env.grasp``).
+:data:`~llftc_bench.sim.registry.GRASP_BACKENDS` maps each name to its class (the config's ``env.grasp``).
 """
 from __future__ import annotations
 
@@ -215,7 +215,3 @@ class PhysicalGrasp(GraspBackend):
         self._via_waypoints(to_carry=False)
         ok = sim.on_receptacle(obj, receptacle)
         return drive.finish(ok, "" if ok else f"{obj} did not come to rest on {receptacle}")
-
-
-#: name -> backend class, in the order the config lists them
-GRASP_BACKENDS: dict[str, type[GraspBackend]] = {MagicGrasp.name: MagicGrasp, PhysicalGrasp.name: PhysicalGrasp}

@@ -31,6 +31,7 @@ import math
 from dataclasses import dataclass
 from pathlib import Path
 
+import numpy as np
 import yaml
 
 from llftc_bench.resources import CONFIG_DIR, shipped_path
@@ -265,3 +266,16 @@ def load_layout(name_or_path: str | Path) -> SceneLayout:
 def shipped_scenes() -> list[str]:
     """Names of the scene files under ``configs/scenes/``."""
     return sorted(q.stem for q in SCENE_DIR.glob("*.yaml"))
+
+
+#: the fridge's body (width, depth, height) and its shelf's height, metres
+FRIDGE_W, FRIDGE_D, FRIDGE_H, FRIDGE_SHELF = 0.7, 0.6, 1.2, 0.75
+
+
+def footprints(layout: SceneLayout) -> list[tuple[np.ndarray, np.ndarray, float]]:
+    """(centre xy, half size xy, yaw) of every static thing standing on the floor: the
+    furniture in file order, then the fridge's body."""
+    boxes = [(np.asarray(f.center, float), np.asarray(f.half_size, float), f.yaw) for f in layout.furniture]
+    boxes.append((np.asarray(layout.fridge_center, float), np.array([FRIDGE_D / 2, FRIDGE_W / 2]),
+                  layout.fridge_yaw))
+    return boxes

@@ -13,7 +13,7 @@ was and says why (AI2-THOR's semantics of a blocked move).
   (every <= 10 cm or 15 degrees) and one PhysX substep per pose reports contacts
   (collision-checked poses, no dynamics).
 
-:data:`NAVIGATION_BACKENDS` maps each name to its class (the config's ``env.navigation``).
+:data:`~llftc_bench.sim.registry.NAVIGATION_BACKENDS` maps each name to its class (the config's ``env.navigation``).
 """
 from __future__ import annotations
 
@@ -123,8 +123,3 @@ class PhysicalNavigation(NavigationBackend):
             if abs(float(drive.art.get_qpos()[TILT_QIDX]) - tilt) < 0.02:
                 break
         return drive.finish(True)
-
-
-#: name -> backend class, in the order the config lists them
-NAVIGATION_BACKENDS: dict[str, type[NavigationBackend]] = {
-    PhysicalNavigation.name: PhysicalNavigation, TeleportNavigation.name: TeleportNavigation}
