@@ -18,7 +18,8 @@ import resource
 import statistics
 import time
 
-from llftc_bench.cli.build import single_threaded
+import torch
+
 from llftc_bench.env.llftc_env import LLfTCEnv
 from llftc_bench.env.planner import plan_task
 from llftc_bench.sim.vocabulary import Action
@@ -68,7 +69,7 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--repeats", type=int, default=30)
     args = ap.parse_args()
-    single_threaded()  # as a run: one thread for torch and BLAS
+    torch.set_num_threads(1)
     n = args.repeats
     rows = []
 

@@ -3,7 +3,7 @@
     python benchmarks/episodes.py [--episodes 5] [--rounds 3] [--scene kitchen]
     python benchmarks/episodes.py --memory [--wandb disabled offline]
 
-Timing mode (one process, one thread for torch and BLAS as a run, the default run's env settings:
+Timing mode (one process, ``torch.set_num_threads(1)``, the default run's env settings:
 teleport navigation, magic grasp, 200 actions): each round times
 
 - the reference, a bare teleport MoveAhead (``executor.execute`` from a restored snapshot, as
@@ -43,7 +43,6 @@ import torch
 from llftc_bench.agents.actors import ExploreActor, GreedyActor, PiActor, RandomActor
 from llftc_bench.agents.lookahead import LLfTCActor
 from llftc_bench.agents.rollout import run_episode
-from llftc_bench.cli.build import single_threaded
 from llftc_bench.env.llftc_env import LLfTCEnv
 from llftc_bench.llftc.features import feature_dim
 from llftc_bench.llftc.policy_net import PolicyNet
@@ -101,7 +100,7 @@ def episodes(env: LLfTCEnv, policy: str, net: PolicyNet, n: int) -> tuple[int, f
 
 
 def timing(args: argparse.Namespace) -> None:
-    single_threaded()  # as a run: one thread for torch and BLAS
+    torch.set_num_threads(1)
     torch.manual_seed(0)
     net = PolicyNet(feature_dim(FEATURES), hidden=(100, 100))
     env = LLfTCEnv(args.scene, navigation="teleport", grasp="magic", max_actions=200, seed=0)

@@ -18,7 +18,6 @@ import torch
 
 from llftc_bench.agents.actors import GreedyActor, PiActor, RandomActor
 from llftc_bench.agents.rollout import _torchrl_step, run_episode
-from llftc_bench.cli.build import single_threaded
 from llftc_bench.env.llftc_env import LLfTCEnv
 from llftc_bench.llftc.features import feature_dim
 from llftc_bench.llftc.policy_net import PolicyNet
@@ -42,7 +41,7 @@ def main() -> None:
     ap.add_argument("--episodes", type=int, default=3)
     ap.add_argument("--max-actions", type=int, default=200)
     args = ap.parse_args()
-    single_threaded()  # as a run: one thread for torch and BLAS
+    torch.set_num_threads(1)
     torch.manual_seed(0)
     net = PolicyNet(feature_dim(FEATURES))
     env = LLfTCEnv(args.scene, max_actions=args.max_actions)

@@ -27,7 +27,6 @@ import time
 import torch
 from tensordict import TensorDict
 
-from llftc_bench.cli.build import single_threaded
 from llftc_bench.llftc.buffer import SharedBuffer
 from llftc_bench.llftc.features import feature_dim
 from llftc_bench.llftc.policy_net import PolicyNet
@@ -104,7 +103,7 @@ def main() -> None:
     ap.add_argument("--repeats", type=int, default=15)
     ap.add_argument("--steps", type=int, default=20)
     args = ap.parse_args()
-    single_threaded()  # as a run: one thread for torch and BLAS
+    torch.set_num_threads(1)
     buf = realistic_buffer()
     dim = feature_dim("default")
     kw = dict(steps=args.steps, optimizer="adam", lr=1e-3)

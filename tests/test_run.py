@@ -284,20 +284,3 @@ def test_buffer_stats_count_what_the_memory_was_offered_and_kept(reference, tmp_
     for task in (0, 1):   # a task no training episode completed offered nothing
         done = any(e["success"] for e in train_of(r) if e["task"] == task)
         assert (offered[task] > 0) == done
-
-
-def test_a_run_is_single_threaded_in_torch_and_in_every_blas_pool():
-    """After single_threaded() (called by build): torch, its OpenMP pool and numpy's OpenBLAS
-    on one thread each, where numpy's OpenBLAS starts with one per core."""
-    code = ("import json, numpy, torch\n"
-            "from threadpoolctl import threadpool_info\n"
-            "from llftc_bench.cli.build import single_threaded\n"
-            "before = {i['internal_api']: i['num_threads'] for i in threadpool_info()}\n"
-            "single_threaded()\n"
-            "after = {i['internal_api']: i['num_threads'] for i in threadpool_info()}\n"
-            "print(json.dumps([before, after, torch.get_num_threads()]))\n")
-    env = {k: v for k, v in os.environ.items() if not k.endswith("_NUM_THREADS")}
-    before, after, torch_threads = json.loads(subprocess.run(
-        [sys.executable, "-c", code], capture_output=True, text=True, timeout=120, check=True, env=env).stdout)
-    assert before["openblas"] == min(os.cpu_count(), 64)  # OpenBLAS's default: a thread per core (at most 64)
-    assert after == {"openmp": 1, "openblas": 1} and torch_threads == 1

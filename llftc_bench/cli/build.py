@@ -55,20 +55,6 @@ def versions() -> dict[str, str]:
     return out
 
 
-def single_threaded() -> None:
-    """One thread for torch and for every BLAS and OpenMP pool loaded in this process
-    (numpy's OpenBLAS included, through threadpoolctl): a run is one process, and a sweep
-    runs processes side by side. A BLAS pool's second thread sleeps between the small
-    products of a run (GEM's 4 x p Gram matrix, perception's poses) and waking it costs
-    more than the product whenever the other cores are busy; the results are the same bits
-    (``benchmarks/same_results.py``)."""
-    import torch
-    from threadpoolctl import threadpool_limits
-
-    torch.set_num_threads(1)
-    threadpool_limits(limits=1)
-
-
 def recorded_config(cfg: Config) -> dict:
     """The config a result file records: without ``resume`` and ``overwrite``, which say
     how this process started, not what the run is (a resumed run records what a fresh one does)."""
@@ -135,7 +121,7 @@ def build(cfg: Config, run_dir: Path, on_episode: Callable | None = None,
     random.seed(cfg.seed)
     np.random.seed(cfg.seed)
     torch.manual_seed(cfg.seed)
-    single_threaded()
+    torch.set_num_threads(1)  # one process per run; sweeps run processes in parallel
     e = cfg.env
     factories: dict[tuple[str, str], Callable] = {}  # one env factory per distinct scene and task
     slots = []
