@@ -19,6 +19,7 @@ from llftc_bench.protocol.schedule import TestRow
 
 REPO = Path(__file__).resolve().parents[1]
 PAPER = REPO / "leaderboards" / "paper"
+PAPER_LEARNS = REPO / "leaderboards" / "paper_learns"
 BUDGET = 200
 
 
@@ -138,17 +139,19 @@ def recomputed(files: list[Path]) -> tuple[float, float]:
     return sum(ratios) / len(ratios), sum(pi_completed) / len(pi_completed)
 
 
-def test_committed_paper_columns_equal_a_recomputation_from_the_result_files():
-    with (PAPER / "results.csv").open() as fh:
+@pytest.mark.parametrize("board, min_runs", [(PAPER, 10), (PAPER_LEARNS, 8)], ids=["paper", "paper_learns"])
+def test_committed_paper_columns_equal_a_recomputation_from_the_result_files(board, min_runs):
+    with (board / "results.csv").open() as fh:
         rows = [r for r in csv.DictReader(fh) if r["llftc_pi_actions_both_completed_mean"]]
     assert len(rows) == 8  # every learning method; pi_only and random test no LLfTC
     runs: dict[tuple[str, str, str], list[Path]] = defaultdict(list)
-    for f in sorted((PAPER / "runs").glob("*/results.json")):
+    for f in sorted((board / "runs").glob("*/results.json")):
         d = json.loads(f.read_text())
-        runs[(d["method"], d["config_hash"], d["git_commit"])].append(f)
+        if d["status"] == "finished":
+            runs[(d["method"], d["config_hash"], d["git_commit"])].append(f)
     for r in rows:
         files = runs[(r["method"], r["config_hash"], r["git_commit"])]
-        assert len(files) == int(r["seeds"]) == 10
+        assert len(files) == int(r["seeds"]) >= min_runs, r["method"]
         ratio, pi_done = recomputed(files)
         assert float(r["llftc_pi_actions_both_completed_mean"]) == pytest.approx(ratio, rel=1e-12), r["method"]
         assert float(r["pi_tasks_completed_mean"]) == pytest.approx(pi_done, rel=1e-12), r["method"]
