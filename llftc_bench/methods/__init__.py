@@ -2,13 +2,14 @@
 
 Owns the :class:`~llftc_bench.methods.base.Method` base (the one update step and its
 hooks), one module per learning rule (each documents the paper it follows and where it
-departs), and the registry :data:`METHODS` (name -> class) with :func:`make_method`, which
+departs), and the registry :data:`METHODS` (name -> class, the class's module imported on
+first use, so listing and checking names imports no torch) with :func:`make_method`, which
 builds a method from keyword arguments: the base's (lr, steps, batch_size, seed,
 optimizer) plus the method's hyperparameters, the fields of its ``config_section``. A
 method is a learning rule only: which policies a run tests, and whether it learns at all
 (the ``pi_only`` and ``random`` baselines), is the protocol's business
 (:mod:`llftc_bench.protocol.plan`). Adding a method: its module, a line in
-:data:`METHODS`, and its config section (:mod:`llftc_bench.config.sections`) when it has
+:data:`METHODS` (``"name": "llftc_bench.methods.module:Class"``), and its config section (:mod:`llftc_bench.config.sections`) when it has
 hyperparameters. May import ``sim`` and ``llftc`` only.
 """
 from __future__ import annotations
