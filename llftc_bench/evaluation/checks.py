@@ -23,9 +23,9 @@ def _as_float_array(x, name: str) -> np.ndarray:
 def _first_bad(arr: np.ndarray, bad_mask: np.ndarray) -> tuple[str, float, int] | None:
     """(index text like ``2, 1``, the value there, how many are bad) of the first True of
     ``bad_mask``, or None."""
-    bad = np.argwhere(bad_mask)
-    if not bad.size:
+    if not bad_mask.any():  # the common case, without argwhere's index array (bootstraps check every resample)
         return None
+    bad = np.argwhere(bad_mask)
     idx = tuple(int(v) for v in bad[0])
     return ", ".join(map(str, idx)), float(arr[idx]), len(bad)
 
