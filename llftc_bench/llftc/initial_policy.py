@@ -380,4 +380,3 @@ class FocusedRRTPolicy(RRTPolicy):
         kwargs.setdefault("p_interact", 0.05)
         kwargs.setdefault("p_look", 0.0)
         super().__init__(**kwargs)
-

@@ -119,4 +119,3 @@ def build_pickable(sapien_scene, kind: PickableKind, name: str):
         return obj
     return actors.build_cylinder(sapien_scene, radius=CYLINDER_R, half_length=CYLINDER_HALF_H,
                                  color=list(kind.color), name=name, initial_pose=sapien.Pose(p=[1, 0, 5]))
-
