@@ -1,10 +1,19 @@
 """Shared fixtures. Scenes are real ManiSkill scenes (CPU PhysX); building one takes
-about 0.3 s, so tests that only read a scene share one per (scene, backend)."""
+about 0.3 s, so tests that only read a scene share one per (scene, backend). The smoke sweep
+(4 real runs) is run once per test session for the files that only read it."""
 from __future__ import annotations
 
+import os
+import subprocess
+import sys
+from pathlib import Path
+
 import pytest
+from filelock import FileLock
 
 from llftc_bench.env.llftc_env import LLfTCEnv
+
+REPO = Path(__file__).resolve().parents[1]
 
 
 @pytest.fixture(scope="session")
@@ -20,6 +29,29 @@ def env_cache():
     yield get
     for env in envs.values():
         env.close()
+
+
+@pytest.fixture(scope="session")
+def smoke_sweep(tmp_path_factory, worker_id) -> tuple[Path, Path, str]:
+    """``python -m llftc_bench.compare baselines/smoke.yaml --workers 2`` (its 4 smoke runs,
+    local launcher) in a subprocess, as a user runs it, once per test session: (runs folder,
+    leaderboard folder, compare's stdout). Under pytest-xdist the first worker to ask runs it
+    in the session's shared temporary folder and the others wait on its lock. Tests copy the
+    runs before changing them."""
+    shared = tmp_path_factory.mktemp("smoke_sweep") if worker_id == "master" else \
+        tmp_path_factory.getbasetemp().parent / "smoke_sweep"
+    shared.mkdir(exist_ok=True)
+    done = shared / "stdout.txt"
+    with FileLock(str(shared / "lock")):
+        if not done.exists():
+            env = {**os.environ, "PYTHONPATH": os.pathsep.join(p for p in (str(REPO), os.environ.get("PYTHONPATH"))
+                                                               if p)}
+            p = subprocess.run([sys.executable, "-m", "llftc_bench.compare", str(REPO / "baselines" / "smoke.yaml"),
+                                "--workers", "2", "--output", str(shared / "runs"), "--leaderboard-out",
+                                str(shared / "lb")], cwd=REPO, env=env, capture_output=True, text=True, timeout=300)
+            assert p.returncode == 0, p.stdout + p.stderr
+            done.write_text(p.stdout)
+    return shared / "runs", shared / "lb", done.read_text()
 
 
 #: result-file keys that differ between two runs of one config (timings and memory)

@@ -69,23 +69,12 @@ def smoke_specs():
 
 
 @pytest.fixture(scope="module")
-def local_sweep(tmp_path_factory):
-    """The 4 smoke runs with the local launcher, 2 workers: (runs folder, leaderboard folder)."""
-    root = tmp_path_factory.mktemp("local")
-    p = sweep(
-        str(SMOKE),
-        "--launcher",
-        "local",
-        "--workers",
-        "2",
-        "--output",
-        str(root / "runs"),
-        "--leaderboard-out",
-        str(root / "lb"),
-    )
-    assert p.returncode == 0, p.stdout + p.stderr
-    assert "sweep wall time:" in p.stdout
-    return root / "runs", root / "lb"
+def local_sweep(smoke_sweep):
+    """The 4 smoke runs with the local launcher, 2 workers (conftest's ``smoke_sweep``): (runs folder,
+    leaderboard folder); read only."""
+    runs, lb, stdout = smoke_sweep
+    assert "sweep wall time:" in stdout and "launcher local, 2 worker(s)" in stdout, stdout
+    return runs, lb
 
 
 # ----------------------------------------------------------------------------- expansion

@@ -443,8 +443,10 @@ def leaderboard(folder: Path) -> dict[str, dict[str, str]]:
                 for r in csv.DictReader(fh)}
 
 
-def _run_processes(name: str) -> list[int]:
-    """pids of ``llftc_bench.run`` processes with ``--run-name name`` (from /proc)."""
+def _run_processes(run_dir: Path) -> list[int]:
+    """pids of ``llftc_bench.run`` processes writing ``run_dir`` (``--output`` its parent,
+    ``--run-name`` its name; from /proc): another test's sweep of the same runs elsewhere is
+    not touched."""
     pids = []
     for d in Path("/proc").iterdir():
         if d.name.isdigit():
@@ -452,18 +454,16 @@ def _run_processes(name: str) -> list[int]:
                 argv = (d / "cmdline").read_bytes().split(b"\0")
             except OSError:
                 continue
-            if b"llftc_bench.run" in argv and name.encode() in argv:
+            if (b"llftc_bench.run" in argv and run_dir.name.encode() in argv
+                    and str(run_dir.parent).encode() in argv):
                 pids.append(int(d.name))
     return pids
 
 
 @pytest.fixture(scope="module")
-def uninterrupted_sweep(tmp_path_factory):
-    root = tmp_path_factory.mktemp("sweep")
-    p = cli("compare", str(SWEEP), "--workers", "2", "--output", str(root / "runs"),
-            "--leaderboard-out", str(root / "lb"), timeout=300)
-    assert p.returncode == 0, p.stdout + p.stderr
-    return leaderboard(root / "lb")
+def uninterrupted_sweep(smoke_sweep):
+    """The leaderboard of ``SWEEP`` run whole, 2 workers (conftest's ``smoke_sweep``)."""
+    return leaderboard(smoke_sweep[1])
 
 
 def _kill_a_run_mid_sweep(tmp_path: Path, *launcher: str) -> tuple[Path, tuple[str, ...], str]:
@@ -484,7 +484,7 @@ def _kill_a_run_mid_sweep(tmp_path: Path, *launcher: str) -> tuple[Path, tuple[s
                 except (FileNotFoundError, json.JSONDecodeError):
                     continue
                 if res["status"] == "running" and 2 <= res["progress"]["steps_done"] < res["progress"]["steps_total"]:
-                    pids = _run_processes(run_dir.name)
+                    pids = _run_processes(run_dir)
                     if pids:
                         for pid in pids:
                             os.kill(pid, signal.SIGKILL)
