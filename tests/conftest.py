@@ -16,6 +16,12 @@ from llftc_bench.env.llftc_env import LLfTCEnv
 REPO = Path(__file__).resolve().parents[1]
 
 
+def repo_env() -> dict[str, str]:
+    """The environment for a CLI subprocess (``python -m llftc_bench.X``) that must import this
+    checkout's package: this environment with the repository first on ``PYTHONPATH``."""
+    return {**os.environ, "PYTHONPATH": os.pathsep.join(p for p in (str(REPO), os.environ.get("PYTHONPATH")) if p)}
+
+
 @pytest.fixture(scope="session")
 def env_cache():
     envs: dict[tuple, LLfTCEnv] = {}
@@ -44,11 +50,9 @@ def smoke_sweep(tmp_path_factory, worker_id) -> tuple[Path, Path, str]:
     done = shared / "stdout.txt"
     with FileLock(str(shared / "lock")):
         if not done.exists():
-            env = {**os.environ, "PYTHONPATH": os.pathsep.join(p for p in (str(REPO), os.environ.get("PYTHONPATH"))
-                                                               if p)}
             p = subprocess.run([sys.executable, "-m", "llftc_bench.compare", str(REPO / "baselines" / "smoke.yaml"),
                                 "--workers", "2", "--output", str(shared / "runs"), "--leaderboard-out",
-                                str(shared / "lb")], cwd=REPO, env=env, capture_output=True, text=True, timeout=300)
+                                str(shared / "lb")], cwd=REPO, env=repo_env(), capture_output=True, text=True, timeout=300)
             assert p.returncode == 0, p.stdout + p.stderr
             done.write_text(p.stdout)
     return shared / "runs", shared / "lb", done.read_text()

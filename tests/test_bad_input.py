@@ -13,12 +13,12 @@ from __future__ import annotations
 
 import hashlib
 import json
-import os
 import subprocess
 import sys
 from pathlib import Path
 
 import pytest
+from conftest import repo_env
 
 REPO = Path(__file__).resolve().parents[1]
 SMOKE = ["--config", "configs/smoke.yaml", "--wandb", "disabled"]
@@ -29,7 +29,7 @@ PARALLEL = 6
 
 
 def _popen(module: str, *args: str) -> subprocess.Popen:
-    env = {**os.environ, "PYTHONPATH": str(REPO)}
+    env = repo_env()
     return subprocess.Popen([sys.executable, "-m", f"llftc_bench.{module}", *args], cwd=REPO, env=env,
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
 

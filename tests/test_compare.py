@@ -12,7 +12,6 @@ from __future__ import annotations
 
 import csv
 import json
-import os
 import shutil
 import signal
 import subprocess
@@ -21,6 +20,7 @@ import time
 from pathlib import Path
 
 import pytest
+from conftest import repo_env
 
 from llftc_bench.cli import compare
 from llftc_bench.cli.compare import SweepError, expand, load_sweep, plan
@@ -33,7 +33,7 @@ MACHINE_COLUMNS = ("wall_time_s", "peak_rss_mb")  # measure the machine, not the
 
 def sweep(*args: str, timeout: float = 240) -> subprocess.CompletedProcess:
     """``python -m llftc_bench.compare`` in a subprocess, as a user runs it."""
-    env = {**os.environ, "PYTHONPATH": os.pathsep.join(p for p in (str(REPO), os.environ.get("PYTHONPATH")) if p)}
+    env = repo_env()
     return subprocess.run(
         [sys.executable, "-m", "llftc_bench.compare", *args],
         cwd=REPO,
@@ -231,7 +231,7 @@ def test_relaunch_skips_finished_resumes_restarts_and_reports_failures(local_swe
     shutil.rmtree(runs / a.name)
     job = plan(a, runs)
     assert job.action == "fresh"
-    env = {**os.environ, "PYTHONPATH": str(REPO)}
+    env = repo_env()
     proc = subprocess.Popen(job.command, cwd=REPO, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     deadline = time.monotonic() + 60
     while not (runs / a.name / "checkpoint.pt").exists() and time.monotonic() < deadline:

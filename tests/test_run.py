@@ -9,7 +9,6 @@ learning state would change the numbers. Each subprocess takes about 5 to 10 s.
 from __future__ import annotations
 
 import json
-import os
 import shutil
 import signal
 import subprocess
@@ -20,7 +19,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 import torch
-from conftest import UNSTABLE, stable  # noqa: F401  (shared by the run and trainer tests)
+from conftest import UNSTABLE, repo_env, stable  # noqa: F401  (shared by the run and trainer tests)
 
 REPO = Path(__file__).resolve().parents[1]
 #: a small run that learns: 20 steps (row 0: 6 tests; epoch 1: 2 x (train + 2 pi_theta tests); epoch 2 (the
@@ -29,13 +28,13 @@ SMOKE2 = ["--config", "configs/smoke.yaml", "--epochs", "2", "--env.max-actions"
 
 
 def cli(*args: str, timeout: float = 300) -> subprocess.CompletedProcess:
-    env = {**os.environ, "PYTHONPATH": str(REPO)}
+    env = repo_env()
     return subprocess.run([sys.executable, "-m", "llftc_bench.run", *args], cwd=REPO, env=env,
                           capture_output=True, text=True, timeout=timeout)
 
 
 def popen(*args: str) -> subprocess.Popen:
-    env = {**os.environ, "PYTHONPATH": str(REPO)}
+    env = repo_env()
     return subprocess.Popen([sys.executable, "-m", "llftc_bench.run", *args], cwd=REPO, env=env,
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
 

@@ -39,7 +39,7 @@ from pathlib import Path
 
 import pytest
 import torch
-from conftest import stable
+from conftest import repo_env, stable
 
 from llftc_bench.cli import run as run_cli
 
@@ -51,17 +51,13 @@ MACHINE_COLUMNS = ("wall_time_s", "peak_rss_mb")
 MAX_LINES = 12
 
 
-def _env() -> dict[str, str]:
-    return {**os.environ, "PYTHONPATH": os.pathsep.join(p for p in (str(REPO), os.environ.get("PYTHONPATH")) if p)}
-
-
 def popen(module: str, *args: str) -> subprocess.Popen:
-    return subprocess.Popen([sys.executable, "-m", f"llftc_bench.{module}", *args], cwd=REPO, env=_env(),
+    return subprocess.Popen([sys.executable, "-m", f"llftc_bench.{module}", *args], cwd=REPO, env=repo_env(),
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
 
 
 def cli(module: str, *args: str, timeout: float = 300) -> subprocess.CompletedProcess:
-    return subprocess.run([sys.executable, "-m", f"llftc_bench.{module}", *args], cwd=REPO, env=_env(),
+    return subprocess.run([sys.executable, "-m", f"llftc_bench.{module}", *args], cwd=REPO, env=repo_env(),
                           capture_output=True, text=True, timeout=timeout)
 
 
@@ -317,7 +313,7 @@ def test_failed_rename_of_results_in_a_subprocess_then_resume_gives_the_same_res
         "os.replace = replace\n"
         "sys.exit(run.main(sys.argv[1:]))\n")
     p = subprocess.run([sys.executable, "-c", script, *SMOKE2, "--output", str(out), "--run-name", name],
-                       cwd=REPO, env=_env(), capture_output=True, text=True, timeout=300)
+                       cwd=REPO, env=repo_env(), capture_output=True, text=True, timeout=300)
     err = short_refusal(p, status=4)
     assert "No space left on device" in err and "results.json" in err
     assert torch.load(out / name / "checkpoint.pt", weights_only=True)["cursor"] == 9
