@@ -31,8 +31,8 @@ from llftc_bench.llftc.buffer import SharedBuffer
 from llftc_bench.llftc.features import feature_dim
 from llftc_bench.llftc.policy_net import PolicyNet
 from llftc_bench.methods import make_method
-from llftc_bench.methods.base import Method, flat_grad, set_flat_grad
-from llftc_bench.methods.gem import GEM, project_gem
+from llftc_bench.methods.base import Method
+from llftc_bench.methods.gem import GEM
 from llftc_bench.sim.vocabulary import NUM_ACTIONS
 
 METHODS = ("finetune", "gem", "agem", "er", "ewc", "ewc_online", "joint", "single")
@@ -58,22 +58,14 @@ def realistic_buffer(seed: int = 0) -> SharedBuffer:
 
 
 class PerTaskGEM(GEM):
-    """GEM as it was before the batched gradients: one buffer read and one backward per past task per step."""
+    """GEM as it was before the batched gradients: one buffer read and one backward per past task per step
+    (the rest of the update, projection and step re-projection, is the library's)."""
 
-    def after_backward(self, task: int, buffer: SharedBuffer) -> dict[str, float]:
+    def memory_gradients(self, task: int, buffer: SharedBuffer) -> tuple[list[int], torch.Tensor]:
         past = [k for k in buffer.tasks_present() if k != task]
         if not past:
-            return {"past_tasks": 0.0, "projections": 0.0, "fallbacks": 0.0}
-        G = torch.stack([self.grad_of(buffer.entries(tasks=[k])) for k in past])
-        g = flat_grad(self.params)
-        conflict = bool((G @ g < 0).any())
-        ok = True
-        if conflict:
-            g_tilde, ok = project_gem(g, G, margin=self.memory_strength, eps=self.eps)
-            set_flat_grad(self.params, g_tilde)
-            self.total_projections += 1
-            self.total_fallbacks += int(not ok)
-        return {"past_tasks": float(len(past)), "projections": float(conflict), "fallbacks": float(not ok)}
+            return [], torch.zeros(0, sum(p.numel() for p in self.params))
+        return past, torch.stack([self.grad_of(buffer.entries(tasks=[k])) for k in past])
 
 
 def prepared(method: Method, buf: SharedBuffer) -> Method:
