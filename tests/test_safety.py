@@ -235,6 +235,20 @@ def test_bad_checkpoint_is_refused_and_changes_nothing(refusals, case):
     assert not marker.exists()
 
 
+def test_a_refused_resume_imports_torch_alone(refusals):
+    """Reading a checkpoint needs torch, not the trainer's simulator: a resume refused for its
+    checkpoint has imported none of TorchRL, TensorDict, SAPIEN and ManiSkill."""
+    out, _, _ = refusals
+    folder = out["a text file"][4]
+    code = ("import sys\nfrom llftc_bench.cli.run import main\n"
+            f"rc = main(['--resume', {str(folder)!r}])\n"
+            "print(rc, sorted(m for m in ('torch', 'torchrl', 'tensordict', 'sapien', 'mani_skill') if m in sys.modules))\n")
+    proc = subprocess.run([sys.executable, "-c", code], cwd=REPO, env=repo_env(), capture_output=True, text=True,
+                          timeout=120)
+    assert proc.stdout.strip().split("\n")[-1] == "2 ['torch']", proc.stdout + proc.stderr
+    assert "not a torch.save archive" in proc.stderr, proc.stderr
+
+
 # ----------------------------------------------------------------------------- writes survive faults
 
 

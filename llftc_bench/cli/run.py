@@ -108,8 +108,9 @@ def main(argv: list[str] | None = None) -> int:
 def _prepare(argv: list[str]) -> tuple[Config, Path, object, dict | None]:
     """The config, the run folder, (resuming) the stored results and the checkpoint's state;
     UsageError on bad input. Reads only: nothing in any folder is written. The trainer's
-    modules (torch, TorchRL, SAPIEN: seconds to import) are imported only to read a checkpoint,
-    so that bad input is refused in a fraction of a second."""
+    modules (TorchRL, SAPIEN, ManiSkill: seconds to import) are not imported here, and a
+    checkpoint is read with torch alone, so that bad input is refused in a fraction of a
+    second (a bad checkpoint in about one)."""
     from llftc_bench.outputs.run_folder import RunFolderError, existing_run, read_for_resume
 
     stored = base = state = None

@@ -32,13 +32,15 @@ import time
 import zipfile
 from collections import OrderedDict
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import torch
 
 from llftc_bench.protocol.assemble import assemble
 from llftc_bench.protocol.results import RunMeta, RunResults, results_text
-from llftc_bench.protocol.trainer import Trainer
+
+if TYPE_CHECKING:  # reading a checkpoint (a resume's checks) needs torch, not the trainer's simulator
+    from llftc_bench.protocol.trainer import Trainer
 
 CHECKPOINT = "checkpoint.pt"
 RESULTS = "results.json"
