@@ -308,12 +308,14 @@ def test_full_disk_at_checkpoint_write_stops_with_4_then_resume_gives_the_same_r
     assert stable({**got, "run": "r", "config": {**got["config"], "run_name": "r"}}) == stable(ref)
 
 
-def test_failed_rename_of_results_in_a_subprocess_then_resume_gives_the_same_results(reference):
-    """The real CLI in a subprocess whose ``os.replace`` fails (ENOSPC) at the 9th rename of
-    results.json: checkpoint.pt is one step ahead of results.json; exit status 4; the resume
-    reads both and ends with the uninterrupted run's results."""
+@pytest.mark.parametrize("at", [9, 20])
+def test_failed_rename_of_results_in_a_subprocess_then_resume_gives_the_same_results(reference, at):
+    """The real CLI in a subprocess whose ``os.replace`` fails (ENOSPC) at the ``at``-th rename
+    of results.json (of 20: mid-run, and the last step's): checkpoint.pt is one step ahead of
+    results.json; exit status 4; the resume reads both and ends with the uninterrupted run's
+    results (after the last step's, its checkpoint is finished and its results file is not)."""
     out, run_dir, ref = reference
-    name = "fault-rename"
+    name = f"fault-rename-{at}"
     script = (
         "import errno, os, sys\n"
         "from llftc_bench.cli import run\n"
@@ -321,7 +323,7 @@ def test_failed_rename_of_results_in_a_subprocess_then_resume_gives_the_same_res
         "def replace(src, dst, *a, **k):\n"
         "    if str(dst).endswith('results.json'):\n"
         "        n[0] += 1\n"
-        "        if n[0] == 9:\n"
+        f"        if n[0] == {at}:\n"
         "            raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC), str(dst))\n"
         "    return real(src, dst, *a, **k)\n"
         "os.replace = replace\n"
@@ -330,8 +332,8 @@ def test_failed_rename_of_results_in_a_subprocess_then_resume_gives_the_same_res
                        cwd=REPO, env=repo_env(), capture_output=True, text=True, timeout=300)
     err = short_refusal(p, status=4)
     assert "No space left on device" in err and "results.json" in err
-    assert torch.load(out / name / "checkpoint.pt", weights_only=True)["cursor"] == 9
-    assert results(out / name)["progress"]["steps_done"] == 8
+    assert torch.load(out / name / "checkpoint.pt", weights_only=True)["cursor"] == at
+    assert results(out / name)["progress"]["steps_done"] == at - 1
     assert not list((out / name).glob("*.tmp"))
     r = cli("run", "--resume", str(out / name))
     assert r.returncode == 0, r.stderr

@@ -184,7 +184,14 @@ def _locked(argv: list[str], lock) -> int:
     it was not locked), then the trainer."""
     from llftc_bench.outputs.run_folder import clear_run, trim_scalars
 
-    cfg, run_dir, _, state = _prepare(argv)
+    cfg, run_dir, stored, state = _prepare(argv)
+    if cfg.resume and stored.finished and state["cursor"] == state["schedule_len"]:
+        from llftc_bench.cli.report import tables
+
+        print(f"{run_dir} is a finished run; nothing to resume (pass --overwrite without --resume "
+              "to run it again)", file=sys.stderr)
+        print(tables(stored))
+        return 0
     if not cfg.resume and cfg.overwrite:
         clear_run(run_dir)
     elif not cfg.resume:
@@ -220,12 +227,9 @@ def _locked(argv: list[str], lock) -> int:
                 ckpt.resume(trainer, state)
             except ValueError as e:
                 raise UsageError(f"cannot resume {run_dir}: {e}") from None
-            if trainer.finished:
-                bar.close()
-                print(f"{run_dir} is a finished run; nothing to resume (pass --overwrite without --resume "
-                      "to run it again)", file=sys.stderr)
-                print(tables(ckpt.results(trainer)))
-                return 0
+            if trainer.finished:  # the last step's checkpoint, its results file one step behind
+                print(f"{run_dir}: every step is in its checkpoint; writing the results file",
+                      file=sys.stderr)
             lock.claim()
             trim_scalars(run_dir, trainer.cursor)
         else:
