@@ -64,7 +64,7 @@ class PerTaskGEM(GEM):
     def memory_gradients(self, task: int, buffer: SharedBuffer) -> tuple[list[int], torch.Tensor]:
         past = [k for k in buffer.tasks_present() if k != task]
         if not past:
-            return [], torch.zeros(0, sum(p.numel() for p in self.params))
+            return super().memory_gradients(task, buffer)
         return past, torch.stack([self.grad_of(buffer.entries(tasks=[k])) for k in past])
 
 

@@ -14,6 +14,8 @@ from filelock import FileLock
 from llftc_bench.env.llftc_env import LLfTCEnv
 
 REPO = Path(__file__).resolve().parents[1]
+#: the modules that take seconds to import: what a refusal should not need
+HEAVY = ("torch", "torchrl", "tensordict", "sapien", "mani_skill")
 
 
 def repo_env() -> dict[str, str]:

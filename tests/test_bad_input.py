@@ -29,8 +29,7 @@ PARALLEL = 6
 
 
 def _popen(module: str, *args: str) -> subprocess.Popen:
-    env = repo_env()
-    return subprocess.Popen([sys.executable, "-m", f"llftc_bench.{module}", *args], cwd=REPO, env=env,
+    return subprocess.Popen([sys.executable, "-m", f"llftc_bench.{module}", *args], cwd=REPO, env=repo_env(),
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
 
 

@@ -33,11 +33,10 @@ MACHINE_COLUMNS = ("wall_time_s", "peak_rss_mb")  # measure the machine, not the
 
 def sweep(*args: str, timeout: float = 240) -> subprocess.CompletedProcess:
     """``python -m llftc_bench.compare`` in a subprocess, as a user runs it."""
-    env = repo_env()
     return subprocess.run(
         [sys.executable, "-m", "llftc_bench.compare", *args],
         cwd=REPO,
-        env=env,
+        env=repo_env(),
         capture_output=True,
         text=True,
         timeout=timeout,
@@ -231,8 +230,7 @@ def test_relaunch_skips_finished_resumes_restarts_and_reports_failures(local_swe
     shutil.rmtree(runs / a.name)
     job = plan(a, runs)
     assert job.action == "fresh"
-    env = repo_env()
-    proc = subprocess.Popen(job.command, cwd=REPO, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    proc = subprocess.Popen(job.command, cwd=REPO, env=repo_env(), stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     deadline = time.monotonic() + 60
     while not (runs / a.name / "checkpoint.pt").exists() and time.monotonic() < deadline:
         time.sleep(0.02)

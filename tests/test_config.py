@@ -8,6 +8,7 @@ import sys
 from pathlib import Path
 
 import pytest
+from conftest import HEAVY
 
 from llftc_bench.config import (
     CONFIG_DIR,
@@ -387,9 +388,6 @@ def test_hash_is_stable_across_sources(tmp_path):
 
 
 #: what a refusal must not import: seconds each, and nothing of them is needed to check names
-HEAVY = ("torch", "torchrl", "tensordict", "sapien", "mani_skill")
-
-
 def test_a_refused_run_imports_no_torch_sapien_or_maniskill():
     """The real CLI refuses bad values (one per registry) before the classes they name are
     imported; the same check of a valid preset imports none of them either."""

@@ -24,8 +24,7 @@ LINT_IMPORTS = Path(sys.executable).parent / "lint-imports"
 def test_import_contracts_are_kept():
     assert LINT_IMPORTS.exists(), f"{LINT_IMPORTS} is missing: install the dev extra (pip install -e '.[dev]')"
     contracts = tomllib.loads((REPO / "pyproject.toml").read_text())["tool"]["importlinter"]["contracts"]
-    env = repo_env()
-    proc = subprocess.run([str(LINT_IMPORTS), "--no-cache", "--no-logo"], cwd=REPO, env=env,
+    proc = subprocess.run([str(LINT_IMPORTS), "--no-cache", "--no-logo"], cwd=REPO, env=repo_env(),
                           capture_output=True, text=True, timeout=300)
     out = proc.stdout + proc.stderr
     assert proc.returncode == 0, f"lint-imports exited {proc.returncode}:\n{out}"

@@ -28,14 +28,12 @@ SMOKE2 = ["--config", "configs/smoke.yaml", "--epochs", "2", "--env.max-actions"
 
 
 def cli(*args: str, timeout: float = 300) -> subprocess.CompletedProcess:
-    env = repo_env()
-    return subprocess.run([sys.executable, "-m", "llftc_bench.run", *args], cwd=REPO, env=env,
+    return subprocess.run([sys.executable, "-m", "llftc_bench.run", *args], cwd=REPO, env=repo_env(),
                           capture_output=True, text=True, timeout=timeout)
 
 
 def popen(*args: str) -> subprocess.Popen:
-    env = repo_env()
-    return subprocess.Popen([sys.executable, "-m", "llftc_bench.run", *args], cwd=REPO, env=env,
+    return subprocess.Popen([sys.executable, "-m", "llftc_bench.run", *args], cwd=REPO, env=repo_env(),
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
 
 

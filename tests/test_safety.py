@@ -39,7 +39,7 @@ from pathlib import Path
 
 import pytest
 import torch
-from conftest import repo_env, stable
+from conftest import HEAVY, repo_env, stable
 
 from llftc_bench.cli import run as run_cli
 
@@ -242,7 +242,7 @@ def test_a_refused_resume_imports_torch_alone(refusals):
     folder = out["a text file"][4]
     code = ("import sys\nfrom llftc_bench.cli.run import main\n"
             f"rc = main(['--resume', {str(folder)!r}])\n"
-            "print(rc, sorted(m for m in ('torch', 'torchrl', 'tensordict', 'sapien', 'mani_skill') if m in sys.modules))\n")
+            f"print(rc, sorted(m for m in {HEAVY!r} if m in sys.modules))\n")
     proc = subprocess.run([sys.executable, "-c", code], cwd=REPO, env=repo_env(), capture_output=True, text=True,
                           timeout=120)
     assert proc.stdout.strip().split("\n")[-1] == "2 ['torch']", proc.stdout + proc.stderr
