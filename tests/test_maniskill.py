@@ -50,7 +50,8 @@ def test_verb_episode_reports_success_at_the_end(living_plan):
         rewards.append(float(reward[0]))
         successes.append(bool(info["success"]))
     assert successes == [False] * (len(living_plan) - 1) + [True]
-    assert rewards == [0.0] * (len(living_plan) - 1) + [1.0]  # dense reward: sub-goals reached
+    # the episode contract's reward: sub-goals completed by the verb - 0.01
+    assert rewards == pytest.approx([-0.01] * (len(living_plan) - 1) + [0.99], abs=1e-6)
     assert bool(terminated) and not bool(truncated) and int(info["elapsed_steps"]) == len(living_plan)
     env.close()
 

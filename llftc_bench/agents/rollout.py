@@ -1,4 +1,4 @@
-"""One episode: reset, act until the goal task holds or ``max_actions``, count what happened.
+"""One episode: reset, act until the episode contract ends it, count what happened.
 
 :func:`run_episode` runs any actor (:mod:`~llftc_bench.agents.actors`,
 :mod:`~llftc_bench.agents.lookahead`). Every attempted action counts toward ``max_actions``
@@ -11,6 +11,10 @@ The env may be an :class:`~llftc_bench.env.llftc_env.LLfTCEnv` or any ``EnvBase`
 wraps one (a ``TransformedEnv``): every action of pi, pi_theta and the random actor goes
 through TorchRL's ``env.step`` with a TensorDict action (``action``, ``object``); the actors
 read the documented extras of the LLfTCEnv under it (:func:`~llftc_bench.env.llftc_env.base_of`).
+Every path steps through the env's one step function, so an episode ends where the episode
+contract ends it (:mod:`llftc_bench.sim.episode`): the reset sets the benchmark's contract,
+:func:`~llftc_bench.sim.episode.benchmark_contract` (``max_actions`` actions; a dropped goal
+object does not end the episode), and the loop runs until ``LLfTCEnv.episode_over``.
 The lookahead of Eq. 4 simulates its candidates on that base env (snapshot, step, restore)
 and leaves it in the chosen candidate's state, so its executed action is not a TorchRL step.
 ``fast=True`` executes with ``LLfTCEnv.step_action`` instead of ``env.step`` (the same
@@ -34,6 +38,7 @@ from llftc_bench.agents.lookahead import LLfTCActor
 from llftc_bench.env.llftc_env import LLfTCEnv, base_of
 from llftc_bench.llftc.buffer import ACTION, B_KEY, EPISODE, EPOCH, FEATURES, OBJECT, TASK
 from llftc_bench.llftc.features import features
+from llftc_bench.sim.episode import benchmark_contract
 
 
 @dataclass(frozen=True)
@@ -127,7 +132,9 @@ def run_episode(env, actor, seed: int, max_actions: int, feature_set: str,
                 start: str = "jitter", fast: bool = False, cut_loops: bool = False,
                 escape_loops: bool = False) -> EpisodeResult:
     """Reset ``env`` with ``seed`` (and ``start``, see :mod:`llftc_bench.env.start`) and act
-    until the goal task holds or ``max_actions``.
+    until the episode contract ends the episode: the goal task holds, or ``max_actions``
+    actions (:func:`~llftc_bench.sim.episode.benchmark_contract`; the actors of the benchmark
+    never say ``Done``).
 
     ``keep_pairs`` records the executed (state, action, B) pairs; a pair whose action
     completed a sub-goal gets B = -inf, so the buffer's shrink (lowest B kept) keeps it
@@ -161,7 +168,7 @@ def run_episode(env, actor, seed: int, max_actions: int, feature_set: str,
     """
     t0 = time.perf_counter()
     base = base_of(env)
-    td = env.reset(seed=seed, start=start)
+    td = env.reset(seed=seed, start=start, contract=benchmark_contract(max_actions))
     actor.reset(base)
     stop = on_step(base, 0) if on_step is not None else None
     chosen: Counter[str] = Counter()
@@ -171,7 +178,7 @@ def run_episode(env, actor, seed: int, max_actions: int, feature_set: str,
     reason = ""
     taken: dict[tuple, set[int]] | None = {} if cut_loops and hasattr(actor, "decision_key") else None
     tried: set[int] = set()
-    while not stop and not base.complete and actions < max_actions:
+    while not stop and not base.episode_over:
         if taken is not None:
             tried = taken.setdefault(actor.decision_key(base, last_success), set())
             if tried and not (escape_loops and actor.can_avoid(tried)):

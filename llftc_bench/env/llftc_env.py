@@ -8,12 +8,17 @@ Observation: the state keys of :mod:`~llftc_bench.sim.state`, plus ``subgoal`` (
 the sub-goal being worked on) and the action masks (:data:`ACTION_MASK`, :data:`OBJECT_MASK`,
 see :meth:`LLfTCEnv.action_masks`). After each step the env also writes ``reward``, ``done``,
 ``terminated``, ``truncated``, ``success`` (the whole goal task holds in the simulator),
-``action_success`` (the action did what it names) and ``reason`` (why it failed, a string).
+``fail`` (a goal object lies on the floor), ``action_success`` (the action did what it names)
+and ``reason`` (why it failed, a string).
 
-Episode end: the goal task completes (terminated, success), the policy says ``Done``
-(terminated; success only if the task holds), or ``max_actions`` actions (truncated).
-Reward: +1 for each sub-goal completed, -0.01 per action (benchmark methods here learn
-from the optimality cost B, not from this reward; it is there for RL users).
+Episode end and reward are the episode contract's (:mod:`llftc_bench.sim.episode`, the one
+step function of this env, the gymnasium id's ``VerbWrapper`` and the trainer): terminated
+when the goal task completes (success), the policy says ``Done`` (success only if the task
+holds) or a goal object is dropped (``end_on_fail``, on by default); truncated after
+``max_actions`` actions without termination; reward +1 for each sub-goal completed, -0.01
+per action (benchmark methods here learn from the optimality cost B, not from this reward;
+it is there for RL users). ``reset(contract=EpisodeContract(...))`` plays one episode under
+another contract (the benchmark's episodes: ``benchmark_contract``, a drop does not end them).
 
 Action masks, the TorchRL way: ``action_mask`` (bool, ``(16,)``) says which verbs are valid
 now and ``object_mask`` (bool, ``(16, N)``) with which objects (every object for a verb that
@@ -33,8 +38,9 @@ action specs of the base and the transformed env, masks included).
 Documented extras beyond ``EnvBase`` (the benchmark's actors use them): reach them with
 :func:`base_of` (``env.base_env`` through any ``TransformedEnv``): ``state``, ``subgoal``,
 ``subgoal_index``, ``complete``, ``object_names``, ``object_verbs``, ``room_bounds``,
-``navgrid``, ``layout``, ``sim_env``, ``snapshot()``/``restore()`` (the lookahead of Eq. 4) and
-``step_action`` (one verb without TorchRL's bookkeeping).
+``navgrid``, ``layout``, ``sim_env``, ``snapshot()``/``restore()`` (the lookahead of Eq. 4),
+``act`` and ``step_action`` (one verb without TorchRL's bookkeeping), ``outcome`` (the last
+verb's :class:`~llftc_bench.sim.episode.StepOutcome`) and ``episode_over``.
 
 Determinism: ``set_seed(s)`` then ``reset()`` uses episode seeds s, s+1, ...; ``reset(seed=k)``
 uses k. ``reset(seed=k, start="lattice")`` starts a test episode: the start pose drawn over
@@ -61,6 +67,7 @@ from llftc_bench.env.observation import Observer
 from llftc_bench.env.spaces import ACTION_MASK, OBJECT_MASK, ActionMasks, env_specs, sample_valid
 from llftc_bench.env.start import reset_options
 from llftc_bench.sim.drive import ActionResult
+from llftc_bench.sim.episode import STEP_PENALTY, EpisodeContract, StepOutcome, take_step
 from llftc_bench.sim.executor import ActionExecutor
 from llftc_bench.sim.goals import GoalTask, SubGoal, goal_task
 from llftc_bench.sim.household import SCENE_IDS
@@ -69,23 +76,23 @@ from llftc_bench.sim.perception import Perception
 from llftc_bench.sim.undo import Snapshot
 from llftc_bench.sim.vocabulary import Action
 
-STEP_PENALTY = 0.01
-
 
 @dataclass
 class EnvSnapshot:
     """A saved simulator + episode state (for simulating candidate actions, Eq. 4).
 
     ``state`` is the env's state TensorDict itself, not a copy: states are never changed in
-    place (:mod:`~llftc_bench.sim.state`), every action reads a new one."""
+    place (:mod:`~llftc_bench.sim.state`), every action reads a new one; ``outcome`` is the
+    last verb's (None at the reset), so a restored episode ends where the saved one would."""
 
     executor: Snapshot
     subgoal: int
     steps: int
     state: TensorDict
+    outcome: StepOutcome | None = None
 
 
-__all__ = ["ACTION_MASK", "OBJECT_MASK", "EnvSnapshot", "LLfTCEnv", "base_of"]
+__all__ = ["ACTION_MASK", "OBJECT_MASK", "STEP_PENALTY", "EnvSnapshot", "LLfTCEnv", "base_of"]
 
 
 def make_scene(layout: SceneLayout, goal: GoalTask, render: bool) -> gym.Env:
@@ -110,6 +117,8 @@ class LLfTCEnv(EnvBase):
             default: the scene file's ``task``.
         navigation: ``physical`` or ``teleport``; grasp: ``magic`` or ``physical``.
         max_actions: actions per episode before truncation (paper: 200).
+        end_on_fail: whether a dropped goal object ends an episode
+            (:class:`~llftc_bench.sim.episode.EpisodeContract`; the gymnasium id's default too).
         seed: the first episode's seed.
         render: build a head camera for images (``render_backend="cpu"``); off by default.
         move_step, rotate_degrees, look_degrees, visibility_distance, interaction_distance:
@@ -118,7 +127,9 @@ class LLfTCEnv(EnvBase):
             code, target, seen memory) to every state, for feature sets that read them; off by
             default (the states are then perception's alone).
 
-    Attributes: ``layout`` (the scene file), ``goal`` (the :class:`GoalTask`), ``sim_env``
+    Attributes: ``layout`` (the scene file), ``goal`` (the :class:`GoalTask`), ``contract``
+    (the default :class:`~llftc_bench.sim.episode.EpisodeContract`), ``episode_contract``
+    (the current episode's: ``contract`` unless its reset named another), ``sim_env``
     (the unwrapped ManiSkill env, a :class:`~llftc_bench.sim.household.HouseholdScene`),
     ``gym_env`` (its gymnasium wrapper), ``executor``, ``perception``.
     """
@@ -126,10 +137,12 @@ class LLfTCEnv(EnvBase):
     def __init__(self, scene: str, goal: GoalTask | str | None = None, *, navigation: str = "physical",
                  grasp: str = "magic", max_actions: int = 200, seed: int = 0, render: bool = False,
                  move_step: float = 0.25, rotate_degrees: float = 90.0, look_degrees: float = 30.0,
-                 visibility_distance: float = 1.5, interaction_distance: float = 1.0, observe: bool = False):
+                 visibility_distance: float = 1.5, interaction_distance: float = 1.0, observe: bool = False,
+                 end_on_fail: bool = True):
         super().__init__(device="cpu", batch_size=torch.Size([]))
-        if max_actions < 1:
-            raise ValueError(f"max_actions={max_actions}: expected a positive number of actions (paper: 200)")
+        self.contract = EpisodeContract(max_actions, end_on_fail)  # validates both
+        self.episode_contract = self.contract
+        self.outcome: StepOutcome | None = None
         self.layout = load_layout(scene)
         self.goal = goal_task(goal if goal is not None else self.layout.default_goal)
         self.gym_env = make_scene(self.layout, self.goal, render)  # validates the goal against the scene
@@ -201,12 +214,16 @@ class LLfTCEnv(EnvBase):
         td[ACTION_MASK], td[OBJECT_MASK] = self.action_masks()
         td["subgoal"] = torch.tensor([self.subgoal_index], dtype=torch.int64)
         td["success"] = torch.tensor([self.complete])
+        td["fail"] = torch.tensor([False if result is None else self.outcome.fail])
         td["action_success"] = torch.tensor([True if result is None else result.success])
         td["reason"] = "" if result is None else result.reason
         return td
 
     def _reset(self, tensordict: TensorDictBase | None = None, seed: int | None = None, start: str = "jitter",
-               **kwargs) -> TensorDict:
+               contract: EpisodeContract | None = None, **kwargs) -> TensorDict:
+        if contract is not None and not isinstance(contract, EpisodeContract):
+            raise TypeError(f"contract={contract!r}: expected an llftc_bench.sim.episode.EpisodeContract "
+                            "(or None: the env's own)")
         if seed is None:
             seed = self._next_seed
         self._next_seed = seed + 1
@@ -214,40 +231,54 @@ class LLfTCEnv(EnvBase):
         self.executor.reset()
         self._navgrid = None
         self.steps = 0  # the scene's reset zeroed subgoal_index
-        self._perceive(None)
+        self.episode_contract = self.contract if contract is None else contract
+        self.outcome = None
+        self.state = self.perception.read()
+        self._advance()  # a sub-goal that holds at the start counts as reached
+        self._extend(None)
         td = self._observation(None)
         td.update({"done": torch.tensor([False]), "terminated": torch.tensor([False]),
                    "truncated": torch.tensor([False])})
         return td
 
-    def step_action(self, verb: Action | int, obj: int = -1) -> tuple[ActionResult, int]:
-        """Execute one action outside TorchRL's step (the trainer's fast path): returns the
-        result and how many sub-goals it completed; updates ``state``."""
-        result = self.executor.execute(Action(int(verb)), int(obj))
+    def act(self, verb: Action | int, obj: int = -1) -> StepOutcome:
+        """Execute one action: the episode contract's step (:func:`~llftc_bench.sim.episode.take_step`,
+        under ``episode_contract``), then read the new ``state``. ``step`` (TorchRL) and
+        :meth:`step_action` are this; returns the outcome, also kept as ``outcome``."""
         self.steps += 1
-        return result, self._perceive(self.state)
-
-    def _perceive(self, previous: TensorDict | None) -> int:
-        """Read the new state, advance the sub-goals; with ``observe``, add the extras (of the
-        advanced sub-goal; ``previous``: the state before, None at a reset). Returns how many
-        sub-goals completed."""
+        previous = self.state
+        self.outcome = take_step(self.executor, self.sim_env, self.episode_contract, verb, obj, self.steps)
         self.state = self.perception.read()
-        done = self._advance()
+        self._extend(previous)
+        return self.outcome
+
+    def step_action(self, verb: Action | int, obj: int = -1) -> tuple[ActionResult, int]:
+        """:meth:`act` outside TorchRL's step (the trainer's fast path): returns the result and
+        how many sub-goals it completed."""
+        out = self.act(verb, obj)
+        return out.result, out.completed
+
+    @property
+    def episode_over(self) -> bool:
+        """Whether the episode has ended under its contract: the last action's terminated or
+        truncated; before the first action, whether the goal task already holds."""
+        return self.complete if self.outcome is None else self.outcome.done
+
+    def _extend(self, previous: TensorDict | None) -> None:
+        """With ``observe``, add the extras to ``state`` (of the current sub-goal; ``previous``:
+        the state before, None at a reset)."""
         if self.observer is not None:
             self.state = self.observer.extend(self.state, previous, self.subgoal)
-        return done
 
     def _step(self, tensordict: TensorDictBase) -> TensorDict:
         verb = int(tensordict["action"])
         obj = int(tensordict["object"]) if "object" in tensordict.keys() else -1
-        result, completed = self.step_action(verb, obj)
-        terminated = self.complete or verb == Action.Done
-        truncated = not terminated and self.steps >= self.max_actions
-        td = self._observation(result)
+        out = self.act(verb, obj)
+        td = self._observation(out.result)
         td.update({
-            "reward": torch.tensor([completed - STEP_PENALTY], dtype=torch.float32),
-            "done": torch.tensor([terminated or truncated]),
-            "terminated": torch.tensor([terminated]), "truncated": torch.tensor([truncated]),
+            "reward": torch.tensor([out.reward], dtype=torch.float32),
+            "done": torch.tensor([out.done]),
+            "terminated": torch.tensor([out.terminated]), "truncated": torch.tensor([out.truncated]),
         })
         return td
 
@@ -256,11 +287,11 @@ class LLfTCEnv(EnvBase):
 
     # ------------------------------------------------------------------ simulation from a saved state
     def snapshot(self) -> EnvSnapshot:
-        return EnvSnapshot(self.executor.snapshot(), self.subgoal_index, self.steps, self.state)
+        return EnvSnapshot(self.executor.snapshot(), self.subgoal_index, self.steps, self.state, self.outcome)
 
     def restore(self, snap: EnvSnapshot) -> None:
         self.executor.restore(snap.executor)
-        self.subgoal_index, self.steps, self.state = snap.subgoal, snap.steps, snap.state
+        self.subgoal_index, self.steps, self.state, self.outcome = snap.subgoal, snap.steps, snap.state, snap.outcome
 
     # ------------------------------------------------------------------ robot and backends
     @property

@@ -46,7 +46,7 @@ def env_specs(n_objects: int, n_subgoals: int, extras: bool) -> tuple[Composite,
             TARGET: Bounded(0, n - 1, shape=(1,), dtype=torch.int64), SEEN: b(n),
             SEEN_POS: Unbounded(shape=(n, 3), dtype=torch.float32)}),
         ACTION_MASK: b(NUM_ACTIONS), OBJECT_MASK: b(NUM_ACTIONS, n),
-        "success": b(1), "action_success": b(1),
+        "success": b(1), "fail": b(1), "action_success": b(1),
         "reason": NonTensor(shape=(), example_data=""),
     })
     action = Composite(action=Categorical(NUM_ACTIONS, shape=(), dtype=torch.int64),

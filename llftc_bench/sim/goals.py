@@ -2,8 +2,9 @@
 
 The one place of the benchmark's goal logic: parsing and validating goal-task files, the
 predicate of each sub-goal (:func:`holds`, read off a scene) and the progress through the
-ordered sub-goals (:func:`advance`). The ManiSkill scene's ``evaluate`` and the TorchRL
-env's ``subgoal_index`` both come from these two functions.
+ordered sub-goals (:func:`advance`), and whether the task can no longer succeed
+(:func:`dropped`). The ManiSkill scene's ``evaluate`` and every verb step
+(:func:`llftc_bench.sim.episode.take_step`) come from these functions.
 
 A goal task is a JSON file under ``configs/tasks/``::
 
@@ -206,6 +207,8 @@ class SceneFacts(Protocol):
 
     def on_receptacle(self, obj: str, receptacle: str) -> bool: ...
 
+    def on_floor(self, obj: str) -> bool: ...
+
     def is_open(self, name: str) -> bool: ...
 
     def is_on(self, name: str) -> bool: ...
@@ -234,5 +237,14 @@ def advance(goal: GoalTask, index: int, scene: SceneFacts) -> int:
     return index
 
 
+def dropped(goal: GoalTask, scene: SceneFacts) -> bool:
+    """Whether an object the goal task must hold or place (of a PickUp or Put sub-goal, reached
+    or not) lies on the floor, not held: nothing can reach it there, so the task cannot
+    succeed any more (ManiSkill's ``fail``; what ends an episode is
+    :mod:`llftc_bench.sim.episode`'s contract)."""
+    return any(g.status in (Status.PickUp, Status.Put) and scene.held != g.object and scene.on_floor(g.object)
+               for g in goal.subgoals)
+
+
 __all__ = ["GOAL_DIR", "STATUS_CAPABILITY", "STATUS_VERB", "GoalError", "GoalTask", "SceneFacts", "Status",
-           "SubGoal", "advance", "goal_file", "goal_task", "holds", "load_goal", "parse_goal", "validate_goal"]
+           "SubGoal", "advance", "dropped", "goal_file", "goal_task", "holds", "load_goal", "parse_goal", "validate_goal"]

@@ -17,12 +17,13 @@ the scene. :meth:`HouseholdScene.evaluate` reads the scene and reports ``success
 sub-goal reached, in order), ``fail`` (a pickable object of the goal task lies on the floor
 before success: dropped, nothing can reach it again), ``subgoal_index`` (sub-goals reached)
 and ``light_on``, so gymnasium's ``info["success"]`` works; the progress is kept by
-:meth:`HouseholdScene.record_progress`, once per verb (both from :mod:`.goals`). The dense
-reward is ``subgoal_index`` (normalised: divided by the number of sub-goals).
+:meth:`HouseholdScene.record_progress`, once per verb (both from :mod:`.goals`).
 ``max_episode_steps`` is :data:`~llftc_bench.sim.registration.MAX_EPISODE_STEPS` = 200, the
 paper's verb budget: one episode step is one verb of the vocabulary, executed by
-:class:`~llftc_bench.sim.verbs.VerbWrapper` (ManiSkill's own ``step`` drives the robot's
-joints for one control step and is not how the benchmark acts).
+:class:`~llftc_bench.sim.verbs.VerbWrapper`, whose reward, termination and truncation are the
+episode contract's (:mod:`.episode`). ManiSkill's own ``step`` drives the robot's joints for
+one control step and is not how the benchmark acts; its dense reward is ``subgoal_index``
+(normalised: divided by the number of sub-goals), a state value ManiSkill's API asks for.
 
 What is randomised by the episode seed: the robot's start position (uniform within
 +- ``jitter.position`` metres on x and y) and heading (+- ``jitter.yaw``), and each
@@ -53,7 +54,7 @@ from llftc_bench.sim import assets
 from llftc_bench.sim.assets import WALL_H, WALL_T
 from llftc_bench.sim.catalog import FRIDGE, LIGHT_SWITCH, PICKABLE_KINDS, SceneObjects, scene_objects
 from llftc_bench.sim.fetch import ARM_TUCK, LLfTCFetch
-from llftc_bench.sim.goals import GoalTask, advance, goal_task, validate_goal
+from llftc_bench.sim.goals import GoalTask, advance, dropped, goal_task, validate_goal
 from llftc_bench.sim.headless import cpu_scene_without_renderer, without_render_materials
 from llftc_bench.sim.layout import SceneLayout, load_layout
 from llftc_bench.sim.props import HOLD_BIT, SceneProps
@@ -238,11 +239,9 @@ class HouseholdScene(SceneProps, BaseEnv):
         """``success``, ``fail``, ``subgoal_index`` and ``light_on`` of the scene as it is
         (module docstring); reads the scene and changes nothing, as ManiSkill's ``evaluate``."""
         index = advance(self.goal, self.subgoal_index, self)
-        dropped = any(g.status in ("PickUp", "Put") and self.held != g.object
-                      and float(self.pickables[g.object].pose.p[0, 2]) < self.object_half_height(g.object) + 0.03
-                      for g in self.goal.subgoals)
         success = index == len(self.goal.subgoals)
-        return dict(success=torch.tensor([success]), fail=torch.tensor([dropped and not success]),
+        fail = not success and dropped(self.goal, self)
+        return dict(success=torch.tensor([success]), fail=torch.tensor([fail]),
                     subgoal_index=torch.tensor([index]), light_on=torch.tensor([self.light_on]))
 
     def _get_obs_extra(self, info: dict):

@@ -80,6 +80,10 @@ class SceneProps:
         z_ok = abs(p[2] - self.support_height(receptacle) - self.object_half_height(obj)) < 0.03
         return bool(np.all(np.abs(local) <= h) and z_ok)
 
+    def on_floor(self, obj: str) -> bool:
+        """Whether pickable ``obj``'s centre is within 3 cm of where it would rest on the floor."""
+        return float(self._pickable_entities[obj].pose.p[2]) < self.object_half_height(obj) + 0.03
+
     # ------------------------------------------------------------------ the openable and the toggleable
     @property
     def door_angle(self) -> float:

@@ -4,11 +4,14 @@
 usual wrappers) so that one ``step`` is one verb of :mod:`.vocabulary` on one object,
 executed by :class:`~.executor.ActionExecutor` as the benchmark does. Its action space is
 ``MultiDiscrete([16, N])``: ``(verb, object index into object_names)``; the object is
-ignored by verbs without one. What ``step`` returns is ManiSkill's: the scene's observation
-(its ``obs_mode``), the dense reward (sub-goals reached), ``terminated`` = ``success | fail``,
-``truncated`` after ``max_episode_steps`` verbs (200, the registered value), and ``info`` =
-:meth:`~.household.HouseholdScene.evaluate` plus ``elapsed_steps`` (verbs so far),
-``action_success`` and ``reason`` (why the verb failed, "" if it did not). So ManiSkill's
+ignored by verbs without one. ``step`` is the episode contract's step
+(:func:`~.episode.take_step`, the same as ``LLfTCEnv``'s and the trainer's) and returns, in
+ManiSkill's batched form: the scene's observation (its ``obs_mode``), the contract's reward
+(sub-goals completed by the verb - 0.01), ``terminated`` (success, ``Done``, or a dropped goal
+object), ``truncated`` (``max_episode_steps`` verbs, 200, the registered value, without
+termination), and ``info`` = :meth:`~.household.HouseholdScene.evaluate` plus
+``elapsed_steps`` (verbs so far), ``action_success`` and ``reason`` (why the verb failed, ""
+if it did not). So ManiSkill's
 tools see verb episodes, e.g. ``RecordEpisode(VerbWrapper(gym.make(...)), "out")`` writes
 a trajectory with one step per verb and ``success``/``fail`` per step::
 
@@ -29,6 +32,7 @@ import gymnasium as gym
 import numpy as np
 import torch
 
+from llftc_bench.sim.episode import EpisodeContract, take_step
 from llftc_bench.sim.executor import ActionExecutor
 from llftc_bench.sim.perception import Perception
 from llftc_bench.sim.registration import MAX_EPISODE_STEPS
@@ -45,11 +49,14 @@ class VerbWrapper(gym.Wrapper):
         navigation, grasp, move_step, rotate_degrees, look_degrees: the executor's settings
             (:class:`~.executor.ActionExecutor`); visibility_distance, interaction_distance:
             perception's (:class:`~.perception.Perception`), defaults as ``LLfTCEnv``'s.
+        end_on_fail: whether a dropped goal object ends the episode
+            (:class:`~.episode.EpisodeContract`); the budget is the env spec's
+            ``max_episode_steps`` (``gym.make(..., max_episode_steps=n)``).
     """
 
     def __init__(self, env: gym.Env, *, navigation: str = "physical", grasp: str = "magic", move_step: float = 0.25,
                  rotate_degrees: float = 90.0, look_degrees: float = 30.0, visibility_distance: float = 1.5,
-                 interaction_distance: float = 1.0):
+                 interaction_distance: float = 1.0, end_on_fail: bool = True):
         super().__init__(env)
         scene = env.unwrapped
         if getattr(scene, "num_envs", 1) != 1:
@@ -63,6 +70,8 @@ class VerbWrapper(gym.Wrapper):
         self.single_action_space = self.action_space  # what ManiSkill's wrappers (RecordEpisode) ask for
         spec_steps = getattr(getattr(env, "spec", None), "max_episode_steps", None)
         self.max_episode_steps = int(spec_steps or MAX_EPISODE_STEPS)
+        #: when an episode ends and what a verb earns (:mod:`.episode`)
+        self.contract = EpisodeContract(self.max_episode_steps, end_on_fail)
         self.verbs = 0
 
     def reset(self, *, seed: int | None = None, options: dict | None = None) -> tuple[Any, dict]:
@@ -83,16 +92,12 @@ class VerbWrapper(gym.Wrapper):
         if a.size != 2 or not 0 <= int(a[0]) < NUM_ACTIONS:
             raise ValueError(f"action {action!r}: expected (verb, object) with verb in [0, {NUM_ACTIONS}) "
                              f"(llftc_bench.sim.vocabulary.Action) and an object index")
-        verb, obj = Action(int(a[0])), int(a[1])
-        result = self.executor.execute(verb, obj)
         self.verbs += 1
         scene = self.env.unwrapped
-        scene.record_progress()
-        info = scene.evaluate()
-        info.update(elapsed_steps=torch.tensor([self.verbs]), action_success=torch.tensor([result.success]),
-                    reason=result.reason)
+        out = take_step(self.executor, scene, self.contract, Action(int(a[0])), int(a[1]), self.verbs)
+        info = scene.evaluate()  # the same success and fail as out's (both from .goals)
+        info.update(elapsed_steps=torch.tensor([self.verbs]), action_success=torch.tensor([out.result.success]),
+                    reason=out.result.reason)
         obs = scene.get_obs(info)
-        reward = scene.get_reward(obs=obs, action=torch.as_tensor(a), info=info)
-        terminated = info["success"] | info["fail"]  # evaluate's fail is never True with success
-        truncated = torch.tensor([self.verbs >= self.max_episode_steps])
-        return obs, reward, terminated, truncated, info
+        return (obs, torch.tensor([out.reward], dtype=torch.float32), torch.tensor([out.terminated]),
+                torch.tensor([out.truncated]), info)
