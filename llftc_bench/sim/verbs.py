@@ -41,6 +41,20 @@ from llftc_bench.sim.vocabulary import NUM_ACTIONS, Action
 __all__ = ["VerbWrapper"]
 
 
+def _time_limit(env: gym.Env) -> int:
+    """The verb budget of ``env``: its time-limit wrapper's ``max_episode_steps`` (ManiSkill's
+    ``make`` wraps the scene in one, with the registered 200 or ``gym.make``'s
+    ``max_episode_steps=``; its gymnasium ``spec`` is None), else the spec's, else 200. The
+    limit counts verbs here: this wrapper never calls the wrapped ``step``."""
+    seen = env
+    while isinstance(seen, gym.Wrapper):
+        steps = getattr(seen, "_max_episode_steps", None)
+        if steps:
+            return int(steps)
+        seen = seen.env
+    return int(getattr(getattr(env, "spec", None), "max_episode_steps", None) or MAX_EPISODE_STEPS)
+
+
 class VerbWrapper(gym.Wrapper):
     """One ``step`` = one ``(verb, object)`` (module docstring).
 
@@ -68,8 +82,7 @@ class VerbWrapper(gym.Wrapper):
         n = len(scene.object_names)
         self.action_space = gym.spaces.MultiDiscrete([NUM_ACTIONS, n])
         self.single_action_space = self.action_space  # what ManiSkill's wrappers (RecordEpisode) ask for
-        spec_steps = getattr(getattr(env, "spec", None), "max_episode_steps", None)
-        self.max_episode_steps = int(spec_steps or MAX_EPISODE_STEPS)
+        self.max_episode_steps = _time_limit(env)
         #: when an episode ends and what a verb earns (:mod:`.episode`)
         self.contract = EpisodeContract(self.max_episode_steps, end_on_fail)
         self.verbs = 0
