@@ -233,9 +233,7 @@ class LLfTCEnv(EnvBase):
         self.steps = 0  # the scene's reset zeroed subgoal_index
         self.episode_contract = self.contract if contract is None else contract
         self.outcome = None
-        self.state = self.perception.read()
-        self._advance()  # a sub-goal that holds at the start counts as reached
-        self._extend(None)
+        self._perceive(None)
         td = self._observation(None)
         td.update({"done": torch.tensor([False]), "terminated": torch.tensor([False]),
                    "truncated": torch.tensor([False])})
@@ -263,6 +261,13 @@ class LLfTCEnv(EnvBase):
         """Whether the episode has ended under its contract: the last action's terminated or
         truncated; before the first action, whether the goal task already holds."""
         return self.complete if self.outcome is None else self.outcome.done
+
+    def _perceive(self, previous: TensorDict | None) -> None:
+        """At a reset: read the state, count the sub-goals that already hold, add the extras
+        (:meth:`act` reads after the step function has counted them)."""
+        self.state = self.perception.read()
+        self._advance()
+        self._extend(previous)
 
     def _extend(self, previous: TensorDict | None) -> None:
         """With ``observe``, add the extras to ``state`` (of the current sub-goal; ``previous``:
