@@ -112,6 +112,28 @@ def test_state_dict_round_trip_preserves_entries_and_later_ranking(tmp_path):
     assert got["task"].tolist() == [0, 1, 1]
 
 
+def test_unbounded_buffer_keeps_every_pair_past_its_first_storage_and_round_trips(tmp_path):
+    buf = SharedBuffer(capacity=None, feature_dim=2, headroom=3, num_tasks=2, selection="b")
+    # 4 episodes of 3 pairs (12 > the first storage of 3 + 3), with B that rule b would rank away
+    for ep in range(4):
+        buf.extend(rows([math.inf, 9.0, 1.0], ep % 2, episode=ep, start=10 * ep))
+        assert buf.shrink() == 0
+    got = buf.entries()
+    assert got["seq"].tolist() == list(range(12))                      # every pair, in insertion order
+    assert got["features"][:, 0].tolist() == [10 * e + i for e in range(4) for i in range(3)]
+    assert buf.stats() == {"offered": [6, 6], "kept": [6, 6]}
+    assert "capacity=unbounded" in repr(buf)
+    path = tmp_path / "buf.pt"
+    torch.save(buf.state_dict(), path)
+    loaded = SharedBuffer(capacity=None, feature_dim=2, headroom=3, num_tasks=2)
+    loaded.load_state_dict(torch.load(path, weights_only=True))
+    assert (loaded.entries() == got).all()
+    loaded.extend(rows([0.5] * 3, 1, start=100))
+    assert loaded.entries()["seq"].tolist() == list(range(15))
+    with pytest.raises(ValueError, match="checkpoint capacity=None but this buffer has capacity=300"):
+        SharedBuffer(capacity=300, feature_dim=2, headroom=3, num_tasks=2).load_state_dict(buf.state_dict())
+
+
 def test_load_rejects_mismatched_shape():
     buf = SharedBuffer(capacity=3, feature_dim=2)
     with pytest.raises(ValueError, match="feature_dim=2.*feature_dim=4"):

@@ -160,6 +160,30 @@ def test_shipped_presets():
 # ----------------------------------------------------------------------------- CLI
 
 
+@pytest.mark.parametrize("suite", ["paper", "paper_learns", "rooms", "goals", "long", "budget"])
+def test_joint_gets_the_unbounded_buffer_in_every_suite_and_the_others_the_suites(suite):
+    joint = parse_cli(["--suite", suite, "--method", "joint"])
+    assert joint.buffer.capacity is None
+    assert joint.sources["buffer.capacity"] == "method joint (unbounded by definition)"
+    er = parse_cli(["--suite", suite, "--method", "er"])
+    assert er.buffer == load_preset(CONFIG_DIR / "suites" / f"{suite}.yaml").buffer
+    assert er.buffer.capacity in (300, 2000)
+    assert dataclasses.replace(joint, method="er", buffer=er.buffer) == er   # nothing else differs
+
+
+def test_joint_with_a_bounded_buffer_is_refused_naming_the_field():
+    with pytest.raises(ConfigError) as e:
+        parse_cli(["--config", SMOKE, "--method", "joint", "--buffer.capacity", "300"])
+    assert only(problems_of(e), "buffer.capacity") == (
+        "buffer.capacity = 300 (from flag --buffer.capacity): method joint trains on every pair of every task seen so "
+        "far, so its buffer is unbounded: expected null; drop the flag (a preset's capacity does not apply to it)")
+    with pytest.raises(ConfigError) as e:
+        validate(dataclasses.replace(load_preset(SMOKE), method="joint"))   # a Config built in Python
+    assert "method joint trains on every pair" in only(problems_of(e), "buffer.capacity")
+    assert parse_cli(["--config", SMOKE, "--method", "joint", "--buffer.capacity", "null"]).buffer.capacity is None
+    assert parse_cli(["--config", SMOKE, "--method", "er", "--buffer.capacity", "null"]).buffer.capacity is None
+
+
 def test_no_flags_is_the_default_preset():
     assert parse_cli([]) == load_preset(DEFAULT)
 

@@ -1,4 +1,4 @@
-"""joint: every task of its archive weighs the same in each step, with the others' steps and batch size."""
+"""joint: every pair of an unbounded buffer, every task weighing the same in each step, with the others' steps and batch size."""
 from __future__ import annotations
 
 import copy
@@ -34,13 +34,13 @@ def params_of(net):
 
 
 def buffer_of(*parts):
-    buf = SharedBuffer(capacity=300, feature_dim=FEAT, headroom=200)
+    buf = SharedBuffer(capacity=None, feature_dim=FEAT, headroom=200)
     for p in parts:
         buf.extend(p)
     return buf
 
 
-def test_loss_is_the_mean_of_the_per_task_losses_on_a_1_and_9_entry_archive():
+def test_loss_is_the_mean_of_the_per_task_losses_on_a_1_and_9_entry_buffer():
     buf = buffer_of(rows(0, 1, seed=1), rows(1, 9, seed=2))
     net = mlp(3)
     ref = copy.deepcopy(net)
@@ -69,9 +69,9 @@ def test_stratified_sizes_by_hand(counts, batch, expected):
 def test_minibatch_is_stratified_and_the_budget_is_the_others():
     buf = buffer_of(rows(0, 1, seed=1), rows(1, 9, seed=2), rows(2, 20, seed=3))
     j = make_method("joint", mlp(), lr=0.1, steps=3, batch_size=6, seed=5)
-    archive = j.train_entries(2, buf)
+    entries = j.train_entries(2, buf)
     for _ in range(4):
-        batch = j.minibatch(archive)
+        batch = j.minibatch(entries)
         assert batch.batch_size[0] == 6
         assert [int((batch["task"] == k).sum()) for k in range(3)] == [1, 3, 2]   # 6 over 3 tasks, task 0 has 1
         assert len(set(batch["seq"].tolist())) == 6                             # without replacement

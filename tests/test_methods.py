@@ -38,8 +38,8 @@ def rows(task, n, action=None, seed=0, feature_dim=FEAT):
     }, batch_size=[n])
 
 
-def make_buffer(*parts):
-    buf = SharedBuffer(capacity=300, feature_dim=FEAT, headroom=200)
+def make_buffer(*parts, capacity=300):
+    buf = SharedBuffer(capacity=capacity, feature_dim=FEAT, headroom=200)
     for p in parts:
         buf.extend(p)
     return buf
@@ -425,21 +425,26 @@ def test_finetune_reads_only_current_task_and_er_reads_all():
     assert not torch.allclose(params_of(er.net), params_of(ft.net))
 
 
-def test_joint_keeps_entries_the_buffer_ejected():
-    buf = SharedBuffer(capacity=4, feature_dim=FEAT, headroom=4)
+def test_joint_trains_on_every_pair_offered_and_refuses_a_bounded_buffer():
     first = rows(0, 4, seed=1)
     first["B"] = torch.full((4,), 5.0)
-    buf.extend(first)
-    j = make_method("joint", mlp(), lr=0.1)
-    assert j.update(0, buf)["entries"] == 4
     second = rows(1, 4, seed=2)
     second["B"] = torch.full((4,), -1.0)
-    buf.extend(second)
-    buf.shrink()                                    # all of task 0 ejected
-    assert buf.tasks_present() == [1]
-    stats = j.update(1, buf)
+    bounded = SharedBuffer(capacity=4, feature_dim=FEAT, headroom=4)
+    unbounded = SharedBuffer(capacity=None, feature_dim=FEAT, headroom=4)
+    for buf in (bounded, unbounded):
+        buf.extend(first)
+        buf.shrink()
+        buf.extend(second)
+        buf.shrink()                                # rule b: the bounded buffer ejects all of task 0
+    assert bounded.tasks_present() == [1] and unbounded.kept_per_task() == [4, 4]
+    assert make_method("er", mlp()).update(1, bounded)["entries"] == 4
+    j = make_method("joint", mlp(), lr=0.1)
+    with pytest.raises(ValueError, match=r"joint trains on every pair .* capacity=4 entries; make it with "
+                                         r"capacity=None \(unbounded"):
+        j.update(1, bounded)
+    stats = j.update(1, unbounded)
     assert stats["entries"] == 8 and stats["tasks"] == 2
-    assert make_method("er", mlp()).update(1, buf)["entries"] == 4
 
 
 # ---------------------------------------------------------------- checkpoints
@@ -451,7 +456,8 @@ EXTRA = {"gem": {}, "finetune": {}, "ewc": {"ewc_lambda": 5.0}, "ewc_online": {"
 @pytest.mark.parametrize("name", sorted(METHODS))
 def test_state_dict_round_trip_gives_identical_next_update(name):
     assert set(EXTRA) == set(METHODS)
-    buf = make_buffer(rows(0, 9, seed=1), rows(1, 9, seed=2), rows(2, 6, seed=4))
+    buf = make_buffer(rows(0, 9, seed=1), rows(1, 9, seed=2), rows(2, 6, seed=4),
+                      capacity=None if name == "joint" else 300)
     kwargs = dict(lr=0.05, steps=3, batch_size=4, seed=7, optimizer="adam", **EXTRA[name])
     a = make_method(name, mlp(0), **kwargs)
     a.before_task(0, buf)
@@ -494,7 +500,7 @@ class NaNSwitch(torch.nn.Module):
 
 @pytest.mark.parametrize("name", ["finetune", "gem", "ewc", "agem", "er", "joint"])
 def test_nan_loss_raises_and_leaves_parameters_unchanged(name):
-    buf = make_buffer(rows(0, 5, seed=1), rows(1, 5, seed=2))
+    buf = make_buffer(rows(0, 5, seed=1), rows(1, 5, seed=2), capacity=None if name == "joint" else 300)
     net = NaNSwitch()
     m = make_method(name, net, lr=0.1, optimizer="adam")
     m.update(1, buf)

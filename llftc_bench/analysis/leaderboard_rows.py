@@ -97,21 +97,25 @@ class Stat:
 
 @dataclass(frozen=True)
 class Memory:
-    """A row's shared buffer: ``capacity`` entries over all tasks (or of each, ``per_task``), kept by ``selection``."""
+    """A row's shared buffer: ``capacity`` entries over all tasks (or of each, ``per_task``), kept by
+    ``selection``; ``capacity`` None: unbounded (joint's), every pair kept."""
 
-    capacity: int
+    capacity: int | None
     per_task: bool
     selection: str
 
     @property
     def label(self) -> str:
-        """E.g. ``300 b``, ``2000/task b``."""
+        """E.g. ``300 b``, ``2000/task b``, ``unbounded``."""
+        if self.capacity is None:
+            return "unbounded"
         return f"{self.capacity}{'/task' if self.per_task else ''} {self.selection}"
 
     @classmethod
     def of(cls, res: RunResults) -> Memory:
         buf = res.meta.config.get("buffer") or {}
-        return cls(int(buf.get("capacity", 0)), bool(buf.get("per_task", False)), str(buf.get("selection", "b")))
+        cap = buf.get("capacity", 0)
+        return cls(None if cap is None else int(cap), bool(buf.get("per_task", False)), str(buf.get("selection", "b")))
 
 
 def kept_offered(res: RunResults) -> list[float] | None:

@@ -256,7 +256,7 @@ def write(rows: Sequence[Row], out_dir: Path | str, command: str | None = None, 
                 + [v for k, _ in PAIRED_COLUMNS for v in _iv_csv(_paired(r)[k])]
                 + [_csv_num(r.agg.iqm_acc), _csv_num(r.agg.p_improvement), " ".join(r.ties)]
                 + [_csv_num(getattr(r.stats[k], part)) for k, _, _ in METRICS for part in ("mean", "low", "high")]
-                + [r.memory.capacity, r.memory.per_task, r.memory.selection,
+                + ["unbounded" if r.memory.capacity is None else r.memory.capacity, r.memory.per_task, r.memory.selection,
                    " ".join(_csv_num(v) or "nan" for v in r.kept_offered_mean)]
                 + [v for c in CLAIMS for v in _iv_csv(r.claims.get(c.key))] + [" ".join(r.identical_to)]
             )

@@ -104,7 +104,7 @@ def plot_leaderboard(csv_path: Path | str, path: Path | str) -> Path:
 def _budget_series(rows: list[dict]) -> tuple[dict[tuple[str, str], list[tuple[int, float, float, float]]],
                                                   list[tuple[str, float, float, float]]]:
     """From leaderboard rows: per (method, selection) the (capacity, ACC, low, high) of its shared-buffer
-    rows, sorted by capacity; and the rows with a per-task buffer (the unbounded references)."""
+    rows, sorted by capacity; and the rows with an unbounded or per-task buffer (the references)."""
     series: dict[tuple[str, str], list[tuple[int, float, float, float]]] = {}
     refs = []
     for r in rows:
@@ -112,7 +112,9 @@ def _budget_series(rows: list[dict]) -> tuple[dict[tuple[str, str], list[tuple[i
             continue
         key = "theta_acc" if math.isfinite(_f(r.get("theta_acc_mean", ""))) else "acc"
         point = (_f(r[f"{key}_mean"]), _f(r[f"{key}_low"]), _f(r[f"{key}_high"]))
-        if r.get("memory_per_task") == "True":
+        if r["memory_capacity"] == "unbounded":
+            refs.append((f"{r['method']} (unbounded)", *point))
+        elif r.get("memory_per_task") == "True":
             refs.append((f"{r['method']} ({r['memory_capacity']}/task)", *point))
         else:
             series.setdefault((r["method"], r["memory_selection"]), []).append((int(r["memory_capacity"]), *point))

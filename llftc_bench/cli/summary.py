@@ -46,9 +46,11 @@ def _cell(row: dict[str, str], key: str) -> str:
 
 
 def _memory(row: dict[str, str]) -> str:
-    """A row's buffer as the leaderboard names it (``300 b``, ``2000/task b``); "" for a CSV without it."""
+    """A row's buffer as the leaderboard names it (``300 b``, ``2000/task b``, ``unbounded``); "" for a CSV without it."""
     if not row.get("memory_capacity"):
         return ""
+    if row["memory_capacity"] == "unbounded":
+        return "unbounded"
     return f"{row['memory_capacity']}{'/task' if row.get('memory_per_task') == 'True' else ''} {row['memory_selection']}"
 
 

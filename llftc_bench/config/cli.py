@@ -50,6 +50,20 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+def method_buffer(config: Config) -> Config:
+    """``config`` with the buffer its method is defined with: for a method of
+    :data:`~llftc_bench.protocol.plan.UNBOUNDED_BUFFER` (joint) ``buffer.capacity`` null
+    (unbounded) unless a flag set it (then :func:`validate` refuses a bounded one), so that
+    joint means one thing in every suite whatever the preset's budget for the other methods."""
+    from llftc_bench.protocol.plan import UNBOUNDED_BUFFER
+
+    source = config.sources.get("buffer.capacity", "default")
+    if config.method not in UNBOUNDED_BUFFER or source.startswith("flag ") or config.buffer.capacity is None:
+        return config
+    return build({"buffer.capacity": None}, {"buffer.capacity": f"method {config.method} (unbounded by definition)"},
+                 base=config)
+
+
 def parse_cli(argv: Sequence[str] | None = None, base: Config | None = None) -> Config:
     """The validated Config of a command line: ``--config`` preset first, then the flags.
 
@@ -80,6 +94,7 @@ def parse_cli(argv: Sequence[str] | None = None, base: Config | None = None) -> 
         except ValueError as e:
             problems.append(f"{name} = {raw!r} (from flag {leaf.flag}): {e}")
     config = build(values, {name: f"flag {by_name[name].flag}" for name in values}, base=config)
+    config = method_buffer(config)
     try:
         validate(config)
     except ConfigError as e:

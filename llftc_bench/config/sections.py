@@ -58,7 +58,7 @@ class PolicyConfig:
 class BufferConfig:
     """The one shared replay buffer of (s, a, B) entries."""
 
-    capacity: int = setting(300, "entries kept after each episode across all tasks, the memory budget (paper: 300)")
+    capacity: int | None = setting(300, "entries kept after each episode across all tasks, the memory budget (paper: 300); null: unbounded, every pair kept (always joint's)")
     per_task: bool = setting(False, "keep capacity entries of each task instead of across all tasks (a later task is not starved by the first ones' pairs)")
     selection: str = setting("b", "which entries the buffer keeps: b (lowest B over all tasks, the paper), b_balanced (lowest B within equal per-task quotas), reservoir (a uniform sample of every pair offered) or ring (each task's most recent, equal quotas)", hash_default=False)
 

@@ -113,10 +113,17 @@ def validate(config: Config) -> None:
     at_least("policy.steps", 1, " (gradient steps per update)")
     if config.policy.batch_size is not None and config.policy.batch_size < 1:
         bad("policy.batch_size", "expected an integer >= 1, or none for all entries")
-    at_least("buffer.capacity", 1, ", a positive number of entries (paper: 300)")
+    from llftc_bench.protocol.plan import UNBOUNDED_BUFFER
+    if config.buffer.capacity is not None:
+        at_least("buffer.capacity", 1, ", a positive number of entries (paper: 300), or null for unbounded")
+        if config.method in UNBOUNDED_BUFFER:
+            bad("buffer.capacity", f"method {config.method} trains on every pair of every task seen so far, so its "
+                                   "buffer is unbounded: expected null; drop the flag (a preset's capacity does "
+                                   "not apply to it)")
     from llftc_bench.llftc.registry import SELECTIONS
     # the rule's class (torch) is imported only for a capacity below the number of tasks
-    if (not config.buffer.per_task and 1 <= config.buffer.capacity < len(config.scenes)
+    if (not config.buffer.per_task and config.buffer.capacity is not None
+            and 1 <= config.buffer.capacity < len(config.scenes)
             and config.buffer.selection in SELECTIONS and SELECTIONS[config.buffer.selection].balanced):
         bad("buffer.capacity", f"selection {config.buffer.selection!r} splits the capacity into equal quotas over the "
                                f"{len(config.scenes)} tasks, so it needs at least one entry per task: expected >= "

@@ -7,7 +7,11 @@ end of every episode the trainer calls :meth:`SharedBuffer.shrink`, which keeps
 (:mod:`llftc_bench.llftc.selection`; default ``b``, the paper's: the lowest B, so the task
 mix is whatever the ranking leaves, the bias the paper's section 4.1 points out). With
 ``per_task`` it keeps ``capacity`` entries of EACH task instead (the same rule within each
-task), so a later task is not starved by the earlier tasks' pairs.
+task), so a later task is not starved by the earlier tasks' pairs. With ``capacity=None``
+the buffer is unbounded: :meth:`SharedBuffer.shrink` ejects nothing, every pair offered is
+held (the selection rule and ``per_task`` then never act), and the storage grows as pairs
+come (doubling). That is the buffer of ``joint``, the multi-task upper reference: every pair
+of every task seen so far.
 
 :attr:`SharedBuffer.offered` counts, per task, every pair ever offered to :meth:`extend`;
 with the entries held at the end it gives a run's ``buffer_stats`` (kept / offered per task:
@@ -28,7 +32,7 @@ key           shape            dtype  meaning
 ``epoch``     ()               i64    epoch in which the pair was gathered
 ``episode``   ()               i64    episode counter of the run (the trainer's)
 ``seq``       ()               i64    assigned by the buffer: insertion number, unique over the
-                                      buffer's life, never reused (ties and joint's archive use it)
+                                      buffer's life, never reused (the tie-break uses it)
 ============  ===============  =====  ==========================================================
 
 Ranking and tie-break (deterministic): entries are sorted by ``B`` ascending and, among
@@ -47,7 +51,7 @@ shrinks once per episode, after the pairs are in, which is what this class does 
 The storage is TorchRL's ``LazyTensorStorage`` under a ``TensorDictReplayBuffer`` with its
 default round-robin writer, sized ``capacity + headroom`` so an episode's pairs fit before
 the shrink; :meth:`extend` refuses to overflow it instead of letting the round-robin writer
-silently overwrite the oldest entries.
+silently overwrite the oldest entries (an unbounded buffer grows its storage instead).
 """
 from __future__ import annotations
 
@@ -130,11 +134,11 @@ class SharedBuffer:
 
     Args:
         capacity: entries kept by :meth:`shrink`, across all tasks (paper: 300), or per task
-            with ``per_task``.
+            with ``per_task``; None: unbounded, nothing is ever ejected.
         feature_dim: width of ``features`` (pi_theta's input size).
         headroom: entries that may be added between two shrinks (an episode's
             ``max_actions``, paper: 200). The storage holds ``capacity + headroom``
-            (``capacity * num_tasks + headroom`` with ``per_task``).
+            (``capacity * num_tasks + headroom`` with ``per_task``; unbounded: it grows).
         device: where the storage lives.
         per_task: keep ``capacity`` entries of each task (task ids ``0 .. num_tasks - 1``).
         num_tasks: the run's number of tasks (sizes the storage with ``per_task``, and counts
@@ -144,10 +148,11 @@ class SharedBuffer:
         seed: seeds a random rule (``reservoir``'s tags).
     """
 
-    def __init__(self, capacity: int, feature_dim: int, headroom: int = 200,
+    def __init__(self, capacity: int | None, feature_dim: int, headroom: int = 200,
                  device: torch.device | str = "cpu", per_task: bool = False, num_tasks: int = 1,
                  selection: str = "b", seed: int = 0) -> None:
-        self.capacity = _check_int("capacity", capacity, 1, "pass the number of entries to keep, e.g. 300 (paper)")
+        self.capacity = None if capacity is None else _check_int(
+            "capacity", capacity, 1, "pass the number of entries to keep, e.g. 300 (paper), or None for unbounded")
         self.feature_dim = _check_int("feature_dim", feature_dim, 1, "pass pi_theta's input width, e.g. 3 (paper) or 4")
         self.headroom = _check_int("headroom", headroom, 0,
                                    "pass the most pairs added between shrinks, e.g. max_actions=200")
@@ -155,15 +160,32 @@ class SharedBuffer:
         self.per_task = bool(per_task)
         self.device = torch.device(device)
         self.selection = make_selection(selection, seed)
-        if self.selection.balanced and not self.per_task and self.capacity < self.num_tasks:
+        if (self.selection.balanced and not self.per_task and self.capacity is not None
+                and self.capacity < self.num_tasks):
             raise ValueError(f"capacity={self.capacity} with selection {selection!r}: a balanced rule gives each of the "
                              f"{self.num_tasks} tasks an equal quota, so the capacity must be at least {self.num_tasks}; "
                              f"raise buffer.capacity or use selection 'b' or 'reservoir'")
-        self.kept = self.capacity * (self.num_tasks if self.per_task else 1)  # the most entries after a shrink
+        #: the most entries after a shrink (None: unbounded)
+        self.kept = None if self.capacity is None else self.capacity * (self.num_tasks if self.per_task else 1)
         #: pairs offered to :meth:`extend`, per task id (0 .. num_tasks - 1), over the buffer's life
         self.offered = [0] * self.num_tasks
-        self._rb = TensorDictReplayBuffer(storage=LazyTensorStorage(self.kept + self.headroom, device=self.device))
+        self._size = self.headroom + (self.kept if self.kept is not None else max(self.headroom, 1))
+        self._rb = self._storage(self._size)
         self._next_seq = 0
+
+    def _storage(self, size: int) -> TensorDictReplayBuffer:
+        return TensorDictReplayBuffer(storage=LazyTensorStorage(size, device=self.device))
+
+    def _fit(self, total: int) -> None:
+        """An unbounded buffer's storage, grown (doubling, its entries kept in order) to hold ``total`` entries."""
+        if total <= self._size:
+            return
+        held = self._all() if len(self) else None
+        while self._size < total:
+            self._size *= 2
+        self._rb = self._storage(self._size)
+        if held is not None:
+            self._rb.extend(held)
 
     # ------------------------------------------------------------------ writing
     def extend(self, td: TensorDict) -> None:
@@ -177,7 +199,9 @@ class SharedBuffer:
         if n == 0:
             return
         total = len(self) + n
-        if total > self.kept + self.headroom:
+        if self.kept is None:
+            self._fit(total)
+        elif total > self.kept + self.headroom:
             raise ValueError(f"extend: {len(self)} + {n} = {total} entries exceed the kept entries + headroom = "
                              f"{self.kept} + {self.headroom}; call shrink() after each episode or make the buffer "
                              f"with headroom >= {total - self.kept}")
@@ -201,7 +225,7 @@ class SharedBuffer:
         stored back in insertion order, so :meth:`entries` stays in ``seq`` order.
         """
         n = len(self)
-        if n <= self.capacity:
+        if self.capacity is None or n <= self.capacity:
             return 0
         td = self._all()
         seq = td.get(SEQ)
@@ -278,12 +302,15 @@ class SharedBuffer:
         td = TensorDict({k: ent[k].to(self.device) for k in ENTRY_KEYS}, batch_size=[n], device=self.device)
         self._rb.empty()
         if n:
+            if self.kept is None:
+                self._fit(n)
             self._rb.extend(td)
         self._next_seq = int(state["next_seq"])
         self.offered = [int(c) for c in state.get("offered", [0] * self.num_tasks)]
 
     def __repr__(self) -> str:
-        return (f"SharedBuffer(len={len(self)}, capacity={self.capacity}{' per task' if self.per_task else ''}, "
+        cap = "unbounded" if self.capacity is None else f"{self.capacity}{' per task' if self.per_task else ''}"
+        return (f"SharedBuffer(len={len(self)}, capacity={cap}, "
                 f"selection={self.selection.name}, "
                 f"feature_dim={self.feature_dim}, "
                 f"headroom={self.headroom}, tasks={self.tasks_present()})")

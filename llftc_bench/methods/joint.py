@@ -1,62 +1,56 @@
-"""Joint: the multi-task upper reference; trains on every task's data gathered so far, at once.
+"""Joint: the multi-task upper reference; trains on every pair of every task seen so far, at once.
 
 Follows the "multi-task"/"joint" reference of the continual-learning literature (e.g.
-Chaudhry et al. 2019, A-GEM, section 6: "a model trained jointly on all tasks"). How it
-differs from :mod:`er` in this single-buffer protocol: ER trains on what the buffer holds
-now (``capacity`` entries, B-ranked, so old tasks may have been ejected); joint IGNORES the
-capacity: at every update it adds the buffer's entries to its own unbounded archive
-(deduplicated by the buffer's ``seq``) and trains on the whole archive, every task at once.
-So its data is every entry that survived at least one shrink, a superset of ER's. It does
-not see pairs ejected by the shrink right after their own episode (the trainer shrinks
-before it updates). The archive grows by at most ``capacity`` per update and is saved in
-the state dict.
+Chaudhry et al. 2019, A-GEM, section 6: "a model trained jointly on all tasks"). One
+definition in every suite: every (state, action) pair of every task seen so far, held in
+an unbounded buffer (``buffer.capacity`` null: nothing is ever ejected, so neither the
+selection rule nor the first-episode shrink of rule ``b`` removes a pair), trained on with
+the same per-update budget as every other method. The run's builder gives joint that
+buffer: the config machinery sets ``buffer.capacity`` to null for it whatever the preset
+says and refuses a bounded one set by a flag (:data:`llftc_bench.protocol.plan.UNBOUNDED_BUFFER`),
+and :meth:`Joint.train_entries` refuses a bounded buffer, so no joint run can train on a
+subset. How it differs from :mod:`er`: ER trains on what a bounded buffer holds now
+(``capacity`` entries, old tasks' may have been ejected); joint on all of it.
 
 Balanced, with the others' update budget: ``steps`` steps of ``batch_size`` entries per update,
 like every method, and every task seen so far weighs the same in each step's loss:
 
 - the minibatch is stratified (:func:`~llftc_bench.llftc.selection.stratified_sizes`): ``batch_size`` split as evenly as
-  possible over the archive's tasks, a task with fewer entries than its share giving all of
+  possible over the buffer's tasks, a task with fewer entries than its share giving all of
   them and the rest going to the others; within a task the rows are drawn uniformly without
   replacement by the method's generator (``batch_size`` None or not smaller than the
-  archive: every entry);
+  buffer: every entry);
 - the loss is the mean over the tasks of each task's mean cross-entropy on its rows.
 
-Why both: the archive is very unbalanced (a task that completed many episodes has hundreds of
+Why both: the buffer is very unbalanced (a task that completed many episodes has hundreds of
 entries, one that rarely did has a handful), and "joint" as an upper reference means the
-multi-task objective (1/T) sum_k L_k, not the objective of whichever task filled the archive.
+multi-task objective (1/T) sum_k L_k, not the objective of whichever task filled the buffer.
 The per-task mean makes each step's loss that objective's estimate whatever the row counts
-(a uniform minibatch with an entry-mean would weigh task k by its share of the archive);
+(a uniform minibatch with an entry-mean would weigh task k by its share of the buffer);
 stratifying keeps a rare task in every step instead of in a few.
 """
 from __future__ import annotations
 
-from typing import Any
-
 import torch
 from tensordict import TensorDict
 
-from llftc_bench.llftc.buffer import ENTRY_KEYS, SEQ, TASK, SharedBuffer
+from llftc_bench.llftc.buffer import TASK, SharedBuffer
 from llftc_bench.llftc.selection import stratified_sizes
 from llftc_bench.methods.base import Method
 
 
 class Joint(Method):
-    """Trains on an unbounded archive of every entry the buffer held at any update, every task weighing the same."""
+    """Trains on every entry of an unbounded buffer (every pair of every task seen so far), every task weighing the same."""
 
     name = "joint"
 
-    def __init__(self, net: torch.nn.Module, **base: Any) -> None:
-        super().__init__(net, **base)
-        self.archive: TensorDict | None = None
-
     def train_entries(self, task: int, buffer: SharedBuffer) -> TensorDict:
-        current = buffer.entries()
-        if self.archive is None:
-            self.archive = current.clone()
-        else:
-            new = current[~torch.isin(current.get(SEQ), self.archive.get(SEQ))]
-            self.archive = torch.cat([self.archive, new], dim=0)
-        return self.archive
+        """Every entry of the buffer; ValueError when the buffer is bounded (it could have ejected a pair)."""
+        if buffer.capacity is not None:
+            raise ValueError(f"joint trains on every pair of every task seen so far, but the buffer keeps "
+                             f"capacity={buffer.capacity} entries{' per task' if buffer.per_task else ''}; make it "
+                             "with capacity=None (unbounded; in a run config: buffer.capacity null)")
+        return buffer.entries()
 
     def minibatch(self, entries: TensorDict) -> TensorDict:
         """A stratified minibatch (the module docstring): tasks in ascending id order, each task's rows together."""
@@ -75,13 +69,3 @@ class Joint(Method):
         ids = batch.get(TASK)
         losses = [self.cross_entropy(batch[ids == k]) for k in sorted(set(ids.tolist()))]
         return torch.stack(losses).mean()
-
-    def extra_state(self) -> dict:
-        if self.archive is None:
-            return {"archive": None}
-        return {"archive": {k: self.archive.get(k).clone() for k in ENTRY_KEYS}}
-
-    def load_extra_state(self, state: dict) -> None:
-        arc = state["archive"]
-        self.archive = None if arc is None else TensorDict(
-            {k: v.clone() for k, v in arc.items()}, batch_size=[arc[SEQ].shape[0]])

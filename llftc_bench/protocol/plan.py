@@ -10,6 +10,10 @@ without a learning rule has no training episodes: its schedule is row 0 only.
 
 :data:`FIXED_POLICIES` are the test policies nothing learned can change (pi and random):
 the schedule tests them in row 0 only and the matrices repeat that row in every row.
+
+:data:`UNBOUNDED_BUFFER` are the learning rules whose run keeps every pair offered: their
+shared buffer is unbounded (``buffer.capacity`` null) in every suite, whatever the preset
+says (:func:`llftc_bench.config.parse_cli` sets it; a bounded one is refused).
 """
 from __future__ import annotations
 
@@ -40,6 +44,10 @@ class TestPlan:
     def main(self) -> str:
         return self.policies[0]
 
+
+#: learning rules that train on every pair of every task seen so far: their buffer is unbounded by
+#: definition (joint, the multi-task upper reference), so a preset's ``buffer.capacity`` does not apply
+UNBOUNDED_BUFFER = frozenset({"joint"})
 
 #: the plan of every learning rule
 LEARNING = TestPlan(learns=True, policies=("pi_theta", "llftc", "pi"))
