@@ -55,7 +55,7 @@ def test_defaults_are_the_documented_values():
     assert c.tasks == ("pickup_apple",) * 5
     assert (c.checkpoint_every, c.video, c.resume, c.overwrite) == (1, False, None, False)
     assert dataclasses.astuple(c.env) == ("teleport", "magic", 200, 0.25, 90.0, 30.0, 1.5, 1.0, "jitter")
-    assert dataclasses.astuple(c.policy) == ("rrt", "default", (100, 100), 0.001, "adam", 20, None)
+    assert dataclasses.astuple(c.policy) == ("rrt", "default", (100, 100), 0.001, "adam", 20, None, 1e6)
     assert c.buffer.capacity == 300
     assert (c.gem.memory_strength, c.gem.eps) == (0.5, 1e-3)
     assert (c.ewc.lambda_, c.ewc.gamma) == (100.0, 1.0)
@@ -182,6 +182,24 @@ def test_joint_with_a_bounded_buffer_is_refused_naming_the_field():
     assert "method joint trains on every pair" in only(problems_of(e), "buffer.capacity")
     assert parse_cli(["--config", SMOKE, "--method", "joint", "--buffer.capacity", "null"]).buffer.capacity is None
     assert parse_cli(["--config", SMOKE, "--method", "er", "--buffer.capacity", "null"]).buffer.capacity is None
+
+
+@pytest.mark.parametrize("value", ["0", "-1", "inf", "nan"])
+def test_a_non_positive_or_non_finite_loss_bound_is_refused_naming_the_field(value):
+    with pytest.raises(ConfigError) as e:
+        parse_cli(["--config", SMOKE, "--policy.max-loss", value])
+    assert only(problems_of(e), "policy.max_loss") == (
+        f"policy.max_loss = {float(value)!r} (from flag --policy.max-loss): expected a positive finite loss bound, "
+        "e.g. 1e6 (the default); a larger one only lets a diverging run go on longer")
+
+
+def test_the_loss_bound_at_its_default_leaves_the_config_hash_alone():
+    c = parse_cli(["--suite", "paper_learns", "--method", "gem"])
+    assert c.policy.max_loss == 1e6
+    # the hash of the committed run leaderboards/paper_learns/runs/gem-cyclic-s0-5d4a2e199bf1-o3a48, made before the bound
+    assert config_hash(c) == "5d4a2e199bf1"
+    assert config_hash(parse_cli(["--suite", "paper_learns", "--method", "gem", "--policy.max-loss", "1e3"])) != \
+        "5d4a2e199bf1"
 
 
 def test_no_flags_is_the_default_preset():

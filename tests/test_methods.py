@@ -7,12 +7,13 @@ import io
 import numpy as np
 import pytest
 import torch
+import torch.nn.functional as F
 from scipy.optimize import minimize, nnls
 from tensordict import TensorDict
 
 from llftc_bench.llftc.buffer import SharedBuffer
 from llftc_bench.llftc.policy_net import PolicyNet
-from llftc_bench.methods import METHODS, NonFiniteLossError, make_method
+from llftc_bench.methods import METHODS, DivergedError, NonFiniteLossError, make_method
 from llftc_bench.methods.agem import project_agem
 from llftc_bench.methods.base import flat_grad
 from llftc_bench.methods.ewc import EWC, diagonal_fisher, ewc_penalty
@@ -507,10 +508,37 @@ def test_nan_loss_raises_and_leaves_parameters_unchanged(name):
     before = params_of(net)
     opt_before = copy.deepcopy(m.optimizer.state_dict())
     net.poison = True
-    with pytest.raises(NonFiniteLossError, match=rf"method '{name}', task 1, step 0: loss is nan"):
+    with pytest.raises(NonFiniteLossError, match=rf"method '{name}', task 1, update 1, step 0: loss is nan"):
         m.update(1, buf)
     assert torch.equal(params_of(net), before)
     assert m.optimizer.state_dict()["state"][0]["step"] == opt_before["state"][0]["step"]
+
+
+def test_a_loss_above_max_loss_raises_diverged_naming_task_update_step_and_loss():
+    buf = make_buffer(rows(0, 5, seed=1), rows(1, 5, seed=2))
+    net = mlp()
+    with torch.no_grad():                           # logits scaled by 1e4: the cross-entropy is about 1e4
+        net[-1].weight.mul_(1e4)
+        net[-1].bias.mul_(1e4)
+        ce = float(F.cross_entropy(net(buf.entries(tasks=[1])["features"]), buf.entries(tasks=[1])["action"]))
+    assert 1e3 < ce < 1e6
+    assert make_method("finetune", copy.deepcopy(net), lr=1e-9, max_loss=1e6).update(1, buf)["loss"] == \
+        pytest.approx(ce, rel=1e-4)                 # under the default bound: a step like any other
+    m = make_method("finetune", net, lr=0.1, max_loss=1e3)
+    before = params_of(net)
+    with pytest.raises(DivergedError, match=rf"method 'finetune', task 1, update 0, step 0: loss {ce:.4g} "
+                                            r"\(cross-entropy .*, penalty 0\) is above max_loss 1000; no step taken") as e:
+        m.update(1, buf)
+    assert not isinstance(e.value, NonFiniteLossError)
+    assert (e.value.task, e.value.update, e.value.step, e.value.bound) == (1, 0, 0, 1e3)
+    assert e.value.loss == pytest.approx(ce, rel=1e-6)
+    assert torch.equal(params_of(net), before)
+
+
+@pytest.mark.parametrize("bad", [0, -1.0, float("inf"), float("nan")])
+def test_max_loss_must_be_positive_and_finite(bad):
+    with pytest.raises(ValueError, match=rf"max_loss={bad!r}: expected a positive finite loss bound"):
+        make_method("finetune", mlp(), max_loss=bad)
 
 
 def test_nan_penalty_raises():

@@ -9,6 +9,7 @@ learning state would change the numbers. Each subprocess takes about 5 to 10 s.
 from __future__ import annotations
 
 import json
+import re
 import shutil
 import signal
 import subprocess
@@ -281,3 +282,26 @@ def test_buffer_stats_count_what_the_memory_was_offered_and_kept(reference, tmp_
     for task in (0, 1):   # a task no training episode completed offered nothing
         done = any(e["success"] for e in train_of(r) if e["task"] == task)
         assert (offered[task] > 0) == done
+
+
+def test_an_exploding_loss_stops_the_run_as_diverged(tmp_path):
+    """The real smoke run at lr 1000: finite losses that explode (about 5e11 at the second step of the
+    first update with entries) stop it at the bound (policy.max_loss, 1e6) with exit status 3."""
+    res = cli("--config", "configs/smoke.yaml", "--method", "finetune", "--policy.lr", "1000",
+              "--output", str(tmp_path))
+    assert res.returncode == 3, res.stderr
+    (run_dir,) = tmp_path.iterdir()
+    (line,) = [ln for ln in res.stderr.splitlines() if ln.startswith("error:")]
+    assert re.fullmatch(
+        r"error: training diverged: method 'finetune', task 1 = living, training episode 1, update 0 \(step 1 of "
+        r"2\): loss (\S+) is above policy\.max_loss = 1e\+06; " + re.escape(str(run_dir / "results.json")) +
+        r" says status 'diverged' \(9 steps done\), checkpoint .*\(\d+ steps\) kept\. Fix: lower --policy\.lr "
+        r"\(now 1000\.0\) or the method's penalty weight and start a new run", line), line
+    r = json.loads((run_dir / "results.json").read_text())
+    d = r["divergence"]
+    assert r["status"] == "diverged" and r["progress"]["steps_done"] == 9 == len(r["episodes"]) == d["steps_done"]
+    assert (d["task"], d["scene"], d["update"], d["step"], d["bound"]) == (1, "living", 0, 1, 1e6)
+    assert d["loss"] > 1e6 and f"loss {d['loss']:.4g} is above" in line
+    assert (run_dir / "checkpoint.pt").is_file()
+    train = [e for e in r["episodes"] if e["phase"] == "train"]
+    assert all(e["loss"] is None or e["loss"] <= 1e6 for e in train)   # every step kept before it is under the bound

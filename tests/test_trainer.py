@@ -82,20 +82,35 @@ def nan_penalty(self, task, buffer):
     return torch.tensor(float("nan"))
 
 
-def test_nonfinite_loss_stops_with_a_message_and_keeps_the_last_checkpoint(tmp_path, monkeypatch, capsys):
+def test_nonfinite_loss_stops_as_diverged_and_keeps_the_last_checkpoint(tmp_path, monkeypatch, capsys):
     monkeypatch.setattr(GEM, "loss_penalty", nan_penalty)
     rc = run.main([*SMOKE2, "--output", str(tmp_path)])
     err = capsys.readouterr().err
     assert rc == run.EXIT_NONFINITE
     assert "Traceback" not in err
-    assert "error: non-finite training loss, method 'gem', step 7 of 20 (train episode, task 0 = kitchen" in err
-    assert "method 'gem', task 0, step 0: loss is nan" in err  # the method's own message
     (run_dir,) = tmp_path.iterdir()
-    assert f"the last good checkpoint, {run_dir / 'checkpoint.pt'}, holds the 6 steps before it" in err
+    assert (f"error: training diverged: method 'gem', task 0 = kitchen, training episode 0, update 0 (step 0 of 2): "
+            f"loss NaN/inf is not finite; {run_dir / 'results.json'} says status 'diverged' (6 steps done), "
+            f"checkpoint {run_dir / 'checkpoint.pt'} (6 steps) kept.") in err
     ckpt = torch.load(run_dir / "checkpoint.pt", weights_only=True)
     assert ckpt["cursor"] == FIRST_TRAIN and len(ckpt["episodes"]) == FIRST_TRAIN
     assert all(e["phase"] == "test" for e in ckpt["episodes"])
-    assert json.loads((run_dir / "results.json").read_text())["progress"]["steps_done"] == FIRST_TRAIN
+    res = json.loads((run_dir / "results.json").read_text())
+    assert res["status"] == "diverged" and res["progress"]["steps_done"] == FIRST_TRAIN
+    assert len(res["episodes"]) == FIRST_TRAIN
+    d = res["divergence"]
+    assert (d["task"], d["scene"], d["train_episode"], d["update"], d["step"], d["loss"], d["bound"]) == \
+        (0, "kitchen", 0, 0, 0, None, 1e6)             # NaN is written as null
+    assert "method 'gem', task 0, update 0, step 0: loss is nan" in d["message"]
+    # a resume of it is refused before anything is built, naming what diverged
+    rc = run.main(["--resume", str(run_dir)])
+    err = capsys.readouterr().err
+    assert rc == run.EXIT_USAGE
+    assert f"--resume {run_dir}: that run diverged (task 0 = kitchen, update 0" in err
+    assert "a resume would repeat the same step with the same numbers" in err
+    rc = run.main([*SMOKE2, "--output", str(tmp_path)])
+    assert rc == run.EXIT_USAGE
+    assert "already holds a diverged run; pass --overwrite to replace it\n" in capsys.readouterr().err
 
 
 def test_gem_qp_failure_falls_back_and_is_counted(tmp_path, monkeypatch, capsys):

@@ -68,13 +68,14 @@ def run_name(cfg: Config) -> str:
 
 def method_kwargs(cfg: Config) -> dict[str, Any]:
     """The keyword arguments of ``cfg.method``'s constructor: the optimizer settings of the
-    ``policy`` section, the seed, and the fields of the method's own config section."""
+    ``policy`` section (with the divergence bound), the seed, and the fields of the method's own config section."""
     from llftc_bench.methods import METHODS
 
     p = cfg.policy
     section = METHODS[cfg.method].config_section
     hyper = method_arguments(getattr(cfg, section)) if section else {}
-    return dict(lr=p.lr, steps=p.steps, batch_size=p.batch_size, seed=cfg.seed, optimizer=p.optimizer, **hyper)
+    return dict(lr=p.lr, steps=p.steps, batch_size=p.batch_size, seed=cfg.seed, optimizer=p.optimizer,
+                max_loss=p.max_loss, **hyper)
 
 
 def _wrapped(wrap_env: Callable, factory: Callable):

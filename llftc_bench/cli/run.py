@@ -25,10 +25,17 @@ summary, the config), and prints the paper's Tables 2 and 3 for the run
   ``torch.load(weights_only=True)`` and checked (:func:`~llftc_bench.outputs.checkpoint.read_checkpoint`);
   a crafted, truncated or foreign file is refused before anything is written.
 
+- A run whose training diverges stops: a step's loss that is NaN/inf or above
+  ``policy.max_loss`` (default 1e6; docs/reliability.md), or a NaN/inf gradient. Its
+  ``results.json`` says status ``diverged``, holds every step done before it and a
+  ``divergence`` entry (task, scene, update, step, loss, bound), and its last checkpoint is
+  kept; a ``--resume`` of it is refused (it would repeat the same step with the same numbers).
+
 Exit status: 0 done; 2 bad input (config values, scene or goal-task files, the output
-path, the resume folder and its files, a folder in use by another live run), reported
-before the first episode, every problem at once; 3 a NaN/inf loss or gradient stopped
-training (the last good checkpoint is kept); 4 a write to the run folder failed (full
+path, the resume folder and its files, a resume of a diverged run, a folder in use by
+another live run), reported before the first episode, every problem at once; 3 training
+diverged (the line names the task, the update and the loss; results.json status
+``diverged``, the last good checkpoint kept); 4 a write to the run folder failed (full
 disk, I/O error, read-only filesystem), reported in one line naming the file: the previous
 checkpoint is kept, resume once the disk has room; 128 + the signal number (130 Ctrl-C,
 143 SIGTERM) when stopped by a signal.
@@ -36,6 +43,7 @@ checkpoint is kept, resume once the disk has room; 128 + the signal number (130 
 from __future__ import annotations
 
 import errno
+import math
 import signal
 import sys
 from pathlib import Path
@@ -44,12 +52,14 @@ from llftc_bench.cli.build import RunParts, build, recorded_config, run_name
 from llftc_bench.config import Config, ConfigError, config_hash, parse_cli
 
 EXIT_USAGE = 2
-EXIT_NONFINITE = 3
+EXIT_NONFINITE = 3  # training diverged (a NaN/inf loss or gradient, or a loss above policy.max_loss)
+#: the ``status`` of a diverged run's results.json
+DIVERGED = "diverged"
 EXIT_WRITE_FAILED = 4
 #: errors of a write that failed for want of room or a working disk (exit status 4)
 WRITE_ERRNOS = (errno.ENOSPC, errno.EDQUOT, errno.EFBIG, errno.EIO, errno.EROFS)
 
-__all__ = ["EXIT_NONFINITE", "EXIT_USAGE", "EXIT_WRITE_FAILED", "RunParts", "UsageError", "build", "check_resume", "main", "run_name"]
+__all__ = ["DIVERGED", "EXIT_NONFINITE", "EXIT_USAGE", "EXIT_WRITE_FAILED", "RunParts", "UsageError", "build", "check_resume", "main", "run_name"]
 
 
 class UsageError(Exception):
@@ -123,6 +133,12 @@ def _prepare(argv: list[str]) -> tuple[Config, Path, object, dict | None]:
             raise UsageError(str(e)) from None
         except ConfigError as e:
             raise UsageError(f"cannot resume {resume}: {e}") from None
+        if stored.status == DIVERGED:
+            d = stored.divergence or {}
+            raise UsageError(f"--resume {resume}: that run diverged (task {d.get('task')} = {d.get('scene')}, update "
+                             f"{d.get('update')}, loss {d.get('loss')} above the bound {d.get('bound')}); a resume "
+                             "would repeat the same step with the same numbers. Fix: start a new run with a lower "
+                             "--policy.lr or the method's penalty weight (or --overwrite to run this config again)")
     try:
         cfg = parse_cli(argv, base=base)
     except ConfigError as e:
@@ -143,7 +159,8 @@ def _prepare(argv: list[str]) -> tuple[Config, Path, object, dict | None]:
         status = existing_run(run_dir)
         if status is not None and not cfg.overwrite:
             raise UsageError(f"{run_dir} already holds a {status} run; pass --overwrite to replace it"
-                             + (f", or --resume {run_dir} to continue it" if status != "finished" else ""))
+                             + (f", or --resume {run_dir} to continue it" if status not in ("finished", DIVERGED)
+                              else ""))
     return cfg, run_dir.resolve(), stored, state
 
 
@@ -168,6 +185,36 @@ def _write_failed(e: OSError) -> bool:
     from llftc_bench.outputs.checkpoint import CheckpointWriteError
 
     return isinstance(e, CheckpointWriteError) or e.errno in WRITE_ERRNOS
+
+
+def _diverged(e, cfg: Config, trainer, ckpt, results_path: Path) -> int:
+    """A diverged run (``e``: the method's DivergedError): results.json with status
+    ``diverged`` and the steps done before it, the last checkpoint kept, one line; exit 3."""
+    import dataclasses
+
+    from llftc_bench.methods import NonFiniteLossError
+    from llftc_bench.protocol.results import write_results
+
+    scene = trainer.slots[e.task].scene
+    loss = "NaN/inf" if not math.isfinite(e.loss) else f"{e.loss:.4g}"
+    if isinstance(e, NonFiniteLossError):
+        what = "is not finite" if not math.isfinite(e.loss) else "is finite but the gradient is not"
+    else:
+        what = f"is above policy.max_loss = {e.bound:.4g}"
+    episode = trainer.train_episode  # the diverging training episode (its counter moves on only after the update)
+    divergence = {"task": e.task, "scene": scene, "train_episode": episode, "update": e.update, "step": e.step, "loss": e.loss,
+                  "bound": e.bound, "steps_done": trainer.cursor, "message": str(e)}
+    results = dataclasses.replace(ckpt.results(trainer), status=DIVERGED, divergence=divergence)
+    try:
+        write_results(results_path, results)
+        kept = f"{results_path} says status {DIVERGED!r} ({trainer.cursor} steps done)"
+    except OSError as w:
+        kept = f"writing {results_path} failed ({w.strerror or w})"
+    saved = f"checkpoint {ckpt.path} ({ckpt.saved_cursor} steps) kept" if ckpt.saved_cursor else "no checkpoint yet"
+    print(f"error: training diverged: method {cfg.method!r}, task {e.task} = {scene}, training episode {episode}, "
+          f"update {e.update} (step {e.step} of {cfg.policy.steps}): loss {loss} {what}; {kept}, {saved}. Fix: lower --policy.lr (now "
+          f"{cfg.policy.lr}) or the method's penalty weight and start a new run", file=sys.stderr)
+    return EXIT_NONFINITE
 
 
 def _main(argv: list[str]) -> int:
@@ -201,9 +248,8 @@ def _locked(argv: list[str], lock) -> int:
     from tqdm import tqdm
 
     from llftc_bench.cli.report import log_media, log_results, matrix_rows, tables, wandb_identity
-    from llftc_bench.methods import NonFiniteLossError
+    from llftc_bench.methods import DivergedError
     from llftc_bench.outputs.loggers import RunLogger
-    from llftc_bench.protocol.schedule import TrainStep
     from llftc_bench.protocol.trainer import RunInterrupted
 
     # no bar when stderr is not a terminal (sweeps write it to log files)
@@ -261,20 +307,9 @@ def _locked(argv: list[str], lock) -> int:
             print(f"\nstopped at once; the last checkpoint ({ckpt.saved_cursor} of {len(trainer.schedule)} "
                   f"steps) is kept. Resume with:\n  {resume_cmd}", file=sys.stderr)
             return 128 + signal.SIGINT
-        except NonFiniteLossError as e:
+        except DivergedError as e:
             bar.close()
-            step = trainer.schedule[trainer.cursor]
-            train = isinstance(step, TrainStep)
-            where = (f"step {trainer.cursor + 1} of {len(trainer.schedule)} ({'train' if train else 'test'} "
-                     f"episode, task {step.task} = {trainer.slots[step.task].scene}, "
-                     f"epoch {step.epoch if train else None})")
-            kept = (f"the last good checkpoint, {ckpt.path}, holds the {ckpt.saved_cursor} steps "
-                    "before it" if ckpt.saved_cursor else "no checkpoint had been written yet")
-            print(f"error: non-finite training loss, method {cfg.method!r}, {where}: {e}. Nothing of this step "
-                  f"was saved; {kept}. Fix: lower --policy.lr (now {cfg.policy.lr}) or the method's penalty "
-                  "weight, then start a new run (resuming repeats the same step with the same numbers)",
-                  file=sys.stderr)
-            return EXIT_NONFINITE
+            return _diverged(e, cfg, trainer, ckpt, results_path)
         except OSError as e:
             if not _write_failed(e):
                 raise

@@ -52,6 +52,7 @@ class PolicyConfig:
     optimizer: str = setting("adam", "optimizer: adam or sgd (the paper's GEM reference)")
     steps: int = setting(20, "gradient steps per update (one update per training episode)")
     batch_size: int | None = setting(None, "entries per gradient step; none = all train entries (the paper)")
+    max_loss: float = setting(1e6, "a training step whose loss is above this (or NaN/inf) stops the run as diverged, exit status 3 (finished committed runs: at most 5.3)", hash_default=False)
 
 
 @dataclass(frozen=True)

@@ -113,6 +113,9 @@ def validate(config: Config) -> None:
     at_least("policy.steps", 1, " (gradient steps per update)")
     if config.policy.batch_size is not None and config.policy.batch_size < 1:
         bad("policy.batch_size", "expected an integer >= 1, or none for all entries")
+    if not (math.isfinite(config.policy.max_loss) and config.policy.max_loss > 0):
+        bad("policy.max_loss", "expected a positive finite loss bound, e.g. 1e6 (the default); a larger one only "
+                               "lets a diverging run go on longer")
     from llftc_bench.protocol.plan import UNBOUNDED_BUFFER
     if config.buffer.capacity is not None:
         at_least("buffer.capacity", 1, ", a positive number of entries (paper: 300), or null for unbounded")

@@ -38,7 +38,7 @@ METHODS = LazyRegistry({
     "single": "llftc_bench.methods.single:Single",
 })
 #: the classes this package exports, by the module that defines each
-_EXPORTS = {"AGEM": "agem", "ER": "er", "EWC": "ewc", "GEM": "gem", "FineTune": "finetune", "Joint": "joint",
+_EXPORTS = {"AGEM": "agem", "DivergedError": "base", "ER": "er", "EWC": "ewc", "GEM": "gem", "FineTune": "finetune", "Joint": "joint",
             "Method": "base", "NonFiniteLossError": "base", "OnlineEWC": "ewc", "Single": "single"}
 
 
@@ -77,5 +77,5 @@ def make_method(name: str, net: torch.nn.Module, **kwargs: Any) -> Method:
     return cls(net, **kwargs)
 
 
-__all__ = ["METHODS", "AGEM", "ER", "EWC", "GEM", "FineTune", "Joint", "Method", "NonFiniteLossError", "OnlineEWC",
+__all__ = ["METHODS", "AGEM", "DivergedError", "ER", "EWC", "GEM", "FineTune", "Joint", "Method", "NonFiniteLossError", "OnlineEWC",
            "Single", "accepted_arguments", "make_method"]

@@ -15,8 +15,8 @@ episode per visit in the ``cyclic`` protocol, all epochs of the task in ``sequen
    uniformly without replacement, all of them if ``None``; joint stratifies it by task),
 2. computes ``data_loss(batch) + loss_penalty(task, buffer)`` (default data loss: the mean
    ``cross_entropy(net(features), action)``; joint's: the mean over tasks of each task's),
-3. raises :class:`NonFiniteLossError` if that is NaN/inf (before any backward or step,
-   so the parameters and the optimizer state are unchanged),
+3. raises :class:`NonFiniteLossError` if that is NaN/inf, :class:`DivergedError` if it is
+   above ``max_loss`` (before any backward or step of that step; the run stops as diverged),
 4. backward, then ``after_backward(task, buffer)`` (GEM and A-GEM rewrite the gradients),
    re-checks the gradients are finite, and steps the optimizer,
 5. ``after_step(task, buffer)``: may rewrite the parameters the step made (GEM and A-GEM
@@ -51,7 +51,17 @@ from tensordict import TensorDict
 from llftc_bench.llftc.buffer import ACTION, FEATURES, TASK, SharedBuffer
 
 
-class NonFiniteLossError(FloatingPointError):
+class DivergedError(FloatingPointError):
+    """Training diverged: a step's loss is NaN/inf or above the method's ``max_loss``; that step
+    was not taken. ``task``, ``update`` (the method's update number, from 0), ``step`` (within
+    the update), ``loss`` and ``bound`` say where and how."""
+
+    def __init__(self, message: str, *, task: int, update: int, step: int, loss: float, bound: float) -> None:
+        super().__init__(message)
+        self.task, self.update, self.step, self.loss, self.bound = task, update, step, loss, bound
+
+
+class NonFiniteLossError(DivergedError):
     """The loss (or the gradient about to be applied) is NaN or infinite; nothing was stepped."""
 
 
@@ -120,6 +130,10 @@ class Method:
             (the paper: "the GEM model observes all 300 example data points").
         seed: seeds the minibatch (and A-GEM's memory) sampling generator.
         optimizer: ``"sgd"`` (default, the GEM reference) or ``"adam"``.
+        max_loss: a step whose loss is above it raises :class:`DivergedError` (the run config's
+            ``policy.max_loss``, 1e6: a cross-entropy starts near ln(number of verbs) and no
+            finished run of the committed leaderboards exceeded 5.3; a larger loss is a diverged net
+            or penalty, whose later numbers mean nothing).
     """
 
     name: ClassVar[str] = "base"
@@ -129,7 +143,7 @@ class Method:
     config_section: ClassVar[str | None] = None
 
     def __init__(self, net: torch.nn.Module, lr: float = 1e-3, steps: int = 1, batch_size: int | None = None,
-                 seed: int = 0, optimizer: Literal["sgd", "adam"] = "sgd") -> None:
+                 seed: int = 0, optimizer: Literal["sgd", "adam"] = "sgd", max_loss: float = 1e6) -> None:
         if not isinstance(net, torch.nn.Module):
             raise ValueError(f"net is a {type(net).__name__}: expected a torch.nn.Module (pi_theta)")
         if not (isinstance(lr, int | float) and lr > 0 and math.isfinite(lr)):
@@ -141,12 +155,15 @@ class Method:
             raise ValueError(f"batch_size={batch_size!r}: expected an int >= 1, or None for all entries")
         if optimizer not in ("sgd", "adam"):
             raise ValueError(f"optimizer={optimizer!r}: expected 'sgd' or 'adam'")
+        if not (isinstance(max_loss, int | float) and max_loss > 0 and math.isfinite(max_loss)):
+            raise ValueError(f"max_loss={max_loss!r}: expected a positive finite loss bound, e.g. 1e6")
         self.net = net
         self.lr = float(lr)
         self.steps = steps
         self.batch_size = batch_size
         self.seed = seed
         self.optimizer_name = optimizer
+        self.max_loss = float(max_loss)
         self.params = [p for p in net.parameters() if p.requires_grad]
         self.optimizer: torch.optim.Optimizer = self.make_optimizer(self.params)
         self.generator = torch.Generator().manual_seed(seed)
@@ -240,7 +257,8 @@ class Method:
         "penalty": mean penalty, "entries": number of train entries, "tasks": number of tasks in
         them, "steps": steps taken, ...}`` plus the sums of what :meth:`after_backward` returned.
         With no train entries it takes no step. Raises :class:`NonFiniteLossError` on a NaN/inf
-        loss or gradient, naming the method and task, without stepping.
+        loss or gradient and :class:`DivergedError` on a loss above ``max_loss``, naming the
+        method, task, update, step and loss, without taking that step.
         """
         entries = self.train_entries(task, buffer)
         n = entries.batch_size[0] if entries is not None else 0
@@ -257,23 +275,31 @@ class Method:
             ce = self.data_loss(batch)
             penalty = self.loss_penalty(task, buffer)
             loss = ce + penalty
-            if not torch.isfinite(loss):
+            value = float(loss.detach())
+            where = dict(task=task, update=self.num_updates, step=step, loss=value, bound=self.max_loss)
+            if not math.isfinite(value):
                 raise NonFiniteLossError(
-                    f"method {self.name!r}, task {task}, step {step}: loss is {float(loss.detach())} (cross-entropy "
-                    f"{float(ce.detach())}, penalty {float(penalty.detach())}); no step taken. Check the buffer's features for "
-                    "NaN/inf and lower lr if the net diverged")
+                    f"method {self.name!r}, task {task}, update {self.num_updates}, step {step}: loss is {value} "
+                    f"(cross-entropy {float(ce.detach())}, penalty {float(penalty.detach())}); no step taken. Check "
+                    "the buffer's features for NaN/inf and lower lr if the net diverged", **where)
+            if value > self.max_loss:
+                raise DivergedError(
+                    f"method {self.name!r}, task {task}, update {self.num_updates}, step {step}: loss {value:.4g} "
+                    f"(cross-entropy {float(ce.detach()):.4g}, penalty {float(penalty.detach()):.4g}) is above "
+                    f"max_loss {self.max_loss:.4g}; no step taken", **where)
             loss.backward()
             hook_stats = self.after_backward(task, buffer) or {}
             for k, v in hook_stats.items():
                 extra[k] = extra.get(k, 0.0) + float(v)
             if not all(torch.isfinite(p.grad).all() for p in self.params if p.grad is not None):
                 self.optimizer.zero_grad(set_to_none=True)
-                raise NonFiniteLossError(f"method {self.name!r}, task {task}, step {step}: the gradient has "
-                                         "NaN/inf entries after after_backward; no step taken")
+                raise NonFiniteLossError(f"method {self.name!r}, task {task}, update {self.num_updates}, step {step}: "
+                                         "the gradient has NaN/inf entries after after_backward; no step taken",
+                                         **where)
             self.optimizer.step()
             for k, v in (self.after_step(task, buffer) or {}).items():
                 extra[k] = extra.get(k, 0.0) + float(v)
-            losses.append(float(loss.detach()))
+            losses.append(value)
             ces.append(float(ce.detach()))
             pens.append(float(penalty.detach()))
             self.num_steps += 1

@@ -7,7 +7,9 @@ builds them from a run's episodes so far.
 
 File format (``schema`` :data:`SCHEMA`; rows become strings only here, see
 :class:`~llftc_bench.protocol.schedule.TestRow`): the :class:`RunMeta` keys, then
-``status`` (``running`` or ``finished``), ``progress``, ``episodes``, ``matrices`` (the
+``status`` (``running``, ``finished``, or ``diverged``: training stopped at a loss that is
+NaN/inf or above ``policy.max_loss``, the steps before it kept; such a file also has
+``divergence``: task, scene, train_episode, update, step, loss, bound, steps_done, message), ``progress``, ``episodes``, ``matrices`` (the
 main test policy's rows 0..T), ``policies`` (per policy: ``success``, ``actions`` and one
 ``{success, actions}`` entry per later row, ``final`` always), ``metrics`` (the main
 policy's), ``metrics_by_policy``, ``cycle_metrics``, ``wall_time_s``, ``peak_rss_mb``,
@@ -197,6 +199,8 @@ class RunResults:
     method_stats: dict[str, float] = field(default_factory=dict)
     #: the shared buffer per task id: ``offered`` (pairs offered over the run), ``kept`` (entries held at the end)
     buffer_stats: dict[str, list[int]] = field(default_factory=dict)
+    #: a diverged run's where and how (task, scene, train_episode, update, step, loss, bound, steps_done, message); None otherwise
+    divergence: dict[str, Any] | None = None
     #: the main test policy (schema 2: pi_theta for a learning rule; older files: llftc)
     main: str | None = None
     test_episodes: int | None = None  # per cell
@@ -228,7 +232,8 @@ class RunResults:
             "main_policy": self.main, "test_episodes": self.test_episodes, "curve": self.curve,
             "libero": self.libero, "combined": self.combined,
             "wall_time_s": self.wall_time_s, "peak_rss_mb": self.peak_rss_mb, "method_stats": self.method_stats,
-            "buffer_stats": self.buffer_stats})
+            "buffer_stats": self.buffer_stats,
+            **({"divergence": self.divergence} if self.divergence is not None else {})})
 
     @classmethod
     def from_json(cls, d: Any, source: str = "results") -> RunResults:
@@ -264,7 +269,8 @@ class RunResults:
                 peak_rss_mb=d.get("peak_rss_mb"), method_stats=dict(d.get("method_stats") or {}),
                 buffer_stats={k: list(v) for k, v in (d.get("buffer_stats") or {}).items()},
                 main=d.get("main_policy"), test_episodes=d.get("test_episodes"), curve=list(d.get("curve") or []),
-                libero=dict(d.get("libero") or {}), combined=dict(d.get("combined") or {}))
+                libero=dict(d.get("libero") or {}), combined=dict(d.get("combined") or {}),
+                divergence=dict(d["divergence"]) if d.get("divergence") is not None else None)
         except (TypeError, ValueError, KeyError, AttributeError, RecursionError) as e:
             raise ResultsError(f"{source}: not a result file of llftc_bench.run ({type(e).__name__}: "
                                f"{str(e)[:200]})") from None

@@ -32,7 +32,7 @@ Resuming: every episode's randomness comes from its own seed, and all learning s
 the state dict, so a resumed run ends with the results of an uninterrupted one. A stop
 requested from outside (:meth:`Trainer.request_stop`: Ctrl-C, SIGTERM) takes effect between
 two steps, after a checkpoint, so a checkpoint never holds half a step. A NaN/inf loss or
-gradient raises the method's ``NonFiniteLossError`` out of :meth:`Trainer.run` before
+gradient, or a loss above the method's ``max_loss``, raises its ``DivergedError`` out of :meth:`Trainer.run` before
 anything of that step is checkpointed. A simulator fault
 (:func:`~llftc_bench.protocol.faults.simulator_fault`) ends that episode as a failure.
 """
