@@ -9,7 +9,7 @@ own budget (its preset's ``buffer.capacity``, the binding budget):
 - ``memory binds``: in every run of every bounded row, each task but the last keeps at most
   :data:`BINDS_AT` (half) of the pairs it offered (``buffer_stats``: kept / offered); the
   last task was just trained, its pairs are the newest.
-- ``headroom``: joint (its own, unbounded buffer) minus the best bounded learning method
+- ``headroom``: joint (every pair of every task, its unbounded buffer) minus the best bounded learning method
   (highest pi_theta ACC; references and baselines left out): mean >= :data:`HEADROOM_MIN`
   and the interval's low end > 0, so a better use of memory has room to show.
 - ``rehearsal told apart``: at least one of gem - er, gem - agem, er - agem (the paper's
