@@ -7,12 +7,13 @@ import io
 import numpy as np
 import pytest
 import torch
+import torch.nn.functional as F
 from scipy.optimize import minimize, nnls
 from tensordict import TensorDict
 
 from llftc_bench.llftc.buffer import SharedBuffer
 from llftc_bench.llftc.policy_net import PolicyNet
-from llftc_bench.methods import METHODS, NonFiniteLossError, make_method
+from llftc_bench.methods import METHODS, DivergedError, NonFiniteLossError, make_method
 from llftc_bench.methods.agem import project_agem
 from llftc_bench.methods.base import flat_grad
 from llftc_bench.methods.ewc import EWC, diagonal_fisher, ewc_penalty
@@ -38,8 +39,8 @@ def rows(task, n, action=None, seed=0, feature_dim=FEAT):
     }, batch_size=[n])
 
 
-def make_buffer(*parts):
-    buf = SharedBuffer(capacity=300, feature_dim=FEAT, headroom=200)
+def make_buffer(*parts, capacity=300):
+    buf = SharedBuffer(capacity=capacity, feature_dim=FEAT, headroom=200)
     for p in parts:
         buf.extend(p)
     return buf
@@ -425,21 +426,26 @@ def test_finetune_reads_only_current_task_and_er_reads_all():
     assert not torch.allclose(params_of(er.net), params_of(ft.net))
 
 
-def test_joint_keeps_entries_the_buffer_ejected():
-    buf = SharedBuffer(capacity=4, feature_dim=FEAT, headroom=4)
+def test_joint_trains_on_every_pair_offered_and_refuses_a_bounded_buffer():
     first = rows(0, 4, seed=1)
     first["B"] = torch.full((4,), 5.0)
-    buf.extend(first)
-    j = make_method("joint", mlp(), lr=0.1)
-    assert j.update(0, buf)["entries"] == 4
     second = rows(1, 4, seed=2)
     second["B"] = torch.full((4,), -1.0)
-    buf.extend(second)
-    buf.shrink()                                    # all of task 0 ejected
-    assert buf.tasks_present() == [1]
-    stats = j.update(1, buf)
+    bounded = SharedBuffer(capacity=4, feature_dim=FEAT, headroom=4)
+    unbounded = SharedBuffer(capacity=None, feature_dim=FEAT, headroom=4)
+    for buf in (bounded, unbounded):
+        buf.extend(first)
+        buf.shrink()
+        buf.extend(second)
+        buf.shrink()                                # rule b: the bounded buffer ejects all of task 0
+    assert bounded.tasks_present() == [1] and unbounded.kept_per_task() == [4, 4]
+    assert make_method("er", mlp()).update(1, bounded)["entries"] == 4
+    j = make_method("joint", mlp(), lr=0.1)
+    with pytest.raises(ValueError, match=r"joint trains on every pair .* capacity=4 entries; make it with "
+                                         r"capacity=None \(unbounded"):
+        j.update(1, bounded)
+    stats = j.update(1, unbounded)
     assert stats["entries"] == 8 and stats["tasks"] == 2
-    assert make_method("er", mlp()).update(1, buf)["entries"] == 4
 
 
 # ---------------------------------------------------------------- checkpoints
@@ -451,7 +457,8 @@ EXTRA = {"gem": {}, "finetune": {}, "ewc": {"ewc_lambda": 5.0}, "ewc_online": {"
 @pytest.mark.parametrize("name", sorted(METHODS))
 def test_state_dict_round_trip_gives_identical_next_update(name):
     assert set(EXTRA) == set(METHODS)
-    buf = make_buffer(rows(0, 9, seed=1), rows(1, 9, seed=2), rows(2, 6, seed=4))
+    buf = make_buffer(rows(0, 9, seed=1), rows(1, 9, seed=2), rows(2, 6, seed=4),
+                      capacity=None if name == "joint" else 300)
     kwargs = dict(lr=0.05, steps=3, batch_size=4, seed=7, optimizer="adam", **EXTRA[name])
     a = make_method(name, mlp(0), **kwargs)
     a.before_task(0, buf)
@@ -494,17 +501,44 @@ class NaNSwitch(torch.nn.Module):
 
 @pytest.mark.parametrize("name", ["finetune", "gem", "ewc", "agem", "er", "joint"])
 def test_nan_loss_raises_and_leaves_parameters_unchanged(name):
-    buf = make_buffer(rows(0, 5, seed=1), rows(1, 5, seed=2))
+    buf = make_buffer(rows(0, 5, seed=1), rows(1, 5, seed=2), capacity=None if name == "joint" else 300)
     net = NaNSwitch()
     m = make_method(name, net, lr=0.1, optimizer="adam")
     m.update(1, buf)
     before = params_of(net)
     opt_before = copy.deepcopy(m.optimizer.state_dict())
     net.poison = True
-    with pytest.raises(NonFiniteLossError, match=rf"method '{name}', task 1, step 0: loss is nan"):
+    with pytest.raises(NonFiniteLossError, match=rf"method '{name}', task 1, update 1, step 0: loss is nan"):
         m.update(1, buf)
     assert torch.equal(params_of(net), before)
     assert m.optimizer.state_dict()["state"][0]["step"] == opt_before["state"][0]["step"]
+
+
+def test_a_loss_above_max_loss_raises_diverged_naming_task_update_step_and_loss():
+    buf = make_buffer(rows(0, 5, seed=1), rows(1, 5, seed=2))
+    net = mlp()
+    with torch.no_grad():                           # logits scaled by 1e4: the cross-entropy is about 1e4
+        net[-1].weight.mul_(1e4)
+        net[-1].bias.mul_(1e4)
+        ce = float(F.cross_entropy(net(buf.entries(tasks=[1])["features"]), buf.entries(tasks=[1])["action"]))
+    assert 1e3 < ce < 1e6
+    assert make_method("finetune", copy.deepcopy(net), lr=1e-9, max_loss=1e6).update(1, buf)["loss"] == \
+        pytest.approx(ce, rel=1e-4)                 # under the default bound: a step like any other
+    m = make_method("finetune", net, lr=0.1, max_loss=1e3)
+    before = params_of(net)
+    with pytest.raises(DivergedError, match=rf"method 'finetune', task 1, update 0, step 0: loss {ce:.4g} "
+                                            r"\(cross-entropy .*, penalty 0\) is above max_loss 1000; no step taken") as e:
+        m.update(1, buf)
+    assert not isinstance(e.value, NonFiniteLossError)
+    assert (e.value.task, e.value.update, e.value.step, e.value.bound) == (1, 0, 0, 1e3)
+    assert e.value.loss == pytest.approx(ce, rel=1e-6)
+    assert torch.equal(params_of(net), before)
+
+
+@pytest.mark.parametrize("bad", [0, -1.0, float("inf"), float("nan")])
+def test_max_loss_must_be_positive_and_finite(bad):
+    with pytest.raises(ValueError, match=rf"max_loss={bad!r}: expected a positive finite loss bound"):
+        make_method("finetune", mlp(), max_loss=bad)
 
 
 def test_nan_penalty_raises():
