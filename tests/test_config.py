@@ -209,8 +209,10 @@ def test_unknown_flag_is_an_argparse_error(capsys):
 
 
 def test_help_lists_method_choices_and_field_help(capsys):
+    from llftc_bench.protocol.plan import method_names
+
     text = build_parser().format_help()
-    assert "{gem,finetune,ewc,ewc_online,agem,er,joint,single,pi_only,random}" in text
+    assert "{" + ",".join(method_names()) + "}" in text
     assert "--ewc.lambda" in text and "--agem.sample-size" in text and "--no-video" in text
     assert "paper: 300" in text  # a field's one-line docstring
 
@@ -218,9 +220,11 @@ def test_help_lists_method_choices_and_field_help(capsys):
 def test_unknown_method_lists_the_choices():
     with pytest.raises(ConfigError) as e:
         parse_cli(["--config", SMOKE, "--method", "gemm"])
+    from llftc_bench.protocol.plan import method_names
+
     assert only(problems_of(e), "method") == (
-        "method = 'gemm' (from flag --method): expected one of "
-        "['gem', 'finetune', 'ewc', 'ewc_online', 'agem', 'er', 'joint', 'single', 'pi_only', 'random']; did you mean 'gem'?")
+        f"method = 'gemm' (from flag --method): expected one of {method_names()} or module.path:ClassName (a Method "
+        "subclass of your own); did you mean 'gem'?")
 
 
 def test_unparsable_flag_values_are_reported_with_the_rest():

@@ -9,7 +9,7 @@ import pytest
 
 from llftc_bench.cli import run
 from llftc_bench.cli.build import method_kwargs
-from llftc_bench.config import METHOD_SECTIONS, parse_cli
+from llftc_bench.config import parse_cli
 from llftc_bench.config.fields import setting
 from llftc_bench.methods import METHODS, Method
 from llftc_bench.protocol.plan import method_names, plan_for
@@ -75,6 +75,7 @@ class Damped(Method):
 
     name = "damped"
     config_section = "damped"
+    config = DampedConfig
     built: list[Damped] = []
 
     def __init__(self, net, *, damping: float = 1.0, **base):
@@ -85,10 +86,9 @@ class Damped(Method):
         Damped.built.append(self)
 
 
-def test_a_new_method_is_its_class_a_registry_line_and_a_config_section(tmp_path, monkeypatch):
+def test_a_new_method_is_its_class_and_a_registry_line(tmp_path, monkeypatch):
     """Registered here, in the test: no change to run.py, the config or the trainer."""
     monkeypatch.setitem(METHODS, "damped", Damped)
-    monkeypatch.setitem(METHOD_SECTIONS, "damped", DampedConfig)
     monkeypatch.setattr(Damped, "built", [])
     rc = run.main(["--method", "damped", "--config", "configs/smoke.yaml", "--damped.damping", "0.25",
                    "--output", str(tmp_path), "--wandb", "disabled"])

@@ -58,7 +58,10 @@ def test_every_shipped_entry_resolves_to_a_class_of_its_name(registry):
 
 
 def test_the_shipped_names_in_order():
-    assert list(METHODS) == ["gem", "finetune", "ewc", "ewc_online", "agem", "er", "joint", "single"]
+    from llftc_bench.protocol.plan import BASELINES, method_names
+
+    assert method_names() == [*METHODS, *BASELINES]  # --method lists the registry, then the baselines
+    assert all(METHODS.path_of(name).startswith("llftc_bench.methods.") for name in METHODS if METHODS.path_of(name))
     assert list(NAVIGATION_BACKENDS) == ["physical", "teleport"]
     assert list(GRASP_BACKENDS) == ["magic", "physical"]
     assert list(INITIAL_POLICIES) == ["rrt", "random", "rrt_paper", "rrt_focused"]

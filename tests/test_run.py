@@ -201,8 +201,7 @@ BAD_INPUT = [
     ("malformed scene YAML", ["--scenes", "kitchen,{tmp}/broken.yaml"],
      ["scenes[1] = '{tmp}/broken.yaml'", "not valid YAML"]),
     ("unknown method", ["--method", "gemm"],
-     ["method = 'gemm' (from flag --method): expected one of ['gem', 'finetune', 'ewc', 'ewc_online', 'agem', "
-      "'er', 'joint', 'single', 'pi_only', 'random']; did you mean 'gem'?"]),
+     ["method = 'gemm' (from flag --method): expected one of ", "or module.path:ClassName", "did you mean 'gem'?"]),
     ("resume folder that is no run", ["--resume", "{tmp}"], ["holds no results.json: not a run folder"]),
 ]
 

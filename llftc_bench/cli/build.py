@@ -62,17 +62,20 @@ def recorded_config(cfg: Config) -> dict:
 
 
 def run_name(cfg: Config) -> str:
-    """``<method>-<protocol>-s<seed>-<config hash>-o<task order id>`` unless ``--run-name``."""
-    return cfg.run_name or f"{cfg.method}-{cfg.protocol}-s{cfg.seed}-{config_hash(cfg)}-o{order_id(cfg)}"
+    """``<method>-<protocol>-s<seed>-<config hash>-o<task order id>`` unless ``--run-name``; a
+    ``module:Class`` method is written ``module.Class`` (a colon in a folder name breaks paths on
+    some systems and in ``PATH``-like lists)."""
+    method = cfg.method.replace(":", ".")
+    return cfg.run_name or f"{method}-{cfg.protocol}-s{cfg.seed}-{config_hash(cfg)}-o{order_id(cfg)}"
 
 
 def method_kwargs(cfg: Config) -> dict[str, Any]:
     """The keyword arguments of ``cfg.method``'s constructor: the optimizer settings of the
     ``policy`` section, the seed, and the fields of the method's own config section."""
-    from llftc_bench.methods import METHODS
+    from llftc_bench.methods import load_method
 
     p = cfg.policy
-    section = METHODS[cfg.method].config_section
+    section = load_method(cfg.method).config_section
     hyper = method_arguments(getattr(cfg, section)) if section else {}
     return dict(lr=p.lr, steps=p.steps, batch_size=p.batch_size, seed=cfg.seed, optimizer=p.optimizer, **hyper)
 

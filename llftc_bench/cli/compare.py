@@ -4,7 +4,7 @@ A sweep file (``baselines/reference.yaml`` is the reference comparison,
 ``baselines/smoke.yaml`` a 4-run one for tests) lists::
 
     preset: configs/default.yaml      # the preset every run starts from
-    methods: [gem, finetune]          # names in llftc_bench.methods.METHODS
+    methods: [gem, finetune]          # names in llftc_bench.methods.METHODS, or module.path:ClassName
     seeds: [0, 1, 2]
     protocols: [cyclic, sequential]
     orders:                           # task orders by name: scenes, and optionally tasks
@@ -42,8 +42,8 @@ no retries: a re-launched sweep resumes instead) that runs the same command with
 subprocess on its worker, again at most ``--workers`` in flight. Without
 ``--ray-address`` it starts a local Ray instance bound to the loopback interface only,
 with ``--workers`` CPUs (default: the machine's). With ``--ray-address`` it joins that
-cluster; then OUT, the preset and this repository must be at the same paths on every
-node (a shared filesystem), since each worker writes ``OUT/NAME`` itself and the
+cluster; then OUT, the preset, this repository and the module of a ``module:Class`` method
+must be at the same paths on every node (a shared filesystem), since each worker writes ``OUT/NAME`` itself and the
 leaderboard is made from OUT on the driver.
 
 At the end the leaderboard is regenerated from OUT into ``--leaderboard-out``
@@ -65,7 +65,15 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from llftc_bench.cli.launchers import RUN_MEMORY, LocalLauncher, RayLauncher, execute, import_ray, log_tail
+from llftc_bench.cli.launchers import (
+    RUN_MEMORY,
+    LocalLauncher,
+    RayLauncher,
+    execute,
+    import_ray,
+    log_tail,
+    run_pythonpath,
+)
 from llftc_bench.cli.sweep import Order, RunSpec, Sweep, SweepError, expand, load_sweep
 from llftc_bench.config.validate import not_a_folder
 from llftc_bench.protocol.results import read_status
@@ -258,16 +266,17 @@ def main(argv: Sequence[str] | None = None) -> int:
         return 0
     failed: list[Job] = []
     if todo:
+        pythonpath = run_pythonpath(sorted({j.spec.method for j in todo}))
         if ray is not None:
             try:
-                launcher: Any = RayLauncher(ray, args.ray_address, args.workers or os.cpu_count() or 1)
+                launcher: Any = RayLauncher(ray, args.ray_address, args.workers or os.cpu_count() or 1, pythonpath)
             except (RuntimeError, ConnectionError) as e:
                 print(f"llftc_bench.compare: error: {e}", file=sys.stderr)
                 return 2
             workers = args.workers or int(ray.cluster_resources().get("CPU", 1))
         else:
             workers = args.workers or os.cpu_count() or 1
-            launcher = LocalLauncher(workers)
+            launcher = LocalLauncher(workers, pythonpath)
         say(f"launcher {args.launcher}, {workers} worker(s)")
         try:
             failed = _drive(launcher, todo, workers, say)

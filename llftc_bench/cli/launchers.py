@@ -1,6 +1,12 @@
 """How a sweep's runs are launched: :func:`execute` (one run as a subprocess, its output
 appended to a log), and the ``local`` (a thread per run) and ``ray`` (a Ray task per run)
-launchers. See :mod:`llftc_bench.cli.compare` for when each is used."""
+launchers. See :mod:`llftc_bench.cli.compare` for when each is used.
+
+A run imports this checkout's ``llftc_bench`` and, for a method named ``module:Class``, that
+module: :func:`run_pythonpath` puts the repository and each such module's folder (where the
+driver imported it from) first on the run's PYTHONPATH, on a Ray worker as in a local
+subprocess, so a module found through the driver's current folder is found by a run started
+anywhere."""
 
 from __future__ import annotations
 
@@ -51,14 +57,29 @@ def log_tail(log: Path, lines: int = 15) -> str:
     return "\n".join(rows[-lines:])
 
 
+def run_pythonpath(methods: Sequence[str]) -> str:
+    """The PYTHONPATH entries a sweep's runs need first: the repository, then the folder of each
+    ``module:Class`` method's module among ``methods`` (:func:`llftc_bench.methods.import_root`; the
+    sweep's expansion has imported them)."""
+    from llftc_bench.methods import import_root
+
+    roots = [str(REPO)]
+    for method in methods:
+        root = import_root(method)
+        if root is not None and str(root) not in roots:
+            roots.append(str(root))
+    return os.pathsep.join(roots)
+
+
 class LocalLauncher:
     """A thread per in-flight run, each waiting on its subprocess."""
 
-    def __init__(self, workers: int):
+    def __init__(self, workers: int, pythonpath: str = str(REPO)):
         self.pool = ThreadPoolExecutor(max_workers=workers)
+        self.pythonpath = pythonpath
 
     def start(self, job: Any, cwd: str) -> Future:
-        return self.pool.submit(execute, job.command, str(job.log), cwd, str(REPO))
+        return self.pool.submit(execute, job.command, str(job.log), cwd, self.pythonpath)
 
     def wait(self, handles: list) -> list[tuple[Any, int, float, str]]:
         done, _ = wait_futures(handles, return_when=FIRST_COMPLETED)
@@ -71,8 +92,9 @@ class LocalLauncher:
 class RayLauncher:
     """Each run a Ray task running :func:`execute` on its worker."""
 
-    def __init__(self, ray: Any, address: str | None, workers: int):
+    def __init__(self, ray: Any, address: str | None, workers: int, pythonpath: str = str(REPO)):
         self.ray = ray
+        self.pythonpath = pythonpath
         if address:
             ray.init(address=address, log_to_driver=False)
         else:
@@ -95,7 +117,7 @@ class RayLauncher:
         self.task = ray.remote(num_cpus=1, memory=RUN_MEMORY, max_retries=0)(execute)
 
     def start(self, job: Any, cwd: str) -> Any:
-        return self.task.remote(job.command, str(job.log), cwd, str(REPO))
+        return self.task.remote(job.command, str(job.log), cwd, self.pythonpath)
 
     def wait(self, handles: list) -> list[tuple[Any, int, float, str]]:
         done, _ = self.ray.wait(handles, num_returns=1)

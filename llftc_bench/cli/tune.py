@@ -97,14 +97,19 @@ def grid(config: str, method: str, params: Sequence[str], values: Sequence[Seque
     """Per combination of values (one of each of ``values[i]`` for ``params[i]``, the first varying
     slowest), the runs of that combination (one per seed), validated like a sweep's; :class:`TuneError`
     on bad input."""
-    from llftc_bench.config import METHOD_SECTIONS, ConfigError, parse_cli
-    from llftc_bench.methods import METHODS
+    from llftc_bench.config import ConfigError, method_sections, parse_cli
+    from llftc_bench.methods import METHODS, MethodLoadError, is_spec, load_method
     from llftc_bench.protocol.plan import method_names
 
     problems = seed_split_problems(seeds)
     if problems:
         raise TuneError(f"--seeds: {problems[0]}" + (f" (and {len(problems) - 1} more test seed(s))"
                                                       if len(problems) > 1 else ""))
+    if is_spec(method):
+        try:
+            load_method(method)
+        except MethodLoadError as e:
+            raise TuneError(str(e)) from None
     if method not in METHODS:
         raise TuneError(f"--method {method!r}: expected a learning rule with hyperparameters to tune, one of "
                         f"{list(METHODS)}" + (" (a baseline learns nothing)" if method in method_names() else ""))
@@ -112,14 +117,15 @@ def grid(config: str, method: str, params: Sequence[str], values: Sequence[Seque
         raise TuneError(f"{len(params)} --param and {len(values)} --values: expected one --values after each --param")
     if len(set(params)) != len(params):
         raise TuneError(f"--param {list(params)}: expected each name once (list all its values in one --values)")
-    own = METHODS[method].config_section
+    own = load_method(method).config_section
+    sections = [name for name, _ in method_sections(method)]
     for param in params:
         name = param.replace("-", "_")
         if name in MANAGED or "." not in param:
             raise TuneError(f"--param {param!r}: expected a dotted config name such as ewc.lambda or policy.lr (not "
                             f"one of the names a sweep sets itself: {list(MANAGED)})")
         section = param.split(".", 1)[0].replace("-", "_")
-        if section in METHOD_SECTIONS and section != own:
+        if section in sections and section != own:
             raise TuneError(f"--param {param!r} belongs to method section {section!r}, which method {method!r} does "
                             f"not read (its section: {own!r}); a value would change nothing. Fix: tune a parameter "
                             f"of {own or 'the policy section'}" + (f", e.g. --param {own}.<field>" if own else ""))

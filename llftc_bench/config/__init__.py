@@ -1,8 +1,8 @@
 """Typed run configuration: nested frozen dataclasses, YAML presets, CLI flags, validation.
 
 Owns the :class:`Config` of a run (:mod:`~llftc_bench.config.schema`), its sections
-(:mod:`~llftc_bench.config.sections`: env, policy, buffer, eval, and the registered method
-sections), field declarations and checks (:mod:`~llftc_bench.config.fields`), presets
+(:mod:`~llftc_bench.config.sections`: env, policy, buffer, eval; a method's section is the
+dataclass its class names, :func:`~llftc_bench.config.schema.method_sections`), field declarations and checks (:mod:`~llftc_bench.config.fields`), presets
 (:mod:`~llftc_bench.config.presets`), flags (:mod:`~llftc_bench.config.cli`), validation
 (:mod:`~llftc_bench.config.validate`) and the config hash (:mod:`~llftc_bench.config.identity`).
 A config comes from, in order of precedence (later wins): the dataclass defaults (the
@@ -23,24 +23,19 @@ from llftc_bench.config.cli import build_parser, parse_cli
 from llftc_bench.config.fields import ConfigError
 from llftc_bench.config.identity import config_hash, order_id
 from llftc_bench.config.presets import CONFIG_DIR, DEFAULT_PRESET, load_preset
-from llftc_bench.config.schema import Config
+from llftc_bench.config.schema import Config, MethodNotLoaded, method_sections
 from llftc_bench.config.sections import (
-    METHOD_SECTIONS,
     OPTIMIZERS,
     PAPER_SCENES,
     WANDB_MODES,
-    AGEMConfig,
     BufferConfig,
     EnvConfig,
     EvalConfig,
-    EWCConfig,
-    GEMConfig,
     PolicyConfig,
     method_arguments,
 )
 from llftc_bench.config.validate import validate
 
-__all__ = ["AGEMConfig", "BufferConfig", "CONFIG_DIR", "Config", "ConfigError", "DEFAULT_PRESET", "EWCConfig",
-           "EnvConfig", "EvalConfig", "GEMConfig", "METHOD_SECTIONS", "OPTIMIZERS", "PAPER_SCENES",
-           "PolicyConfig", "WANDB_MODES", "build_parser", "config_hash", "method_arguments", "order_id",
-           "load_preset", "parse_cli", "validate"]
+__all__ = ["BufferConfig", "CONFIG_DIR", "Config", "ConfigError", "DEFAULT_PRESET", "EnvConfig", "EvalConfig",
+           "MethodNotLoaded", "OPTIMIZERS", "PAPER_SCENES", "PolicyConfig", "WANDB_MODES", "build_parser",
+           "config_hash", "method_arguments", "method_sections", "order_id", "load_preset", "parse_cli", "validate"]

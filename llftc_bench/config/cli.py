@@ -2,27 +2,32 @@
 from __future__ import annotations
 
 import argparse
+import sys
 from collections.abc import Sequence
 from typing import Any
 
 from llftc_bench.config.fields import ConfigError
 from llftc_bench.config.presets import CONFIG_DIR, DEFAULT_PRESET, load_preset, suite_preset, suites
-from llftc_bench.config.schema import Config, all_leaves, build
+from llftc_bench.config.schema import Config, all_leaves, build, method_sections
 from llftc_bench.config.validate import choices, validate
 
 
-def build_parser() -> argparse.ArgumentParser:
-    """The argparse parser behind :func:`parse_cli`: ``--config`` plus one flag per field.
+def build_parser(method: str | None = None) -> argparse.ArgumentParser:
+    """The argparse parser behind :func:`parse_cli`: ``--config`` plus one flag per field of a
+    config whose method is ``method`` (a ``module:Class`` method adds its own section's flags).
 
     Flags keep their raw strings (``dest`` is the dotted field name) so that
     :func:`parse_cli` can report every bad value at once; booleans are ``--video`` /
     ``--no-video`` style.
     """
+    leaves = all_leaves(method)  # loads a module:Class method first: choices() then lists it
     allowed_names = choices()
     preset = load_preset(DEFAULT_PRESET)
+    own = {name for name, _ in method_sections(method)} - set(preset.methods)  # not in the default preset's config
     parser = argparse.ArgumentParser(
         prog="python -m llftc_bench.run", allow_abbrev=False,
-        usage="python -m llftc_bench.run [--config YAML | --suite NAME] [--method NAME] [FLAG VALUE ...]; --help lists every flag",
+        usage="python -m llftc_bench.run [--config YAML | --suite NAME] [--method NAME | --method module:Class] "
+              "[FLAG VALUE ...]; --help lists every flag (with --method module:Class, its section's too)",
         description="Lifelong learning of mobile-robot task completion (LLfTC): train and test one method. "
                     "Flags override the preset given by --config; the defaults shown are those of "
                     f"{DEFAULT_PRESET.relative_to(CONFIG_DIR.parent)}, the preset used without --config.")
@@ -32,11 +37,11 @@ def build_parser() -> argparse.ArgumentParser:
                         help="a benchmark suite: the preset configs/suites/NAME.yaml (docs/suites.md); "
                              "not together with --config")
     groups: dict[str, argparse._ArgumentGroup] = {}
-    for leaf in all_leaves():
+    for leaf in leaves:
         group = groups.get(leaf.section)
         if group is None:
             group = groups[leaf.section] = parser.add_argument_group(leaf.section or "run")
-        default = leaf.get(preset)
+        default = leaf.default if leaf.section in own else leaf.get(preset)
         shown = ",".join(map(str, default)) if isinstance(default, tuple) else default
         help_text = f"{leaf.help} (default: {shown})".replace("%", "%%")
         if leaf.type is bool:
@@ -50,6 +55,34 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+def _dashed(arg: str) -> str:
+    """A flag as the parser spells it, ``_`` as ``-`` (``--last_two.window`` is ``--last-two.window``,
+    the field's own name); a value, or the value after ``=``, as given."""
+    if not arg.startswith("--"):
+        return arg
+    flag, eq, value = arg.partition("=")
+    return flag.replace("_", "-") + eq + value
+
+
+def _method_of(argv: Sequence[str] | None, base: Config | None) -> str | None:
+    """The method a command line runs, before its flags are parsed (they depend on it): its
+    ``--method``, else the method of its ``--config`` or ``--suite`` preset, else ``base``'s. A bad
+    preset gives None here; :func:`parse_cli` reports it."""
+    pre = argparse.ArgumentParser(add_help=False, allow_abbrev=False)
+    for flag in ("--config", "--suite", "--method"):
+        pre.add_argument(flag, default=None)
+    known, _ = pre.parse_known_args(argv)
+    if known.method is not None:
+        return known.method
+    try:
+        path = suite_preset(known.suite) if known.suite is not None else known.config
+        if path is None:
+            return base.method if base is not None else None
+        return load_preset(path).method
+    except ConfigError:
+        return None
+
+
 def parse_cli(argv: Sequence[str] | None = None, base: Config | None = None) -> Config:
     """The validated Config of a command line: ``--config`` preset first, then the flags.
 
@@ -59,7 +92,8 @@ def parse_cli(argv: Sequence[str] | None = None, base: Config | None = None) -> 
     flag or preset it came from); argparse itself exits (status 2) on an unknown flag or a
     missing flag argument. ``run.py`` prints the ConfigError and exits with status 2.
     """
-    parser = build_parser()
+    argv = [_dashed(a) for a in (sys.argv[1:] if argv is None else argv)]
+    parser = build_parser(_method_of(argv, base))
     ns = vars(parser.parse_args(argv))
     preset, suite = ns.pop("config"), ns.pop("suite")
     if suite is not None:
@@ -67,7 +101,7 @@ def parse_cli(argv: Sequence[str] | None = None, base: Config | None = None) -> 
             raise ConfigError([f"--suite {suite} and --config {preset}: both name a preset; give one of them"])
         preset = suite_preset(suite)
     config = base if preset is None and base is not None else load_preset(DEFAULT_PRESET if preset is None else preset)
-    by_name = {leaf.name: leaf for leaf in all_leaves()}
+    by_name = {leaf.name: leaf for leaf in all_leaves(ns.get("method", config.method))}
     problems: list[str] = []
     values: dict[str, Any] = {}
     for name, raw in ns.items():
@@ -80,6 +114,7 @@ def parse_cli(argv: Sequence[str] | None = None, base: Config | None = None) -> 
         except ValueError as e:
             problems.append(f"{name} = {raw!r} (from flag {leaf.flag}): {e}")
     config = build(values, {name: f"flag {by_name[name].flag}" for name in values}, base=config)
+    method_sections(config.method)  # the preset's module:Class method, when no flag named one
     try:
         validate(config)
     except ConfigError as e:

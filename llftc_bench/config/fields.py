@@ -1,15 +1,18 @@
 """Config fields: how one value is declared, named, typed, parsed and reported.
 
 :func:`setting` declares a field of a config dataclass (default, one-line help, external
-name); :class:`Leaf` is one scalar field of the config tree (``policy.lr``) with its
+name; defined in :mod:`llftc_bench.methods.hyperparameters`, below the config layer, since a
+method's section uses it too); :class:`Leaf` is one scalar field of the config tree (``policy.lr``) with its
 checks; :class:`ConfigError` lists every problem at once.
 """
 from __future__ import annotations
 
 import typing
 from collections.abc import Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import Any
+
+from llftc_bench.methods.hyperparameters import setting
 
 
 class ConfigError(ValueError):
@@ -19,22 +22,6 @@ class ConfigError(ValueError):
         self.problems = list(problems)
         n = len(self.problems)
         super().__init__(f"{n} config problem{'s' if n != 1 else ''}:\n  - " + "\n  - ".join(self.problems))
-
-
-def setting(default: Any, help: str, *, cli: str | None = None, results: bool = True, arg: str | None = None,
-            hash_default: bool = True) -> Any:
-    """A config dataclass field with its one-line docstring (``help``, shown by ``--help``).
-
-    ``cli``: the external name when the attribute name cannot be used (``lambda``).
-    ``results``: False for fields that cannot change a run's numbers (left out of the config hash).
-    ``arg``: in a method's section, the method constructor's keyword when it is not the
-    attribute name (``ewc.lambda_`` -> ``ewc_lambda``).
-    ``hash_default``: False for a field whose default reproduces what runs did before the
-    field existed: left out of the config hash while it holds its default, so result files
-    made before it keep their hash (and a sweep does not re-run them).
-    """
-    return field(default=default, metadata={"help": help, "cli": cli, "results": results, "arg": arg,
-                                            "hash_default": hash_default})
 
 
 @dataclass(frozen=True)
@@ -139,3 +126,6 @@ def from_text(text: str, tp: Any) -> Any:
     except ValueError:
         raise ValueError(f"expected {_type_name(tp)}") from None
     return text
+
+
+__all__ = ["ConfigError", "Leaf", "coerce", "from_text", "setting", "short"]

@@ -19,7 +19,7 @@ def config_hash(config: Config) -> str:
     replicates. Scenes and tasks enter by name or path, not by file content.
     """
     d = config.to_dict()
-    for leaf in all_leaves():
+    for leaf in all_leaves(config.method):
         if not leaf.results or (not leaf.hash_default and leaf.get(config) == leaf.default):
             (d[leaf.section] if leaf.section else d).pop(leaf.key)
     for section in [k for k, v in d.items() if v == {}]:   # a section whose every field was left out

@@ -5,6 +5,14 @@ is its dataclass name, except ``ewc.lambda_`` which is ``ewc.lambda`` everywhere
 Python (``lambda`` is a Python keyword). Flags use the same names with ``-`` for ``_``.
 Every value remembers where it came from (``Config.sources``: dotted name -> the preset
 file or the flag).
+
+Method sections (:func:`method_sections`): every config carries the shipped rules' sections
+(:data:`~llftc_bench.methods.hyperparameters.SHIPPED_SECTIONS`, so a run's hash and result
+file are what they were before methods declared their own), and a method with a section of
+its own (``--method mymethods:LastTwo`` with ``config_section = "last_two"``) adds it to the
+configs whose method it is, and to those only: a gem run's hash does not depend on which
+other methods a process has loaded. Which leaves a config has therefore depends on its
+method, so :func:`all_leaves` takes it.
 """
 from __future__ import annotations
 
@@ -17,24 +25,54 @@ from typing import Any
 
 from llftc_bench.config.fields import ConfigError, Leaf, setting, short
 from llftc_bench.config.sections import (
-    METHOD_SECTIONS,
     PAPER_SCENES,
     BufferConfig,
     EnvConfig,
     EvalConfig,
     PolicyConfig,
 )
+from llftc_bench.methods.hyperparameters import SHIPPED_SECTIONS
+
+
+class MethodNotLoaded(ConfigError):
+    """A ``module:Class`` method that cannot be loaded: one problem, printed as its one line."""
+
+    def __str__(self) -> str:
+        return self.problems[0]
 
 
 def _default_method_sections() -> dict[str, Any]:
-    return {name: cls() for name, cls in METHOD_SECTIONS.items()}
+    return {name: cls() for name, cls in SHIPPED_SECTIONS.items()}
+
+
+def method_sections(method: str | None) -> list[tuple[str, type]]:
+    """The method sections (name, dataclass) of a config whose method is ``method``: the shipped
+    rules' (every config), then the method's own when it has another one. A ``module:Class``
+    method is loaded here; :class:`MethodNotLoaded` when that fails or its section's name is
+    taken by a field or shared section of the config."""
+    from llftc_bench.methods import MethodLoadError, own_section
+
+    out = list(SHIPPED_SECTIONS.items())
+    if method is None:
+        return out
+    try:
+        own = own_section(method)
+    except MethodLoadError as e:
+        raise MethodNotLoaded([str(e)]) from None
+    if own is not None:
+        taken = {f.name for f in dataclasses.fields(Config)} | {f.metadata.get("cli") for f in dataclasses.fields(Config)}
+        if own[0] in taken:
+            raise MethodNotLoaded([f"--method {method!r}: its config_section {own[0]!r} is a name the run config "
+                                   f"already uses; name the section otherwise (taken: {sorted(n for n in taken if n)})"])
+        out.append(own)
+    return out
 
 
 @dataclass(frozen=True)
 class Config:
     """One run: the method, the task sequence and protocol, and every hyperparameter."""
 
-    method: str = setting("gem", "continual-learning method, a name in llftc_bench.methods.METHODS")
+    method: str = setting("gem", "continual-learning method, a name in llftc_bench.methods.METHODS or module.path:ClassName (a Method subclass)")
     protocol: str = setting("cyclic", "cyclic (the paper: each epoch visits every task) or sequential (all epochs of a task, then the next)")
     epochs: int = setting(10, "passes over the task sequence (paper: 10)")
     scenes: tuple[str, ...] = setting(PAPER_SCENES, "scenes in task order: shipped names (configs/scenes) or .yaml paths")
@@ -53,8 +91,8 @@ class Config:
     policy: PolicyConfig = field(default_factory=PolicyConfig, metadata={"help": "policies"})
     buffer: BufferConfig = field(default_factory=BufferConfig, metadata={"help": "shared buffer"})
     eval: EvalConfig = field(default_factory=EvalConfig, metadata={"help": "testing"})
-    #: the method sections (name -> section), read as attributes: ``config.gem``; a
-    #: section registered after this Config was made reads as its defaults
+    #: the method sections (name -> section), read as attributes: ``config.gem``; a section of
+    #: :func:`method_sections` missing here (a Config made in Python) reads as its defaults
     methods: Mapping[str, Any] = field(default_factory=_default_method_sections,
                                        metadata={"help": "method hyperparameters by section", "internal": True})
     #: where each value was set (dotted external name -> preset path or flag); not part of
@@ -65,14 +103,18 @@ class Config:
     def __getattr__(self, name: str) -> Any:
         """A method section by name (``config.gem``); only called when no field matches."""
         sections = self.__dict__.get("methods")
-        if sections is not None and not name.startswith("_") and name in METHOD_SECTIONS:
-            return sections[name] if name in sections else METHOD_SECTIONS[name]()
+        if sections is not None and not name.startswith("_"):
+            if name in sections:
+                return sections[name]
+            for section, cls in method_sections(self.__dict__.get("method")):
+                if section == name:
+                    return cls()
         raise AttributeError(f"{type(self).__name__!r} object has no attribute {name!r}")
 
     def to_dict(self) -> dict[str, Any]:
         """A JSON-ready nested dict with external names (tuples as lists); inverse of :meth:`from_dict`."""
         out: dict[str, Any] = {}
-        for leaf in all_leaves():
+        for leaf in all_leaves(self.method):
             section = out.setdefault(leaf.section, {}) if leaf.section else out
             value = leaf.get(self)
             section[leaf.key] = list(value) if isinstance(value, tuple) else value
@@ -89,7 +131,8 @@ class Config:
         values: dict[str, Any] = {}
         if not isinstance(d, Mapping):
             raise ConfigError([f"{source}: expected a mapping of fields (e.g. method: gem), got {short(d)}"])
-        leaves = {leaf.name: leaf for leaf in all_leaves()}
+        method = d.get("method", Config.method)
+        leaves = {leaf.name: leaf for leaf in all_leaves(method if isinstance(method, str) else None)}
         sections = {leaf.section for leaf in leaves.values() if leaf.section}
         for key, value in d.items():
             if key in sections:
@@ -123,22 +166,23 @@ def _fields_of(cls: type) -> Iterator[tuple[dataclasses.Field, Any]]:
             yield f, hints[f.name]
 
 
-def _sections() -> list[tuple[str, type]]:
+def _sections(method: str | None) -> list[tuple[str, type]]:
     """Every section (name, dataclass) in file order: env, policy, buffer, the method
-    sections of :data:`~llftc_bench.config.sections.METHOD_SECTIONS`, eval."""
+    sections of ``method`` (:func:`method_sections`), eval."""
     core = [(f.name, tp) for f, tp in _fields_of(Config) if dataclasses.is_dataclass(tp)]
     at = next(i for i, (name, _) in enumerate(core) if name == "eval")
-    return [*core[:at], *METHOD_SECTIONS.items(), *core[at:]]
+    return [*core[:at], *method_sections(method), *core[at:]]
 
 
-def all_leaves() -> list[Leaf]:
-    """Every scalar field, top-level first, then each section in file order."""
+def all_leaves(method: str | None = None) -> list[Leaf]:
+    """Every scalar field of a config whose method is ``method`` (None: the shipped sections
+    only), top-level first, then each section in file order."""
     top, nested = [], []
     for f, tp in _fields_of(Config):
         if not dataclasses.is_dataclass(tp):
             top.append(Leaf("", f.name, f.metadata.get("cli") or f.name, tp, f.metadata["help"],
                             f.metadata.get("results", True), f.default, f.metadata.get("hash_default", True)))
-    for section, cls in _sections():
+    for section, cls in _sections(method):
         for g, gtp in _fields_of(cls):
             nested.append(Leaf(section, g.name, g.metadata.get("cli") or g.name, gtp,
                                g.metadata["help"], g.metadata.get("results", True), g.default,
@@ -149,7 +193,9 @@ def all_leaves() -> list[Leaf]:
 def build(values: Mapping[str, Any], sources: Mapping[str, str], base: Config | None = None) -> Config:
     """``base`` (default: the defaults) with ``values`` (dotted name -> typed value) replaced."""
     base = base or Config()
-    by_name = {leaf.name: leaf for leaf in all_leaves()}
+    method = values.get("method", base.method)
+    sections = dict(method_sections(method))
+    by_name = {leaf.name: leaf for leaf in all_leaves(method)}
     top: dict[str, Any] = {}
     nested: dict[str, dict[str, Any]] = {}
     for name, value in values.items():
@@ -158,10 +204,11 @@ def build(values: Mapping[str, Any], sources: Mapping[str, str], base: Config | 
             nested.setdefault(leaf.section, {})[leaf.attr] = value
         else:
             top[leaf.attr] = value
-    methods = dict(base.methods)
+    # the sections of the final method: the base's where it has them (the same method's own), else defaults
+    methods = {name: base.methods[name] if name in base.methods else cls() for name, cls in sections.items()}
     for section, kwargs in nested.items():
-        new = dataclasses.replace(getattr(base, section), **kwargs)
-        if section in METHOD_SECTIONS:
+        new = dataclasses.replace(methods[section] if section in sections else getattr(base, section), **kwargs)
+        if section in sections:
             methods[section] = new
         else:
             top[section] = new

@@ -1,14 +1,12 @@
-"""The sections of a run config: one frozen dataclass each, and the method sections' registry.
+"""The shared sections of a run config: one frozen dataclass each, and a method section's arguments.
 
-Core sections (fixed fields of :class:`~llftc_bench.config.schema.Config`): ``env``,
-``policy``, ``buffer``, ``eval``. Method sections hold a learning rule's hyperparameters;
-:data:`METHOD_SECTIONS` registers them by name (the ``config_section`` a method class
-names, see :mod:`llftc_bench.methods`), and :func:`method_arguments` turns a section into
-the method constructor's keyword arguments: each field by its attribute name, or by its
-``arg`` (see :func:`~llftc_bench.config.fields.setting`). A new method with hyperparameters
-adds its dataclass here and one line to :data:`METHOD_SECTIONS`: it then has YAML keys, flags
-(``--<section>.<field>``), ``--help`` lines and a place in the config hash, with no other
-change. Files and ``--help`` list method sections between ``buffer`` and ``eval``.
+The shared sections are fixed fields of :class:`~llftc_bench.config.schema.Config`: ``env``,
+``policy``, ``buffer``, ``eval``. A method's section (its hyperparameters) is declared by the
+method itself, the dataclass its class names as ``config`` (:mod:`llftc_bench.methods.hyperparameters`;
+the schema reads it, :func:`~llftc_bench.config.schema.method_sections`), and
+:func:`method_arguments` turns a section into the method constructor's keyword arguments: each
+field by its attribute name, or by its ``arg`` (see :func:`~llftc_bench.config.fields.setting`).
+Files and ``--help`` list method sections between ``buffer`` and ``eval``.
 """
 from __future__ import annotations
 
@@ -61,41 +59,6 @@ class BufferConfig:
     capacity: int = setting(300, "entries kept after each episode across all tasks, the memory budget (paper: 300)")
     per_task: bool = setting(False, "keep capacity entries of each task instead of across all tasks (a later task is not starved by the first ones' pairs)")
     selection: str = setting("b", "which entries the buffer keeps: b (lowest B over all tasks, the paper), b_balanced (lowest B within equal per-task quotas), reservoir (a uniform sample of every pair offered) or ring (each task's most recent, equal quotas)", hash_default=False)
-
-
-@dataclass(frozen=True)
-class GEMConfig:
-    """GEM's projection (``llftc_bench.methods.gem``)."""
-
-    memory_strength: float = setting(0.5, "QP margin, the weight of past tasks' gradients, >= 0 (paper: 0.5)")
-    eps: float = setting(1e-3, "regularisation added to G G^T in the dual QP, >= 0 (GEM reference: 1e-3)")
-    memory_batch: int | None = setting(None, "entries of each past task's memory per gradient step of G, drawn anew each step; none = all of them", hash_default=False)
-
-
-@dataclass(frozen=True)
-class EWCConfig:
-    """EWC's penalty (``llftc_bench.methods.ewc``; ``ewc_online`` uses gamma, ``ewc`` ignores it)."""
-
-    lambda_: float = setting(100.0, "penalty weight, >= 0", cli="lambda", arg="ewc_lambda")
-    gamma: float = setting(1.0, "online EWC's decay of the running Fisher, in [0, 1] (1 = no decay)")
-
-
-@dataclass(frozen=True)
-class AGEMConfig:
-    """A-GEM's reference gradient (``llftc_bench.methods.agem``)."""
-
-    sample_size: int = setting(256, "past-task entries sampled for the reference gradient (A-GEM paper: 256)")
-
-
-@dataclass(frozen=True)
-class ERConfig:
-    """Experience replay's memory batch (``llftc_bench.methods.er``)."""
-
-    replay_batch: int | None = setting(None, "past-task entries drawn per step beside the current task's (ER paper: a memory minibatch as large as the current one); none = train on every entry of the buffer", hash_default=False)
-
-
-#: method sections by name (the ``config_section`` of a method class), in file order
-METHOD_SECTIONS: dict[str, type] = {"gem": GEMConfig, "ewc": EWCConfig, "agem": AGEMConfig, "er": ERConfig}
 
 
 @dataclass(frozen=True)

@@ -57,7 +57,7 @@ def validate(config: Config) -> None:
     from llftc_bench.sim.layout import LayoutError, load_layout, shipped_scenes
 
     problems: list[str] = []
-    leaves = {leaf.name: leaf for leaf in all_leaves()}
+    leaves = {leaf.name: leaf for leaf in all_leaves(config.method)}
     missing = object()
 
     def bad(name: str, expected: str, value: Any = missing, *, index: int | None = None) -> None:
@@ -82,7 +82,8 @@ def validate(config: Config) -> None:
         if value not in allowed:
             close = difflib.get_close_matches(str(value), allowed, n=1)
             hint = f"; did you mean {close[0]!r}?" if close else ""
-            bad(name, f"expected one of {allowed}{hint}")
+            other = " or module.path:ClassName (a Method subclass of your own)" if name == "method" else ""
+            bad(name, f"expected one of {allowed}{other}{hint}")
 
     def at_least(name: str, low: int | float, note: str = "") -> None:
         value = leaves[name].get(config)

@@ -31,6 +31,7 @@ from tensordict import TensorDict
 
 from llftc_bench.llftc.buffer import SharedBuffer
 from llftc_bench.methods.base import Method, flat_grad, flat_params, reproject_step, set_flat_grad
+from llftc_bench.methods.hyperparameters import AGEMConfig
 from llftc_bench.methods.memories import PastMemories
 
 
@@ -51,6 +52,7 @@ class AGEM(Method):
 
     name = "agem"
     config_section = "agem"
+    config = AGEMConfig
 
     def __init__(self, net: torch.nn.Module, *, sample_size: int = 256, **base: Any) -> None:
         super().__init__(net, **base)

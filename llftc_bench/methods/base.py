@@ -127,6 +127,10 @@ class Method:
     #: ``gem:`` mapping, flags ``--gem.*``); its fields are passed to the constructor as
     #: keyword arguments. None: the method has no hyperparameters of its own.
     config_section: ClassVar[str | None] = None
+    #: the section's frozen dataclass (fields declared with
+    #: :func:`~llftc_bench.methods.hyperparameters.setting`), read by the config machinery
+    #: for YAML keys, flags, ``--help``, type checks and the config hash
+    config: ClassVar[type | None] = None
 
     def __init__(self, net: torch.nn.Module, lr: float = 1e-3, steps: int = 1, batch_size: int | None = None,
                  seed: int = 0, optimizer: Literal["sgd", "adam"] = "sgd") -> None:

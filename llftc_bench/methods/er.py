@@ -22,6 +22,7 @@ from tensordict import TensorDict
 
 from llftc_bench.llftc.buffer import SharedBuffer
 from llftc_bench.methods.base import Method
+from llftc_bench.methods.hyperparameters import ERConfig
 from llftc_bench.methods.memories import PastMemories
 
 
@@ -30,6 +31,7 @@ class ER(Method):
 
     name = "er"
     config_section = "er"
+    config = ERConfig
 
     def __init__(self, net: torch.nn.Module, *, replay_batch: int | None = None, **base: Any) -> None:
         super().__init__(net, **base)

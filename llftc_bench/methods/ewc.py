@@ -32,6 +32,7 @@ import torch.nn.functional as F
 
 from llftc_bench.llftc.buffer import ACTION, FEATURES, SharedBuffer
 from llftc_bench.methods.base import Method
+from llftc_bench.methods.hyperparameters import EWCConfig
 
 
 def diagonal_fisher(net: torch.nn.Module, features: torch.Tensor, actions: torch.Tensor) -> list[torch.Tensor]:
@@ -65,6 +66,7 @@ class EWC(Method):
 
     name = "ewc"
     config_section = "ewc"
+    config = EWCConfig
 
     def __init__(self, net: torch.nn.Module, *, ewc_lambda: float = 100.0, online: bool = False, gamma: float = 1.0,
                  **base: Any) -> None:

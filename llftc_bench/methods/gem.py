@@ -66,6 +66,7 @@ from llftc_bench.llftc.buffer import SharedBuffer
 from llftc_bench.methods.agem import project_agem
 from llftc_bench.methods.base import Method, flat_grad, flat_params, reproject_step, set_flat_grad
 from llftc_bench.methods.gradients import GroupGradients
+from llftc_bench.methods.hyperparameters import GEMConfig
 from llftc_bench.methods.memories import PastMemories
 
 
@@ -108,6 +109,7 @@ class GEM(Method):
 
     name = "gem"
     config_section = "gem"
+    config = GEMConfig
 
     def __init__(self, net: torch.nn.Module, *, memory_strength: float = 0.5, eps: float = 1e-3,
                  memory_batch: int | None = None, **base: Any) -> None:

@@ -62,6 +62,10 @@ class LazyRegistry(MutableMapping[str, Any]):
     def __contains__(self, name: object) -> bool:
         return name in self._entries
 
+    def path_of(self, name: str) -> str | None:
+        """The ``"module:attribute"`` path of ``name`` while it is not yet imported, else None."""
+        return self._paths.get(name)
+
     def __repr__(self) -> str:
         return f"LazyRegistry({list(self._entries)})"
 
