@@ -3,6 +3,7 @@ install, run and find the results, its examples run, and no page tells a first-p
 from __future__ import annotations
 
 import re
+import sys
 from pathlib import Path
 
 import pytest
@@ -106,18 +107,23 @@ def _examples(path: Path, name: str) -> list[str]:
     return re.findall(rf"<!-- example: {name} -->\n```python\n(.*?)```", path.read_text(), re.S)
 
 
-def test_the_new_method_examples_run():
-    """The README's and docs/methods.md's method: a Method whose train_entries are the current
-    and the previous task's entries, registered in METHODS and built by make_method."""
+def test_the_new_method_examples_run(tmp_path, monkeypatch):
+    """The README's and docs/methods.md's method: a module of the user's own whose Method trains on
+    the current task's entries and the window - 1 tasks' before, loaded by module:Class with its
+    own config section and built by make_method with a window from that section."""
+    from llftc_bench.config import method_arguments, parse_cli
     from llftc_bench.llftc.buffer import SharedBuffer
     from llftc_bench.methods import METHODS, make_method
 
-    codes = _examples(README, "method") + _examples(REPO / "docs" / "methods.md", "method")
+    codes = _examples(README, "mymethods.py") + _examples(REPO / "docs" / "methods.md", "mymethods.py")
     assert len(codes) == 2 and codes[0] == codes[1]
+    (tmp_path / "mymethods.py").write_text(codes[0])
+    monkeypatch.syspath_prepend(str(tmp_path))
     try:
-        exec(compile(codes[0], "example: method", "exec"), {})
+        cfg = parse_cli(["--config", "configs/smoke.yaml", "--method", "mymethods:LastTwo", "--last_two.window", "2"])
+        assert cfg.to_dict()["last_two"] == {"window": 2}
         net = torch.nn.Sequential(torch.nn.Linear(3, 16))
-        method = make_method("last_two", net, lr=0.01, steps=2)
+        method = make_method("mymethods:LastTwo", net, lr=0.01, steps=2, **method_arguments(cfg.last_two))
         buf = SharedBuffer(capacity=30, feature_dim=3)
         for task in range(3):
             ints = {k: torch.full((4,), v, dtype=torch.int64) for k, v in
@@ -126,6 +132,7 @@ def test_the_new_method_examples_run():
         assert sorted(set(method.train_entries(2, buf)["task"].tolist())) == [1, 2]
         assert sorted(set(method.train_entries(0, buf)["task"].tolist())) == [0]
         stats = method.update(2, buf)
-        assert method.num_steps == 2 and isinstance(stats, dict)
+        assert method.num_steps == 2 and stats["entries"] == 8.0 and stats["tasks"] == 2.0
     finally:
-        METHODS.pop("last_two", None)
+        METHODS.pop("mymethods:LastTwo", None)
+        sys.modules.pop("mymethods", None)

@@ -49,7 +49,8 @@ METHODS = LazyRegistry({
 })
 #: the classes this package exports, by the module that defines each
 _EXPORTS = {"AGEM": "agem", "ER": "er", "EWC": "ewc", "GEM": "gem", "FineTune": "finetune", "Joint": "joint",
-            "Method": "base", "NonFiniteLossError": "base", "OnlineEWC": "ewc", "Single": "single"}
+            "Method": "base", "NonFiniteLossError": "base", "OnlineEWC": "ewc", "Single": "single",
+            "setting": "hyperparameters"}
 
 
 def __getattr__(name: str) -> Any:
@@ -93,10 +94,16 @@ def load_method(method: str) -> type[Method]:
                               "module), e.g. mymethods:LastTwo")
     try:
         module = importlib.import_module(module_name)
-    except Exception as e:  # ModuleNotFoundError, or any error the module raised while it ran
-        raise MethodLoadError(f"{where}: cannot import module {module_name!r} ({type(e).__name__}: {e}); expected "
+    except ModuleNotFoundError as e:
+        if e.name is None or not (module_name == e.name or module_name.startswith(e.name + ".")):
+            raise MethodLoadError(f"{where}: importing module {module_name!r} failed (ModuleNotFoundError: {e}); "
+                                  "install what it imports") from None
+        raise MethodLoadError(f"{where}: cannot import module {module_name!r} (ModuleNotFoundError: {e}); expected "
                               f"a module on the Python path (sys.path: the current folder, then PYTHONPATH): put "
                               f"the folder holding {module_name.replace('.', '/')}.py on PYTHONPATH") from None
+    except Exception as e:  # any error the module raised while it ran
+        raise MethodLoadError(f"{where}: importing module {module_name!r} failed ({type(e).__name__}: {e}); "
+                              "fix the module") from None
     from llftc_bench.methods.base import Method
 
     if not hasattr(module, attr):
@@ -195,4 +202,4 @@ def make_method(name: str, net: torch.nn.Module, **kwargs: Any) -> Method:
 
 
 __all__ = ["METHODS", "MethodLoadError", "import_root", "is_spec", "load_method", "own_section", "AGEM", "ER", "EWC", "GEM", "FineTune", "Joint", "Method", "NonFiniteLossError", "OnlineEWC",
-           "Single", "accepted_arguments", "make_method"]
+           "Single", "accepted_arguments", "make_method", "setting"]

@@ -71,7 +71,8 @@ def check_section(cls: Any, owner: str) -> None:
                         f"{e}); expected fields of type {SUPPORTED}") from None
     for f in dataclasses.fields(cls):
         if not supported(hints[f.name]):
-            raise TypeError(f"{owner}.config = {cls.__name__}: field {f.name!r} has type {hints[f.name]!r}, "
+            shown = hints[f.name].__name__ if isinstance(hints[f.name], type) else str(hints[f.name])
+            raise TypeError(f"{owner}.config = {cls.__name__}: field {f.name!r} has type {shown}, "
                             f"which a config cannot hold; expected one of {SUPPORTED}")
         if f.default is dataclasses.MISSING:
             raise TypeError(f"{owner}.config = {cls.__name__}: field {f.name!r} has no default; declare it "
