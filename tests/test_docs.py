@@ -136,3 +136,19 @@ def test_the_new_method_examples_run(tmp_path, monkeypatch):
     finally:
         METHODS.pop("mymethods:LastTwo", None)
         sys.modules.pop("mymethods", None)
+
+
+def test_the_methods_table_is_the_commands_output():
+    """docs/methods.md's methods table is generated from the registry (each class's reference and
+    what it trains on), one row per shipped method."""
+    from llftc_bench.cli import catalog
+    from llftc_bench.cli.summary import replace_block
+    from llftc_bench.methods import METHODS
+
+    text = (REPO / "docs" / "methods.md").read_text()
+    lines = catalog.methods_table()
+    assert replace_block(text, lines, catalog.BEGIN, catalog.END) == text, (
+        "docs/methods.md's methods table is stale: run python -m llftc_bench.cli.catalog --write docs/methods.md")
+    assert sorted(line.split("`")[1] for line in lines[2:]) == sorted(METHODS)
+    assert lines[2].startswith("| `gem` | Lopez-Paz and Ranzato, NeurIPS 2017") and lines[2].endswith(
+        "| [`gem.py`](../llftc_bench/methods/gem.py) |")

@@ -142,14 +142,15 @@ def table(root: Path) -> list[str]:
     return lines
 
 
-def replace_block(text: str, lines: Sequence[str]) -> str:
-    """``text`` with the block between :data:`BEGIN` and :data:`END` replaced by ``lines``."""
-    if BEGIN not in text or END not in text:
-        raise ValueError(f"the file has no block between {BEGIN!r} and {END!r}; add both marker lines where the "
+def replace_block(text: str, lines: Sequence[str], begin: str = BEGIN, end: str = END) -> str:
+    """``text`` with the block between ``begin`` and ``end`` (default: the suites table's markers)
+    replaced by ``lines``."""
+    if begin not in text or end not in text:
+        raise ValueError(f"the file has no block between {begin!r} and {end!r}; add both marker lines where the "
                          "table goes")
-    head, rest = text.split(BEGIN, 1)
-    _, tail = rest.split(END, 1)
-    return head + BEGIN + "\n" + "\n".join(lines) + "\n" + END + tail
+    head, rest = text.split(begin, 1)
+    _, tail = rest.split(end, 1)
+    return head + begin + "\n" + "\n".join(lines) + "\n" + end + tail
 
 
 def main(argv: Sequence[str] | None = None) -> int:

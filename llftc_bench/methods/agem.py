@@ -50,6 +50,10 @@ def project_agem(g: torch.Tensor, g_ref: torch.Tensor) -> tuple[torch.Tensor, bo
 class AGEM(Method):
     """A-GEM; ``sample_size`` = entries of the reference batch (paper: 256)."""
 
+    #: docs/methods.md's methods table (python -m llftc_bench.cli.catalog --write docs/methods.md)
+    reference = 'Chaudhry, Ranzato, Rohrbach, Elhoseiny, ICLR 2019, "Efficient Lifelong Learning with A-GEM"'
+    trains_on = "the current task's entries; one reference gradient from a sample of the other tasks' entries"
+
     name = "agem"
     config_section = "agem"
     config = AGEMConfig

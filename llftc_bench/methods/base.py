@@ -131,6 +131,9 @@ class Method:
     #: :func:`~llftc_bench.methods.hyperparameters.setting`), read by the config machinery
     #: for YAML keys, flags, ``--help``, type checks and the config hash
     config: ClassVar[type | None] = None
+    #: the paper it follows and what it trains on: a row of the methods table of docs/methods.md
+    reference: ClassVar[str] = ""
+    trains_on: ClassVar[str] = ""
 
     def __init__(self, net: torch.nn.Module, lr: float = 1e-3, steps: int = 1, batch_size: int | None = None,
                  seed: int = 0, optimizer: Literal["sgd", "adam"] = "sgd") -> None:

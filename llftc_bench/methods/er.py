@@ -29,6 +29,10 @@ from llftc_bench.methods.memories import PastMemories
 class ER(Method):
     """``train_entries`` = every entry of the buffer; with ``replay_batch``, the current task's plus a memory minibatch."""
 
+    #: docs/methods.md's methods table (python -m llftc_bench.cli.catalog --write docs/methods.md)
+    reference = 'Chaudhry et al. 2019, "On Tiny Episodic Memories in Continual Learning"'
+    trains_on = "every entry of the shared buffer; with `er.replay_batch`, the current task's entries and a minibatch of the past tasks'"
+
     name = "er"
     config_section = "er"
     config = ERConfig

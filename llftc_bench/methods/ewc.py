@@ -64,6 +64,10 @@ def ewc_penalty(params: list[torch.Tensor], fisher: list[torch.Tensor], anchor: 
 class EWC(Method):
     """EWC; ``ewc_lambda`` the penalty weight, ``online`` switches to online EWC with decay ``gamma``."""
 
+    #: docs/methods.md's methods table (python -m llftc_bench.cli.catalog --write docs/methods.md)
+    reference = 'Kirkpatrick et al., PNAS 2017'
+    trains_on = "the current task's entries plus the diagonal empirical-Fisher penalty of every past task (`ewc.lambda`)"
+
     name = "ewc"
     config_section = "ewc"
     config = EWCConfig
@@ -123,6 +127,10 @@ class EWC(Method):
 
 class OnlineEWC(EWC):
     """Online EWC (Schwarz 2018): :class:`EWC` with ``online=True`` by default."""
+
+    #: docs/methods.md's methods table (python -m llftc_bench.cli.catalog --write docs/methods.md)
+    reference = 'Schwarz et al., ICML 2018, "Progress & Compress"'
+    trains_on = 'as `ewc`, with one running Fisher (`ewc.gamma`) and the latest anchor'
 
     name = "ewc_online"
 

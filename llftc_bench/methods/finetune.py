@@ -12,4 +12,8 @@ from llftc_bench.methods.base import Method
 class FineTune(Method):
     """No hook overridden: the base class's default ``train_entries`` is the current task's entries."""
 
+    #: docs/methods.md's methods table (python -m llftc_bench.cli.catalog --write docs/methods.md)
+    reference = 'the naive baseline (GEM paper, section 5, "single")'
+    trains_on = "the current task's entries only: the lower reference for forgetting"
+
     name = "finetune"

@@ -107,6 +107,10 @@ class GEM(Method):
     """GEM over the shared buffer; ``memory_strength`` = the QP margin (paper: 0.5), ``eps`` = 1e-3,
     ``memory_batch`` = entries of each memory per step (None: all)."""
 
+    #: docs/methods.md's methods table (python -m llftc_bench.cli.catalog --write docs/methods.md)
+    reference = 'Lopez-Paz and Ranzato, NeurIPS 2017, "Gradient Episodic Memory for Continual Learning" (the paper\'s learner: LLfTC is GEM on pi\'s successes)'
+    trains_on = "the current task's entries; the step is projected by GEM's dual QP so that no past task's memory loss grows to first order (each past task's memory is its entries of the shared buffer, all of them or `gem.memory_batch` per step); a failed QP solve falls back to A-GEM's projection and is counted"
+
     name = "gem"
     config_section = "gem"
     config = GEMConfig

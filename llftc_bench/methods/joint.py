@@ -43,6 +43,10 @@ from llftc_bench.methods.base import Method
 class Joint(Method):
     """Trains on an unbounded archive of every entry the buffer held at any update, every task weighing the same."""
 
+    #: docs/methods.md's methods table (python -m llftc_bench.cli.catalog --write docs/methods.md)
+    reference = 'the multi-task reference (A-GEM paper, section 6)'
+    trains_on = 'every entry that survived a shrink, kept in its own unbounded archive; each task weighs the same in each step'
+
     name = "joint"
 
     def __init__(self, net: torch.nn.Module, **base: Any) -> None:

@@ -43,6 +43,10 @@ def init_seed(seed: int, task: int) -> int:
 class Single(Method):
     """One network and optimizer per task (see the module docstring); ``net`` is the template."""
 
+    #: docs/methods.md's methods table (python -m llftc_bench.cli.catalog --write docs/methods.md)
+    reference = 'the single-task reference of Continual World (Wolczyk et al., NeurIPS 2021)'
+    trains_on = "a fresh network per task, trained on that task's entries alone: the plasticity ceiling"
+
     name = "single"
 
     def __init__(self, net: torch.nn.Module, **base: Any) -> None:
