@@ -8,12 +8,5 @@ preset: configs/suites/goals.yaml
 methods: [gem, agem, er, ewc, ewc_online, finetune, joint, single, pi_only, random]
 seeds: [0, 1, 2, 3, 4]
 protocols: [sequential]
-orders:
-  default:
-    scenes: [configs/scenes/variants/kitchen_fridge.yaml, configs/scenes/variants/kitchen_fridge.yaml, configs/scenes/variants/kitchen_fridge.yaml, configs/scenes/variants/kitchen_fridge.yaml, configs/scenes/variants/kitchen_fridge.yaml]
-    tasks: [pickup_apple, pickup_mug, open_fridge, light_on, mug_to_counter]
-  reversed:
-    scenes: [configs/scenes/variants/kitchen_fridge.yaml, configs/scenes/variants/kitchen_fridge.yaml, configs/scenes/variants/kitchen_fridge.yaml, configs/scenes/variants/kitchen_fridge.yaml, configs/scenes/variants/kitchen_fridge.yaml]
-    tasks: [mug_to_counter, light_on, open_fridge, pickup_mug, pickup_apple]
 flags:
   wandb: disabled

@@ -8,12 +8,5 @@ preset: configs/suites/long.yaml
 methods: [gem, agem, er, ewc, ewc_online, finetune, joint, single, pi_only, random]
 seeds: [0, 1, 2, 3, 4]
 protocols: [sequential]
-orders:
-  default:
-    scenes: [configs/scenes/variants/kitchen_fridge_apple.yaml, configs/scenes/variants/kitchen_fridge.yaml, configs/scenes/variants/kitchen_fridge.yaml]
-    tasks: [fridge_apple_to_kitchen_table, light_mug_to_counter, fridge_mug_to_counter]
-  reversed:
-    scenes: [configs/scenes/variants/kitchen_fridge.yaml, configs/scenes/variants/kitchen_fridge.yaml, configs/scenes/variants/kitchen_fridge_apple.yaml]
-    tasks: [fridge_mug_to_counter, light_mug_to_counter, fridge_apple_to_kitchen_table]
 flags:
   wandb: disabled

@@ -9,12 +9,5 @@ preset: configs/suites/paper_learns.yaml
 methods: [gem, agem, er, ewc, ewc_online, finetune, joint, single, pi_only, random]
 seeds: [0, 1, 2, 3, 4]
 protocols: [cyclic]
-orders:
-  default:
-    scenes: [configs/scenes/variants/kitchen_paper.yaml, kitchen_island, configs/scenes/variants/dining_paper.yaml, living, configs/scenes/variants/studio_paper.yaml]
-    tasks: [pickup_apple, pickup_apple, pickup_apple, pickup_apple, pickup_apple]
-  reversed:
-    scenes: [configs/scenes/variants/studio_paper.yaml, living, configs/scenes/variants/dining_paper.yaml, kitchen_island, configs/scenes/variants/kitchen_paper.yaml]
-    tasks: [pickup_apple, pickup_apple, pickup_apple, pickup_apple, pickup_apple]
 flags:
   wandb: disabled

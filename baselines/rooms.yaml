@@ -8,12 +8,5 @@ preset: configs/suites/rooms.yaml
 methods: [gem, agem, er, ewc, ewc_online, finetune, joint, single, pi_only, random]
 seeds: [0, 1, 2, 3, 4]
 protocols: [sequential]
-orders:
-  default:
-    scenes: [kitchen, kitchen_island, configs/scenes/variants/dining_sideboard.yaml, living, configs/scenes/variants/studio_desk.yaml]
-    tasks: [pickup_apple, pickup_apple, pickup_apple, pickup_apple, pickup_apple]
-  reversed:
-    scenes: [configs/scenes/variants/studio_desk.yaml, living, configs/scenes/variants/dining_sideboard.yaml, kitchen_island, kitchen]
-    tasks: [pickup_apple, pickup_apple, pickup_apple, pickup_apple, pickup_apple]
 flags:
   wandb: disabled

@@ -8,6 +8,7 @@ from pathlib import Path
 
 import pytest
 import torch
+import yaml
 
 from llftc_bench.config import ConfigError, load_preset, parse_cli, validate
 from llftc_bench.config.presets import suite_preset, suites
@@ -17,12 +18,25 @@ from llftc_bench.resources import CONFIG_DIR
 from llftc_bench.sim.goals import Status, goal_file, load_goal
 from llftc_bench.sim.layout import load_layout
 
-SUITES = ("budget", "goals", "long", "paper", "paper_learns", "rooms")
 REPO = Path(__file__).resolve().parents[1]
+#: the shipped suites: their presets
+SUITES = tuple(sorted(p.stem for p in (REPO / "configs" / "suites").glob("*.yaml")))
 
 
 def test_the_shipped_suites():
-    assert tuple(suites()) == SUITES
+    """Each suite is its preset (with its task orders) and a sweep file naming it, without orders of its own."""
+    from llftc_bench.cli.sweep import load_sweep
+    from llftc_bench.config.presets import preset_orders
+
+    assert tuple(suites()) == SUITES and len(SUITES) >= 6
+    for name in SUITES:
+        sweep = load_sweep(REPO / "baselines" / f"{name}.yaml")
+        assert (sweep.suite, sweep.preset) == (name, REPO / "configs" / "suites" / f"{name}.yaml")
+        assert [o.name for o in sweep.orders] == list(preset_orders(sweep.preset)) == ["default", "reversed"]
+        assert "orders" not in yaml.safe_load((REPO / "baselines" / f"{name}.yaml").read_text())
+        default = sweep.orders[0]
+        cfg = load_preset(sweep.preset)
+        assert (default.scenes, default.tasks) == (cfg.scenes, cfg.tasks)  # the default order is the preset's
 
 
 @pytest.mark.parametrize("name", SUITES)

@@ -29,6 +29,14 @@ eval:
   max_actions: 150      # test budget, goals' value: pi_theta's successes took at most 143 actions, mean 60, in the gem and finetune validation runs (seed 1000)
   start: lattice
   escape_loops: true    # at a repeated state pi_theta takes its next-best verb (an episode's tabu memory): single-task pi_theta on validation seed 1000, rooms 0.7/0.4/0.3/0.9/0.8 with the plain cut, 0.8/0.6/0.9/1.0/0.8 with it; goals' mug_to_counter 0.2 -> 0.7; untrained nets stay at 0.1/0/0/0/0
+# the suite's task orders, the runs of its sweep file (baselines/long.yaml; not a setting of a run)
+orders:
+  default:
+    scenes: [configs/scenes/variants/kitchen_fridge_apple.yaml, configs/scenes/variants/kitchen_fridge.yaml, configs/scenes/variants/kitchen_fridge.yaml]
+    tasks: [fridge_apple_to_kitchen_table, light_mug_to_counter, fridge_mug_to_counter]
+  reversed:
+    scenes: [configs/scenes/variants/kitchen_fridge.yaml, configs/scenes/variants/kitchen_fridge.yaml, configs/scenes/variants/kitchen_fridge_apple.yaml]
+    tasks: [fridge_mug_to_counter, light_mug_to_counter, fridge_apple_to_kitchen_table]
 # the suite's leaderboard (python -m llftc_bench.leaderboard --suite NAME; not a setting of a run):
 # its column in the README's methods x suites table, the paper's claims, and its learnability
 # gates (llftc_bench/analysis/gates.py), each a gate or only reported, with its threshold

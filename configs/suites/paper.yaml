@@ -38,6 +38,14 @@ eval:
   test_episodes: 10
 wandb: disabled
 checkpoint_every: 25    # episodes between checkpoints: each rewrites results.json whole (57 ms; at every episode 28.8 s of a goals run's 98 s trainer loop under cProfile); a crash loses at most 25 episodes
+# the suite's task orders, the runs of its sweep file (baselines/paper.yaml; not a setting of a run)
+orders:
+  default:
+    scenes: [configs/scenes/variants/kitchen_paper.yaml, kitchen_island, configs/scenes/variants/dining_paper.yaml, living, configs/scenes/variants/studio_paper.yaml]
+    tasks: [pickup_apple, pickup_apple, pickup_apple, pickup_apple, pickup_apple]
+  reversed:
+    scenes: [configs/scenes/variants/studio_paper.yaml, living, configs/scenes/variants/dining_paper.yaml, kitchen_island, configs/scenes/variants/kitchen_paper.yaml]
+    tasks: [pickup_apple, pickup_apple, pickup_apple, pickup_apple, pickup_apple]
 # the suite's leaderboard (python -m llftc_bench.leaderboard --suite NAME; not a setting of a run):
 # its column in the README's methods x suites table, the paper's claims, and its learnability
 # gates (llftc_bench/analysis/gates.py), each a gate or only reported, with its threshold

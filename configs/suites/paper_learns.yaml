@@ -32,6 +32,14 @@ eval:
   test_episodes: 10
 wandb: disabled
 checkpoint_every: 25
+# the suite's task orders, the runs of its sweep file (baselines/paper_learns.yaml; not a setting of a run)
+orders:
+  default:
+    scenes: [configs/scenes/variants/kitchen_paper.yaml, kitchen_island, configs/scenes/variants/dining_paper.yaml, living, configs/scenes/variants/studio_paper.yaml]
+    tasks: [pickup_apple, pickup_apple, pickup_apple, pickup_apple, pickup_apple]
+  reversed:
+    scenes: [configs/scenes/variants/studio_paper.yaml, living, configs/scenes/variants/dining_paper.yaml, kitchen_island, configs/scenes/variants/kitchen_paper.yaml]
+    tasks: [pickup_apple, pickup_apple, pickup_apple, pickup_apple, pickup_apple]
 # the suite's leaderboard (python -m llftc_bench.leaderboard --suite NAME; not a setting of a run):
 # its column in the README's methods x suites table, the paper's claims, and its learnability
 # gates (llftc_bench/analysis/gates.py), each a gate or only reported, with its threshold

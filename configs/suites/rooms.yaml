@@ -30,6 +30,14 @@ eval:
   max_actions: 150      # test budget: pi_theta's successes took at most 174 actions, mean 63, in the single-task validation runs (seed 1000)
   start: lattice
   escape_loops: true    # at a repeated state pi_theta takes its next-best verb (an episode's tabu memory): single-task pi_theta on validation seed 1000, rooms 0.7/0.4/0.3/0.9/0.8 with the plain cut, 0.8/0.6/0.9/1.0/0.8 with it; goals' mug_to_counter 0.2 -> 0.7; untrained nets stay at 0.1/0/0/0/0
+# the suite's task orders, the runs of its sweep file (baselines/rooms.yaml; not a setting of a run)
+orders:
+  default:
+    scenes: [kitchen, kitchen_island, configs/scenes/variants/dining_sideboard.yaml, living, configs/scenes/variants/studio_desk.yaml]
+    tasks: [pickup_apple, pickup_apple, pickup_apple, pickup_apple, pickup_apple]
+  reversed:
+    scenes: [configs/scenes/variants/studio_desk.yaml, living, configs/scenes/variants/dining_sideboard.yaml, kitchen_island, kitchen]
+    tasks: [pickup_apple, pickup_apple, pickup_apple, pickup_apple, pickup_apple]
 # the suite's leaderboard (python -m llftc_bench.leaderboard --suite NAME; not a setting of a run):
 # its column in the README's methods x suites table, the paper's claims, and its learnability
 # gates (llftc_bench/analysis/gates.py), each a gate or only reported, with its threshold

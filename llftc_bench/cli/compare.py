@@ -7,9 +7,9 @@ A sweep file (``baselines/reference.yaml`` is the reference comparison,
     methods: [gem, finetune]          # names in llftc_bench.methods.METHODS, or module.path:ClassName
     seeds: [0, 1, 2]
     protocols: [cyclic, sequential]
-    orders:                           # task orders by name: scenes, and optionally tasks
-      default: {scenes: [kitchen, living], tasks: [pickup_apple, pickup_apple]}
-      reversed: {scenes: [living, kitchen]}   # tasks left out: the preset's
+    orders:                           # task orders by name: scenes, and optionally tasks; left
+      default: {scenes: [kitchen, living], tasks: [pickup_apple, pickup_apple]}   # out: the
+      reversed: {scenes: [living, kitchen]}   # preset's orders: section (a suite's); tasks left out: the preset's
     flags: {wandb: disabled, policy.lr: 0.01}  # optional: config values passed to every run
     suite: rooms                      # optional: the suite it measures (its leaderboard gets the
                                       # suite's learnability gates, llftc_bench.analysis.gates)

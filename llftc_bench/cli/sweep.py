@@ -17,6 +17,8 @@ from typing import Any
 import yaml
 
 from llftc_bench.cli.suites import leaderboard_suites
+from llftc_bench.config.fields import ConfigError
+from llftc_bench.config.presets import preset_orders
 from llftc_bench.resources import shipped_path
 
 REPO = Path(__file__).resolve().parents[2]
@@ -195,10 +197,18 @@ def load_sweep(path: str | Path) -> Sweep:
     seeds = _seed_list(raw, problems, where)
     orders: list[Order] = []
     raw_orders = raw.get("orders")
+    if raw_orders is None and preset_path.is_file():  # a suite's preset declares its orders
+        try:
+            raw_orders = preset_orders(preset_path)
+        except ConfigError as e:
+            problems += [f"{where}preset = {preset!r}: {p}" for p in e.problems]
+        if raw_orders is not None:
+            where = f"{preset_path}: "
     if not isinstance(raw_orders, dict) or not raw_orders:
         problems.append(
             f"{where}orders = {raw_orders!r}: expected a mapping of order names to "
-            "{scenes: [...], tasks: [...]}, e.g. orders: {default: {scenes: [kitchen, living]}}"
+            "{scenes: [...], tasks: [...]}, e.g. orders: {default: {scenes: [kitchen, living]}}, in the sweep "
+            "file or in its preset"
         )
     else:
         for name, o in raw_orders.items():
@@ -224,6 +234,7 @@ def load_sweep(path: str | Path) -> Sweep:
                     )
                     continue
             orders.append(Order(str(name), scenes, tasks))
+    where = f"{path}: "
     flags = _flags(raw, problems, where)
     variants = _variants(raw.get("variants"), problems, where)
     suite = raw.get("suite")

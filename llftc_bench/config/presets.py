@@ -34,6 +34,10 @@ def suite_preset(name: str) -> Path:
 #: the top-level key of a suite's preset that declares its leaderboard (gates, claims, position), not a
 #: setting of a run: :func:`load_preset` leaves it out, :func:`suite_leaderboard` reads it
 LEADERBOARD_KEY = "leaderboard"
+#: the top-level key of a suite's preset that declares its task orders (name -> {scenes, tasks}), the
+#: orders its sweep file runs; not a setting of a run: :func:`load_preset` leaves it out,
+#: :func:`preset_orders` reads it
+ORDERS_KEY = "orders"
 
 
 def _read_yaml(path: str | Path) -> Any:
@@ -54,13 +58,13 @@ def _read_yaml(path: str | Path) -> Any:
 def load_preset(path: str | Path) -> Config:
     """Read a YAML preset (partial nested mappings; unspecified fields keep the defaults).
 
-    A suite's ``leaderboard:`` section (:data:`LEADERBOARD_KEY`) is not a setting and is left
-    out. Raises :class:`ConfigError` naming the file for a missing file, invalid YAML, an
+    A suite's ``leaderboard:`` and ``orders:`` sections (:data:`LEADERBOARD_KEY`,
+    :data:`ORDERS_KEY`) are not settings and are left out. Raises :class:`ConfigError` naming the file for a missing file, invalid YAML, an
     unknown key or a wrong type. Values are not range-checked here: call :func:`validate`.
     """
     raw = _read_yaml(path)
     if isinstance(raw, dict):
-        raw = {k: v for k, v in raw.items() if k != LEADERBOARD_KEY}
+        raw = {k: v for k, v in raw.items() if k not in (LEADERBOARD_KEY, ORDERS_KEY)}
     return Config.from_dict(raw, source=str(path))
 
 
@@ -68,3 +72,10 @@ def suite_leaderboard(name: str) -> Any:
     """Suite ``name``'s ``leaderboard:`` section as written (None when absent); read by :mod:`llftc_bench.cli.suites`."""
     raw = _read_yaml(suite_preset(name))
     return raw.get(LEADERBOARD_KEY) if isinstance(raw, dict) else None
+
+
+def preset_orders(path: str | Path) -> Any:
+    """The ``orders:`` section of the preset at ``path`` as written (None when absent); read by
+    :func:`llftc_bench.cli.sweep.load_sweep` for a sweep file without orders of its own."""
+    raw = _read_yaml(path)
+    return raw.get(ORDERS_KEY) if isinstance(raw, dict) else None
