@@ -206,5 +206,6 @@ def test_docs_command_and_sweep_run_from_outside_the_checkout(mymethods, tmp_pat
                      for f in runs.glob("mymethods.LastTwo-*/results.json"))
     assert windows == [2, 3]
     board = (work / "lb" / "README.md").read_text()
-    rows = [line for line in board.splitlines() if line.startswith("| mymethods:LastTwo | cyclic |")]
-    assert len(rows) == 2 and any(line.startswith("| finetune | cyclic |") for line in board.splitlines())
+    # two configs of one method: each row names its config hash and commit
+    rows = [line for line in board.splitlines() if line.startswith("| mymethods:LastTwo (")]
+    assert len(rows) == 2 and any(line.startswith("| finetune | cyclic |") for line in board.splitlines()), board
