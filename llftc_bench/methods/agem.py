@@ -31,6 +31,7 @@ from tensordict import TensorDict
 
 from llftc_bench.llftc.buffer import SharedBuffer
 from llftc_bench.methods.base import Method, flat_grad, flat_params, reproject_step, set_flat_grad
+from llftc_bench.methods.hyperparameters import AGEMConfig
 from llftc_bench.methods.memories import PastMemories
 
 
@@ -49,8 +50,13 @@ def project_agem(g: torch.Tensor, g_ref: torch.Tensor) -> tuple[torch.Tensor, bo
 class AGEM(Method):
     """A-GEM; ``sample_size`` = entries of the reference batch (paper: 256)."""
 
+    #: docs/methods.md's methods table (python -m llftc_bench.cli.catalog --write docs/methods.md)
+    reference = 'Chaudhry, Ranzato, Rohrbach, Elhoseiny, ICLR 2019, "Efficient Lifelong Learning with A-GEM"'
+    trains_on = "the current task's entries; one reference gradient from a sample of the other tasks' entries"
+
     name = "agem"
     config_section = "agem"
+    config = AGEMConfig
 
     def __init__(self, net: torch.nn.Module, *, sample_size: int = 256, **base: Any) -> None:
         super().__init__(net, **base)

@@ -32,6 +32,7 @@ import torch.nn.functional as F
 
 from llftc_bench.llftc.buffer import ACTION, FEATURES, SharedBuffer
 from llftc_bench.methods.base import Method
+from llftc_bench.methods.hyperparameters import EWCConfig
 
 
 def diagonal_fisher(net: torch.nn.Module, features: torch.Tensor, actions: torch.Tensor) -> list[torch.Tensor]:
@@ -63,8 +64,13 @@ def ewc_penalty(params: list[torch.Tensor], fisher: list[torch.Tensor], anchor: 
 class EWC(Method):
     """EWC; ``ewc_lambda`` the penalty weight, ``online`` switches to online EWC with decay ``gamma``."""
 
+    #: docs/methods.md's methods table (python -m llftc_bench.cli.catalog --write docs/methods.md)
+    reference = 'Kirkpatrick et al., PNAS 2017'
+    trains_on = "the current task's entries plus the diagonal empirical-Fisher penalty of every past task (`ewc.lambda`)"
+
     name = "ewc"
     config_section = "ewc"
+    config = EWCConfig
 
     def __init__(self, net: torch.nn.Module, *, ewc_lambda: float = 100.0, online: bool = False, gamma: float = 1.0,
                  **base: Any) -> None:
@@ -121,6 +127,10 @@ class EWC(Method):
 
 class OnlineEWC(EWC):
     """Online EWC (Schwarz 2018): :class:`EWC` with ``online=True`` by default."""
+
+    #: docs/methods.md's methods table (python -m llftc_bench.cli.catalog --write docs/methods.md)
+    reference = 'Schwarz et al., ICML 2018, "Progress & Compress"'
+    trains_on = 'as `ewc`, with one running Fisher (`ewc.gamma`) and the latest anchor'
 
     name = "ewc_online"
 
