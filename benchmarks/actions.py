@@ -18,8 +18,6 @@ import resource
 import statistics
 import time
 
-import torch
-
 from llftc_bench.env.llftc_env import LLfTCEnv
 from llftc_bench.env.planner import plan_task
 from llftc_bench.sim.vocabulary import Action
@@ -69,7 +67,6 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--repeats", type=int, default=30)
     args = ap.parse_args()
-    torch.set_num_threads(1)
     n = args.repeats
     rows = []
 

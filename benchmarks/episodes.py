@@ -3,7 +3,7 @@
     python benchmarks/episodes.py [--episodes 5] [--rounds 3] [--scene kitchen]
     python benchmarks/episodes.py --memory [--wandb disabled offline]
 
-Timing mode (one process, ``torch.set_num_threads(1)``, the default run's env settings:
+Timing mode (one process, one thread per pool by llftc_bench.pins, the default run's env settings:
 teleport navigation, magic grasp, 200 actions): each round times
 
 - the reference, a bare teleport MoveAhead (``executor.execute`` from a restored snapshot, as
@@ -26,6 +26,9 @@ run's wall time.
 """
 from __future__ import annotations
 
+import llftc_bench  # noqa: F401  (first: its import pins the CPU before torch and numpy load)
+
+# isort: split
 import argparse
 import os
 import re
@@ -100,7 +103,6 @@ def episodes(env: LLfTCEnv, policy: str, net: PolicyNet, n: int) -> tuple[int, f
 
 
 def timing(args: argparse.Namespace) -> None:
-    torch.set_num_threads(1)
     torch.manual_seed(0)
     net = PolicyNet(feature_dim(FEATURES), hidden=(100, 100))
     env = LLfTCEnv(args.scene, navigation="teleport", grasp="magic", max_actions=200, seed=0)

@@ -11,6 +11,9 @@ per task: the success rate, the mean actions of all episodes and of the successf
 """
 from __future__ import annotations
 
+import llftc_bench  # noqa: F401  (first: its import pins the CPU before torch and numpy load)
+
+# isort: split
 import argparse
 import sys
 

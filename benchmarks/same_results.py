@@ -10,10 +10,13 @@ run this script from there with ``cwd`` = that worktree), ``record`` at the comm
 ``compare``. Left out of the comparison, because they cannot be the same twice or change by
 design: wall times and memory (``wall_time``, ``wall_time_s``, ``peak_rss_mb``), the commit
 (``git_commit``), the result-file schema version (``schema``) and the package versions
-(``versions``, which name the package's own version too), and where the recording was
-written (``config.output``). Keys of :data:`ADDED` present only in the later recording are
-listed as added (a new result field, a new config field at the default that reproduces the
-old behaviour), not counted as differences. Everything else -- every episode,
+(``versions``, which name the package's own version too), where the recording was
+written (``config.output``), and of ``platform`` (the CPU pins, :mod:`llftc_bench.pins`) the
+CPU's model name (``cpu_model``) and the host's values the pins replaced (``host_env``): the
+pins make machines of different models and hosts of different settings compute the same
+bits. Keys of :data:`ADDED` present only in the later recording are listed as added (a new
+result field, a new config field at the default that reproduces the old behaviour), not
+counted as differences. Everything else -- every episode,
 success, action count, loss, matrix and metric -- must be equal.
 
 The runs are subprocesses of ``python -m llftc_bench.run`` with the interpreter running this
@@ -30,10 +33,11 @@ import time
 from pathlib import Path
 
 #: result-file keys that may differ between two recordings (at any depth)
-IGNORED = frozenset({"wall_time", "wall_time_s", "peak_rss_mb", "git_commit", "schema", "versions", "output"})
+IGNORED = frozenset({"wall_time", "wall_time_s", "peak_rss_mb", "git_commit", "schema", "versions", "output",
+                     "cpu_model", "host_env"})
 #: keys a later version adds to the result file by design (a new field, or a config field whose default is
 #: what runs did before): a key of these found only in AFTER is listed as added, not counted as a difference
-ADDED = frozenset({"buffer_stats", "selection", "memory_batch", "er"})
+ADDED = frozenset({"buffer_stats", "selection", "memory_batch", "er", "platform"})
 #: the methods of the smoke recording: every CLI method name (fixed here, so that a registry
 #: change cannot silently shrink the comparison)
 METHODS = ("gem", "finetune", "ewc", "ewc_online", "agem", "er", "joint", "single", "pi_only", "random")

@@ -10,6 +10,9 @@ give the same episodes (checked: success, actions, failed actions)::
 """
 from __future__ import annotations
 
+import llftc_bench  # noqa: F401  (first: its import pins the CPU before torch and numpy load)
+
+# isort: split
 import argparse
 import time
 
@@ -41,7 +44,6 @@ def main() -> None:
     ap.add_argument("--episodes", type=int, default=3)
     ap.add_argument("--max-actions", type=int, default=200)
     args = ap.parse_args()
-    torch.set_num_threads(1)
     torch.manual_seed(0)
     net = PolicyNet(feature_dim(FEATURES))
     env = LLfTCEnv(args.scene, max_actions=args.max_actions)

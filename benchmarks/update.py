@@ -18,6 +18,9 @@ both end at bit-identical parameters, and the cost of EWC's Fisher (once per tas
 """
 from __future__ import annotations
 
+import llftc_bench  # noqa: F401  (first: its import pins the CPU before torch and numpy load)
+
+# isort: split
 import argparse
 import copy
 import math
@@ -95,7 +98,6 @@ def main() -> None:
     ap.add_argument("--repeats", type=int, default=15)
     ap.add_argument("--steps", type=int, default=20)
     args = ap.parse_args()
-    torch.set_num_threads(1)
     buf = realistic_buffer()
     dim = feature_dim("default")
     kw = dict(steps=args.steps, optimizer="adam", lr=1e-3)

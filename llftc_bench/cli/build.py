@@ -19,6 +19,7 @@ from importlib.metadata import PackageNotFoundError, version
 from pathlib import Path
 from typing import Any
 
+from llftc_bench import pins
 from llftc_bench.config import Config, config_hash, method_arguments, order_id
 from llftc_bench.resources import SOURCE_ROOT
 
@@ -121,7 +122,7 @@ def build(cfg: Config, run_dir: Path, on_episode: Callable | None = None,
     random.seed(cfg.seed)
     np.random.seed(cfg.seed)
     torch.manual_seed(cfg.seed)
-    torch.set_num_threads(1)  # one process per run; sweeps run processes in parallel
+    pins.enforce()  # one thread per pool (sweeps run processes in parallel), also where torch loaded first
     e = cfg.env
     factories: dict[tuple[str, str], Callable] = {}  # one env factory per distinct scene and task
     slots = []
@@ -143,7 +144,8 @@ def build(cfg: Config, run_dir: Path, on_episode: Callable | None = None,
                           num_tasks=len(cfg.scenes), selection=cfg.buffer.selection, seed=cfg.seed)
     meta = RunMeta(run=run_dir.name, method=cfg.method, protocol=cfg.protocol, seed=cfg.seed,
                    task_order=[s.scene for s in slots], tasks=list(cfg.tasks), config=recorded_config(cfg),
-                   config_hash=config_hash(cfg), git_commit=git_commit(), versions=versions())
+                   config_hash=config_hash(cfg), git_commit=git_commit(), versions=versions(),
+                   platform=pins.record())
     ev = cfg.eval
     schedule = build_schedule(len(slots), cfg.protocol, cfg.epochs, plan, ev.test_episodes, ev.every_cycle,
                               ev.pass_rows, ev.side_rows)

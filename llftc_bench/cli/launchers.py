@@ -15,18 +15,24 @@ from concurrent.futures import wait as wait_futures
 from pathlib import Path
 from typing import Any
 
+from llftc_bench import pins
+
 REPO = Path(__file__).resolve().parents[2]
 #: memory each Ray task declares; the smoke run peaks at ~0.65 GB, the default preset is
 #: five scenes of the same size, so 1.5 GiB leaves headroom without starving a 2-CPU node
 RUN_MEMORY = int(1.5 * 2**30)
 
 
-def execute(command: Sequence[str], log: str, cwd: str, pythonpath: str) -> tuple[int, float]:
+def execute(command: Sequence[str], log: str, cwd: str, pythonpath: str,
+            pin_env: dict[str, str] | None = None) -> tuple[int, float]:
     """Run ``command`` with its stdout and stderr appended to ``log`` (after a header line);
     returns (exit status, seconds). ``pythonpath`` goes first on PYTHONPATH, so the run
-    imports the same ``llftc_bench`` as the sweep. The one function both launchers run."""
+    imports the same ``llftc_bench`` as the sweep; ``pin_env`` (the sweep's
+    :func:`llftc_bench.pins.environment`) goes over the environment, so that a Ray task on a
+    cluster's worker, which does not inherit the sweep's environment, runs with the sweep's
+    pins (or without them, under ``LLFTC_BENCH_NO_PINS``). The one function both launchers run."""
     Path(log).parent.mkdir(parents=True, exist_ok=True)
-    env = dict(os.environ)
+    env = {**os.environ, **(pin_env or {})}
     env["PYTHONPATH"] = os.pathsep.join(p for p in (pythonpath, env.get("PYTHONPATH")) if p)
     t0 = time.perf_counter()
     with open(log, "a") as fh:
@@ -95,7 +101,7 @@ class RayLauncher:
         self.task = ray.remote(num_cpus=1, memory=RUN_MEMORY, max_retries=0)(execute)
 
     def start(self, job: Any, cwd: str) -> Any:
-        return self.task.remote(job.command, str(job.log), cwd, str(REPO))
+        return self.task.remote(job.command, str(job.log), cwd, str(REPO), pins.environment())
 
     def wait(self, handles: list) -> list[tuple[Any, int, float, str]]:
         done, _ = self.ray.wait(handles, num_returns=1)

@@ -26,7 +26,8 @@ summary, the config), and prints the paper's Tables 2 and 3 for the run
   a crafted, truncated or foreign file is refused before anything is written.
 
 Exit status: 0 done; 2 bad input (config values, scene or goal-task files, the output
-path, the resume folder and its files, a folder in use by another live run), reported
+path, the resume folder and its files, a folder in use by another live run, CPU pins not in
+effect because torch or numpy chose its kernels before ``import llftc_bench``), reported
 before the first episode, every problem at once; 3 a NaN/inf loss or gradient stopped
 training (the last good checkpoint is kept); 4 a write to the run folder failed (full
 disk, I/O error, read-only filesystem), reported in one line naming the file: the previous
@@ -40,6 +41,7 @@ import signal
 import sys
 from pathlib import Path
 
+from llftc_bench import pins
 from llftc_bench.cli.build import RunParts, build, recorded_config, run_name
 from llftc_bench.config import Config, ConfigError, config_hash, parse_cli
 
@@ -49,7 +51,8 @@ EXIT_WRITE_FAILED = 4
 #: errors of a write that failed for want of room or a working disk (exit status 4)
 WRITE_ERRNOS = (errno.ENOSPC, errno.EDQUOT, errno.EFBIG, errno.EIO, errno.EROFS)
 
-__all__ = ["EXIT_NONFINITE", "EXIT_USAGE", "EXIT_WRITE_FAILED", "RunParts", "UsageError", "build", "check_resume", "main", "run_name"]
+__all__ = ["EXIT_NONFINITE", "EXIT_USAGE", "EXIT_WRITE_FAILED", "RunParts", "UsageError", "build", "check_pins", "check_resume",
+           "main", "run_name"]
 
 
 class UsageError(Exception):
@@ -170,7 +173,22 @@ def _write_failed(e: OSError) -> bool:
     return isinstance(e, CheckpointWriteError) or e.errno in WRITE_ERRNOS
 
 
+def check_pins() -> None:
+    """Refuse (UsageError) a run whose CPU pins are not in effect: torch, OpenBLAS or numpy chose
+    its kernels before ``import llftc_bench`` set them (a script that imported torch and ran it
+    first, under another ``ATEN_CPU_CAPABILITY``). Refused rather than recorded, because such a
+    run computes other bits under the same config hash, and a leaderboard row averages the files
+    of one hash as repeats of one computation; importing llftc_bench first, or
+    ``LLFTC_BENCH_NO_PINS=1`` (an unpinned run, recorded as such), is the fix."""
+    problems = pins.conflicts()
+    if problems:
+        raise UsageError(f"the CPU pins of llftc_bench.pins are not in effect: {'; '.join(problems)} (chosen "
+                         "before llftc_bench was imported). Fix: import llftc_bench before torch and numpy, or "
+                         f"set {pins.OFF}=1 to run unpinned (results.json records it under platform)")
+
+
 def _main(argv: list[str]) -> int:
+    check_pins()  # before anything is read or written
     _, run_dir, _, _ = _prepare(argv)  # bad input is refused before the folder is touched
     lock = _lock(run_dir)
     try:

@@ -6,9 +6,9 @@ success and action matrices), :class:`RunMeta` (the fixed part: config, versions
 builds them from a run's episodes so far.
 
 File format (``schema`` :data:`SCHEMA`; rows become strings only here, see
-:class:`~llftc_bench.protocol.schedule.TestRow`): the :class:`RunMeta` keys, then
-``status`` (``running`` or ``finished``), ``progress``, ``episodes``, ``matrices`` (the
-main test policy's rows 0..T), ``policies`` (per policy: ``success``, ``actions`` and one
+:class:`~llftc_bench.protocol.schedule.TestRow`): the :class:`RunMeta` keys (``platform``: the
+CPU pins in effect, :mod:`llftc_bench.pins`), then ``status`` (``running`` or ``finished``),
+``progress``, ``episodes``, ``matrices`` (the main test policy's rows 0..T), ``policies`` (per policy: ``success``, ``actions`` and one
 ``{success, actions}`` entry per later row, ``final`` always), ``metrics`` (the main
 policy's), ``metrics_by_policy``, ``cycle_metrics``, ``wall_time_s``, ``peak_rss_mb``,
 ``method_stats``, ``buffer_stats`` (per task id: ``offered``, the pairs offered to the
@@ -152,6 +152,8 @@ class RunMeta:
     config_hash: str
     git_commit: str = "unknown"
     versions: dict[str, str] = field(default_factory=dict)
+    #: the CPU pins and what the numeric libraries chose (:func:`llftc_bench.pins.record`); empty in older files
+    platform: dict[str, Any] = field(default_factory=dict)
     schema: int = SCHEMA
 
     def slots(self) -> list[str]:
@@ -174,7 +176,8 @@ class RunMeta:
     def to_json(self) -> dict[str, Any]:
         return {"schema": self.schema, "run": self.run, "method": self.method, "protocol": self.protocol,
                 "seed": self.seed, "task_order": self.task_order, "tasks": self.tasks, "config": self.config,
-                "config_hash": self.config_hash, "git_commit": self.git_commit, "versions": self.versions}
+                "config_hash": self.config_hash, "git_commit": self.git_commit, "versions": self.versions,
+                **({"platform": self.platform} if self.platform else {})}
 
 
 @dataclass
@@ -250,7 +253,8 @@ class RunResults:
                            seed=int(d["seed"]), task_order=list(d.get("task_order") or []),
                            tasks=list(d.get("tasks") or []), config=dict(d.get("config") or {}),
                            config_hash=str(d["config_hash"]), git_commit=str(d.get("git_commit") or "unknown"),
-                           versions=dict(d.get("versions") or {}), schema=schema)
+                           versions=dict(d.get("versions") or {}), platform=dict(d.get("platform") or {}),
+                           schema=schema)
             progress = d.get("progress") or {}
             matrices = d.get("matrices") or {}
             return cls(
