@@ -2,12 +2,13 @@
 8 gradient steps: GEM's projection fires) under the pins, then under each variant below, each
 result file compared with the pinned one field by field (``same_results.differences``).
 
-    python benchmarks/pins.py [--out /tmp/pins-measure]
+    python benchmarks/pins.py [--out /tmp/pins-measure] [--only NAME ...]
 
 The variants run with ``LLFTC_BENCH_NO_PINS=1`` and the pin variables set by hand: ``all by
 hand`` sets every pin (it must equal the pinned run), each ``without X`` leaves one variable
-unset (the library's own choice on this machine), ``X=v`` sets another value, and ``none``
-sets nothing (this machine's defaults). The host's own values of the variables are removed
+unset (the library's own choice on this machine), ``X=v`` sets another value, ``without the
+thread pins`` leaves every pool at one thread per core, and ``nothing pinned`` sets nothing (this
+machine's defaults). The host's own values of the variables are removed
 first. Prints, per variant, the number of differences and the first one.
 """
 from __future__ import annotations
@@ -34,12 +35,16 @@ ALL = {**pins.ISA_PINS, **pins.THREAD_PINS}
 def variants() -> dict[str, dict[str, str] | None]:
     """Name -> the variables set by hand (None: the pins on)."""
     out: dict[str, dict[str, str] | None] = {"pinned": None, "all by hand": dict(ALL)}
-    for k in ALL:
+    for k in pins.ISA_PINS:
         out[f"without {k}"] = {n: v for n, v in ALL.items() if n != k}
     out["ATEN_CPU_CAPABILITY=default"] = {**ALL, "ATEN_CPU_CAPABILITY": "default"}
     out["MKL_CBWR=COMPATIBLE"] = {**ALL, "MKL_CBWR": "COMPATIBLE"}
+    # the thread variables stand in for each other (OpenBLAS reads OMP_NUM_THREADS without its own),
+    # so each pool is set to 2 on its own instead of left out
+    out["OPENBLAS_NUM_THREADS=2"] = {**ALL, "OPENBLAS_NUM_THREADS": "2"}
+    out["OMP_NUM_THREADS=2 MKL_NUM_THREADS=2"] = {**ALL, "OMP_NUM_THREADS": "2", "MKL_NUM_THREADS": "2"}
     out["without the thread pins"] = dict(pins.ISA_PINS)
-    out["none"] = {}
+    out["nothing pinned"] = {}
     return out
 
 
@@ -59,9 +64,11 @@ def run(out: Path, name: str, by_hand: dict[str, str] | None) -> dict:
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--out", type=Path, default=Path("/tmp/pins-measure"))
+    ap.add_argument("--only", nargs="*", default=None, metavar="NAME", help="these variants alone (and the pinned run)")
     args = ap.parse_args(argv)
     ref = None
-    for name, by_hand in variants().items():
+    chosen = {n: v for n, v in variants().items() if args.only is None or n == "pinned" or n in args.only}
+    for name, by_hand in chosen.items():
         t0 = time.perf_counter()
         res = run(args.out, name, by_hand)
         plat = res["platform"]

@@ -16,12 +16,14 @@ because the package import is the one step every entry shares and already preced
 The pins (:data:`ISA_PINS` where the CPU has AVX2 and FMA, :data:`THREAD_PINS` always) replace
 the host's values; AVX2, not AVX-512, since every AVX2 machine can run it and an AVX-512
 machine is made to compute like an AVX2 one. Measured on this project's machine (AMD EPYC,
-AVX2, no AVX-512) by ``benchmarks/pins.py`` (a GEM run whose projection fires): unpinned,
-torch's capability is already AVX2 and OpenBLAS's core Haswell there, so of the ISA pins only
-``ATEN_CPU_CAPABILITY`` changes bits when the host sets ``default``; the thread pins change
-bits (numpy's OpenBLAS splits GEM's products over its threads). The others are kept for the
-machines where they decide (an AVX-512 processor picks AVX-512 kernels in torch, MKL, oneDNN,
-OpenBLAS and numpy). ``docs/reliability.md`` states what is reproducible across machines.
+AVX2, no AVX-512, 2 cores) by ``benchmarks/pins.py`` (a short GEM run whose projection fires,
+``docs/reliability.md`` has the table): the thread pins change its bits (torch's intra-op pool,
+unpinned one thread per core, splits its reductions otherwise), and so do
+``ATEN_CPU_CAPABILITY`` and ``MKL_CBWR`` against a host's ``default`` or ``COMPATIBLE``; the
+others leave them as they are, because there the libraries already take their AVX2 paths
+(torch's capability AVX2, OpenBLAS's core Haswell, no AVX-512 in numpy). They are kept for the
+machines where they decide: an AVX-512 processor picks AVX-512 kernels in torch, MKL, oneDNN,
+OpenBLAS and numpy.
 
 On a CPU without AVX2 or FMA (or not x86-64: ARM) no ISA variable is set (forcing AVX2 kernels
 there would stop on an illegal instruction); the threads are pinned and :func:`record` writes
