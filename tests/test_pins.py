@@ -123,3 +123,16 @@ def test_gem_runs_are_identical_under_any_host_capability_and_thread_count_once_
     rest = [d for d in diffs if not d.startswith("/platform")]
     assert plat and rest, diffs  # the unpinned default kernels compute other numbers
     assert any(d.startswith("/episodes[") and d.split(":")[0].endswith("/loss") for d in rest), rest[:5]
+
+
+def test_a_sweeps_task_runs_with_the_sweeps_pin_variables(tmp_path):
+    """``execute`` (what a Ray task on a cluster's worker runs) puts the sweep's pin variables
+    over the worker's environment, LLFTC_BENCH_NO_PINS included."""
+    from llftc_bench.cli.launchers import execute
+
+    log = tmp_path / "log"
+    code = "import os; print([os.environ.get(k) for k in ('OMP_NUM_THREADS', 'LLFTC_BENCH_NO_PINS')])"
+    rc, _ = execute([sys.executable, "-c", code], str(log), str(tmp_path), str(REPO),
+                    {"OMP_NUM_THREADS": "3", "LLFTC_BENCH_NO_PINS": "1"})
+    assert rc == 0 and log.read_text().splitlines()[-1] == "['3', '1']"
+    assert pins.environment()["OMP_NUM_THREADS"] == "1"  # this (pinned) test process's, what compare passes
