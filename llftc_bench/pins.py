@@ -138,9 +138,9 @@ def _openblas() -> list[tuple[ctypes.CDLL, str, str]]:
 def _openblas_state() -> list[dict]:
     out = []
     for lib, name, file in _openblas():
-        corename = getattr(lib, name.format("get_corename"))
-        corename.restype = ctypes.c_char_p
-        out.append({"library": file, "core": corename().decode(),
+        corename, config = getattr(lib, name.format("get_corename")), getattr(lib, name.format("get_config"))
+        corename.restype = config.restype = ctypes.c_char_p
+        out.append({"library": file, "core": corename().decode(), "dynamic": b"DYNAMIC_ARCH" in config(),
                     "threads": int(getattr(lib, name.format("get_num_threads"))())})
     return out
 
@@ -172,8 +172,8 @@ def conflicts() -> list[str]:
         if cap != _TORCH_CAPABILITY:
             out.append(f"torch's CPU capability is {cap}, expected {_TORCH_CAPABILITY} "
                        f"(ATEN_CPU_CAPABILITY={ISA_PINS['ATEN_CPU_CAPABILITY']})")
-    for state in _openblas_state():
-        if state["core"].lower() != ISA_PINS["OPENBLAS_CORETYPE"].lower():
+    for state in _openblas_state():  # a build for one core (not DYNAMIC_ARCH) has no choice to pin
+        if state["dynamic"] and state["core"].lower() != ISA_PINS["OPENBLAS_CORETYPE"].lower():
             out.append(f"OpenBLAS's core is {state['core']}, expected {ISA_PINS['OPENBLAS_CORETYPE']}")
     if "numpy" in sys.modules:
         on = [f for f in ISA_PINS["NPY_DISABLE_CPU_FEATURES"].split() if _numpy_features().get(f)]
@@ -203,8 +203,8 @@ def _cpu_model() -> str:
 
 def record() -> dict:
     """What a run's ``results.json`` records under ``platform``: whether the pins were on, the
-    pin variables in effect, torch's capability and threads, MKL's threads, each OpenBLAS's core
-    and threads, numpy's dispatched features above the baseline, the machine; and, under keys a
+    pin variables in effect, torch's capability and threads, MKL's threads, each OpenBLAS's core,
+    whether it chooses its core at load (``DYNAMIC_ARCH``) and threads, numpy's dispatched features above the baseline, the machine; and, under keys a
     comparison of result files ignores, the CPU's model and the host's values the pins replaced."""
     import torch
 
