@@ -136,3 +136,14 @@ def test_a_sweeps_task_runs_with_the_sweeps_pin_variables(tmp_path):
                     {"OMP_NUM_THREADS": "3", "LLFTC_BENCH_NO_PINS": "1"})
     assert rc == 0 and log.read_text().splitlines()[-1] == "['3', '1']"
     assert pins.environment()["OMP_NUM_THREADS"] == "1"  # this (pinned) test process's, what compare passes
+
+
+def test_results_json_reads_and_writes_platform_and_an_older_file_has_none():
+    from llftc_bench.protocol.results import RunResults
+
+    d = json.loads((REPO / "leaderboards/goals/runs/gem-sequential-s0-3a7dd36b4162-oe233/results.json").read_text())
+    assert "platform" not in d and RunResults.from_json(d).meta.platform == {}
+    assert "platform" not in RunResults.from_json(d).to_json()  # an older file is written back as it was
+    plat = {"pins": "on", "cpu_capability": "AVX2", "torch_threads": 1}
+    r = RunResults.from_json({**d, "platform": plat})
+    assert r.meta.platform == plat and r.to_json()["platform"] == plat
