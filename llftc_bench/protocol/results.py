@@ -6,7 +6,8 @@ success and action matrices), :class:`RunMeta` (the fixed part: config, versions
 builds them from a run's episodes so far.
 
 File format (``schema`` :data:`SCHEMA`; rows become strings only here, see
-:class:`~llftc_bench.protocol.schedule.TestRow`): the :class:`RunMeta` keys, then
+:class:`~llftc_bench.protocol.schedule.TestRow`): the :class:`RunMeta` keys (``platform``: the
+CPU pins in effect, :mod:`llftc_bench.pins`), then
 ``status`` (``running``, ``finished``, or ``diverged``: training stopped at a loss that is
 NaN/inf or above ``policy.max_loss``, the steps before it kept; such a file also has
 ``divergence``: task, scene, train_episode, update, step, loss, bound, steps_done, message), ``progress``, ``episodes``, ``matrices`` (the
@@ -154,6 +155,8 @@ class RunMeta:
     config_hash: str
     git_commit: str = "unknown"
     versions: dict[str, str] = field(default_factory=dict)
+    #: the CPU pins and what the numeric libraries chose (:func:`llftc_bench.pins.record`); empty in older files
+    platform: dict[str, Any] = field(default_factory=dict)
     schema: int = SCHEMA
 
     def slots(self) -> list[str]:
@@ -176,7 +179,8 @@ class RunMeta:
     def to_json(self) -> dict[str, Any]:
         return {"schema": self.schema, "run": self.run, "method": self.method, "protocol": self.protocol,
                 "seed": self.seed, "task_order": self.task_order, "tasks": self.tasks, "config": self.config,
-                "config_hash": self.config_hash, "git_commit": self.git_commit, "versions": self.versions}
+                "config_hash": self.config_hash, "git_commit": self.git_commit, "versions": self.versions,
+                **({"platform": self.platform} if self.platform else {})}
 
 
 @dataclass
@@ -255,7 +259,8 @@ class RunResults:
                            seed=int(d["seed"]), task_order=list(d.get("task_order") or []),
                            tasks=list(d.get("tasks") or []), config=dict(d.get("config") or {}),
                            config_hash=str(d["config_hash"]), git_commit=str(d.get("git_commit") or "unknown"),
-                           versions=dict(d.get("versions") or {}), schema=schema)
+                           versions=dict(d.get("versions") or {}), platform=dict(d.get("platform") or {}),
+                           schema=schema)
             progress = d.get("progress") or {}
             matrices = d.get("matrices") or {}
             return cls(
