@@ -6,6 +6,8 @@ import numpy as np
 import pytest
 from scipy import stats
 
+from llftc_bench.evaluation import metrics as M
+from llftc_bench.evaluation.claims import completed
 from llftc_bench.evaluation.metrics import acc
 from llftc_bench.evaluation.statistics import (
     iqm,
@@ -113,6 +115,91 @@ def test_paired_statistic_skips_undefined_seeds_only_when_asked():
     assert np.isnan(paired_statistic([a, b], ratio, n_resamples=200).value)
     none = paired_statistic([a[1:], b[1:]], ratio, n_resamples=50, skip_undefined=True)
     assert np.isnan(none.value) and np.isnan(none.low) and np.isnan(none.high)
+
+
+def test_rows_with_the_same_episodes_give_bwt_of_exactly_zero():
+    # like `single`: R[j..T, j] are the same per-episode outcomes (the task's model is
+    # frozen after it), rows before j differ; paired episodes make every resample's BWT 0
+    rng = np.random.default_rng(5)
+    S, T, E = 6, 4, 10
+    x = rng.integers(0, 2, size=(S, T + 1, T, E)).astype(float)
+    for j in range(T):
+        x[:, j + 2:, j, :] = x[:, j + 1: j + 2, j, :]
+    iv = two_level_bootstrap(x, M.bwt, n_resamples=2000)
+    assert (iv.value, iv.low, iv.high) == (0.0, 0.0, 0.0)
+    same = np.repeat(x[:, -1:], T + 1, axis=1)  # every row the last: forgetting 0 in every resample too
+    f = two_level_bootstrap(same, M.forgetting, n_resamples=2000)
+    assert (f.value, f.low, f.high) == (0.0, 0.0, 0.0)
+
+
+def test_a_column_draws_its_episodes_once_for_every_row():
+    # one run, T = 2, four test episodes; column 0 after task 1: [1, 0, 0, 0], after task 2:
+    # [1, 1, 0, 0]. Paired, episode e contributes d_e = [0, 1, 0, 0], so a resample's BWT is
+    # k / 4 with k ~ Binomial(4, 1/4): P(k = 0) = 0.316, P(k <= 1) = 0.738, P(k <= 2) = 0.949,
+    # the 80% interval [0, 0.5]. Drawn separately per row it would be X/4 - Y/4 with
+    # X ~ Bin(4, 1/2), Y ~ Bin(4, 1/4): [-0.25, 0.75] (P(X - Y <= -2) = 0.031, <= -1: 0.128;
+    # <= 2: 0.875, <= 3: 0.980).
+    x = np.zeros((1, 3, 2, 4))
+    x[0, 1, 0] = [1, 0, 0, 0]
+    x[0, 2, 0] = [1, 1, 0, 0]
+    assert stats.binom.cdf(0, 4, 0.25) > 0.1 and stats.binom.cdf(1, 4, 0.25) < 0.9 < stats.binom.cdf(2, 4, 0.25)
+    iv = two_level_bootstrap(x, M.bwt, n_resamples=20000, confidence=0.8)
+    assert (iv.value, iv.low, iv.high) == (0.25, 0.0, 0.5)
+
+
+def _old_paired_difference(a, b, metric, n_resamples, seed=0):
+    """The per-resample loop the vectorised bootstrap replaced, for cells of one row."""
+    rng = np.random.default_rng(seed)
+    S, E = a.shape[0], a.shape[-1]
+    out = []
+    for _ in range(n_resamples):
+        s = rng.integers(0, S, size=S)
+        e = rng.integers(0, E, size=(S, *a.shape[1:-1], E))
+        ma, mb = (np.take_along_axis(v[s], e, axis=-1).mean(axis=-1) for v in (a, b))
+        out.append(np.mean([metric(m) for m in ma]) - np.mean([metric(m) for m in mb]))
+    return tuple(float(q) for q in np.quantile(out, [0.05, 0.95]))
+
+
+@pytest.mark.parametrize("S", [1, 4])
+def test_one_row_of_cells_draws_what_the_per_resample_loop_drew(S):
+    # results.json's combined-vs-pi interval is a one-row paired difference (one run, T tasks):
+    # its bits must not change with the vectorised bootstrap
+    rng = np.random.default_rng(6)
+    a, b = (rng.integers(0, 2, size=(S, 5, 10)).astype(float) for _ in range(2))
+    iv = paired_difference(a, b, np.mean, n_resamples=2000)
+    assert (iv.low, iv.high) == _old_paired_difference(a, b, np.mean, 2000)
+
+
+def test_batched_metrics_equal_their_scalar_forms():
+    R = np.random.default_rng(7).random((3, 4, 5, 4))  # (3 x 4) stacks of 5 x 4 matrices
+    for f in (M.acc, M.bwt, M.plasticity, M.fwt, M.forgetting):
+        want = np.array([[f(r) for r in row] for row in R])
+        assert np.allclose(f.batched(R), want, rtol=0, atol=1e-15), f.__name__
+        assert np.isnan(f.batched(R[..., :2, :1])).all() == (f not in (M.acc, M.plasticity))
+
+
+def test_a_metric_without_a_batched_form_gives_the_same_interval():
+    x = np.random.default_rng(8).integers(0, 2, size=(5, 4, 3, 6)).astype(float)
+    fast = two_level_bootstrap(x, M.bwt, n_resamples=300)
+    slow = two_level_bootstrap(x, lambda m: M.bwt(m), n_resamples=300)
+    assert (slow.value, slow.low, slow.high) == pytest.approx((fast.value, fast.low, fast.high), abs=1e-12)
+
+
+def test_a_threshold_statistic_resamples_runs_only():
+    # 10 runs, each of 5 tasks at 5/10: every run completes 5. Resampling each cell's episodes,
+    # a cell stays >= 0.5 with P(Binomial(10, 0.5) >= 5) = 0.623, so the resampled counts sit
+    # near 3.1 and the interval excludes the estimate; over runs only it is exactly [5, 5]
+    x = np.tile(np.array([1.0] * 5 + [0.0] * 5), (10, 5, 1))
+    assert stats.binom.sf(4, 10, 0.5) == pytest.approx(0.623, abs=1e-3)
+    plug_in = two_level_bootstrap(x, completed, n_resamples=2000)
+    assert plug_in.value == 5.0 and plug_in.high < 4.0
+    runs = two_level_bootstrap(x, completed, n_resamples=2000, resample_episodes=False)
+    assert (runs.value, runs.low, runs.high) == (5.0, 5.0, 5.0)
+    # two runs completing 1 and 0 tasks: the mean of two drawn runs is 0, 0.5 or 1 (1/4, 1/2, 1/4)
+    y = np.zeros((2, 1, 4))
+    y[0, 0, :2] = 1
+    two = two_level_bootstrap(y, completed, n_resamples=4000, resample_episodes=False)
+    assert (two.value, two.low, two.high) == (0.5, 0.0, 1.0)
 
 
 def test_iqm_by_hand_and_against_scipy():

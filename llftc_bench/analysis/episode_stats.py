@@ -160,7 +160,7 @@ def combined_difference(members: Sequence[RunResults]) -> Interval | None:
         b.append(y[0, :, :E])
     E = min(v.shape[-1] for v in a + b)
     A, B = np.stack([v[:, :E] for v in a]), np.stack([v[:, :E] for v in b])
-    return paired_difference(A, B, lambda m: float(m.mean()), n_resamples=RESAMPLES)
+    return paired_difference(A, B, np.mean, n_resamples=RESAMPLES)
 
 
 @dataclass(frozen=True)

@@ -162,7 +162,7 @@ def per_task_plasticity(row) -> dict[str, Interval]:
         order = json.loads(key.split("/", 1)[1])
         for j, task in enumerate(order):
             by_task.setdefault(str(task), []).append(row.outcomes[k, j + 1, j, :])
-    return {t: two_level_bootstrap(np.stack(v)[:, None, :], lambda m: float(m.mean()), n_resamples=RESAMPLES)
+    return {t: two_level_bootstrap(np.stack(v)[:, None, :], np.mean, n_resamples=RESAMPLES)
             for t, v in sorted(by_task.items())}
 
 

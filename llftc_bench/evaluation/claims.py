@@ -18,9 +18,11 @@ A task is completed when its success over the cell's test episodes is at least
 :data:`COMPLETED_MIN` (0.5). Executed actions of an episode are ``actions -
 failed_actions`` (:func:`executed`); a failed episode counts the test budget
 (:func:`budget_of`) in the all-tasks ratio. The claims (:data:`CLAIMS`), each per run,
-then the mean over runs with its 90% two-level interval (runs resampled, then test episodes
-within runs; paired: every array of a claim is resampled with the same indices,
-:func:`~llftc_bench.evaluation.statistics.paired_statistic`):
+then the mean over runs with its 90% interval: the action ratios two-level (runs resampled,
+then test episodes within runs; paired: every array of a claim is resampled with the same
+indices, :func:`~llftc_bench.evaluation.statistics.paired_statistic`), the tasks-completed
+counts over runs only (a threshold statistic: its episode-level percentile interval is not
+centred on it, :mod:`llftc_bench.evaluation.statistics`):
 
 - tasks completed by L, by P and by Z; L minus P on tasks completed;
 - L / P executed actions on the (task, test seed) pairs where both L and P complete: the
@@ -41,7 +43,13 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from llftc_bench.evaluation.statistics import Interval, paired_difference, paired_statistic, two_level_bootstrap
+from llftc_bench.evaluation.statistics import (
+    Interval,
+    batched,
+    paired_difference,
+    paired_statistic,
+    two_level_bootstrap,
+)
 
 #: a task counts as completed when its success over the cell's test episodes is at least this
 COMPLETED_MIN = 0.5
@@ -137,11 +145,22 @@ def run_arrays(res) -> dict[str, np.ndarray] | None:
     return out
 
 
+def _completed_batched(m: np.ndarray) -> np.ndarray:
+    return (np.asarray(m) >= COMPLETED_MIN).sum(axis=-1).astype(float)
+
+
+def _ratio_batched(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    den = b.sum(axis=-1)
+    return np.where(den > 0, a.sum(axis=-1) / np.where(den > 0, den, 1.0), math.nan)
+
+
+@batched(_completed_batched)
 def completed(m: np.ndarray) -> float:
     """Tasks completed in one run's success cell means ``m`` (shape ``(T,)``)."""
     return float(np.sum(np.asarray(m) >= COMPLETED_MIN))
 
 
+@batched(_ratio_batched)
 def ratio(a: np.ndarray, b: np.ndarray) -> float:
     """``sum(a) / sum(b)`` of one run's cell means; nan when ``sum(b)`` is 0 (no pair)."""
     den = float(np.sum(b))
@@ -161,11 +180,12 @@ def measure(results: Sequence, n_resamples: int = RESAMPLES) -> dict[str, Interv
     all_l = np.where(x["L_s"] > 0, x["L_x"], x["budget"])
     all_p = np.where(x["P_s"] > 0, x["P_x"], x["budget"])
     kw = {"n_resamples": n_resamples}
+    runs_only = {**kw, "resample_episodes": False}  # threshold statistics: runs only (module docstring)
     return {
-        "llftc_tasks_completed": two_level_bootstrap(x["L_s"], completed, **kw),
-        "pi_tasks_completed": two_level_bootstrap(x["P_s"], completed, **kw),
-        "llftc_row0_tasks_completed": two_level_bootstrap(x["Z_s"], completed, **kw),
-        "llftc_minus_pi_tasks_completed": paired_difference(x["L_s"], x["P_s"], completed, **kw),
+        "llftc_tasks_completed": two_level_bootstrap(x["L_s"], completed, **runs_only),
+        "pi_tasks_completed": two_level_bootstrap(x["P_s"], completed, **runs_only),
+        "llftc_row0_tasks_completed": two_level_bootstrap(x["Z_s"], completed, **runs_only),
+        "llftc_minus_pi_tasks_completed": paired_difference(x["L_s"], x["P_s"], completed, **runs_only),
         "llftc_pi_actions_both_completed": paired_statistic([both * x["L_x"], both * x["P_x"]], ratio,
                                                             skip_undefined=True, **kw),
         "llftc_pi_actions_all": paired_statistic([all_l, all_p], ratio, **kw),

@@ -130,6 +130,49 @@ def forgetting(R) -> float:
     return float((best - R[T, : T - 1]).mean())
 
 
+# Batched forms: the same formulas on ``(..., T+1, T)`` stacks (every resample and run of a
+# bootstrap at once, :func:`llftc_bench.evaluation.statistics.batched`), without the checks
+# (the bootstraps pass cell means of checked 0/1 outcomes). tests/test_metrics.py holds each
+# equal to its scalar form.
+
+
+def _acc_batched(R: np.ndarray) -> np.ndarray:
+    return R[..., -1, :].mean(axis=-1)
+
+
+def _bwt_batched(R: np.ndarray) -> np.ndarray:
+    T = R.shape[-1]
+    if T == 1:
+        return np.full(R.shape[:-2], math.nan)
+    j = np.arange(T - 1)
+    return (R[..., T, j] - R[..., j + 1, j]).sum(axis=-1) / (T - 1)
+
+
+def _plasticity_batched(R: np.ndarray) -> np.ndarray:
+    T = R.shape[-1]
+    return R[..., np.arange(1, T + 1), np.arange(T)].mean(axis=-1)
+
+
+def _fwt_batched(R: np.ndarray) -> np.ndarray:
+    T = R.shape[-1]
+    if T == 1:
+        return np.full(R.shape[:-2], math.nan)
+    c = np.arange(1, T)
+    return (R[..., c, c] - R[..., 0, c]).sum(axis=-1) / (T - 1)
+
+
+def _forgetting_batched(R: np.ndarray) -> np.ndarray:
+    T = R.shape[-1]
+    if T == 1:
+        return np.full(R.shape[:-2], math.nan)
+    return (R[..., 1:T, : T - 1].max(axis=-2) - R[..., T, : T - 1]).mean(axis=-1)
+
+
+for _f, _b in ((acc, _acc_batched), (bwt, _bwt_batched), (plasticity, _plasticity_batched), (fwt, _fwt_batched),
+               (forgetting, _forgetting_batched)):
+    _f.batched = _b  # what statistics.batched attaches (metrics sits beside statistics, not above it)
+
+
 # --------------------------------------------------------------------------- action metrics
 
 

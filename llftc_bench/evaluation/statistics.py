@@ -11,15 +11,36 @@ any cell shape (``(T + 1, T)`` for a success matrix R), ``E`` test episodes per 
 a ``metric`` that maps one seed's cell means (shape ``cells``) to a number (e.g.
 :func:`llftc_bench.evaluation.metrics.acc` of R).
 
-- :func:`two_level_bootstrap`: resample seeds with replacement, then, within each drawn
-  seed, the episodes of every cell with replacement; the statistic is the mean over the
-  drawn seeds of ``metric``. Percentile interval (Continual World: 90%, 4000 resamples).
+- :func:`two_level_bootstrap`: resample seeds (runs) with replacement, then, within each
+  drawn run, the test episodes of each column with replacement, ONCE: the draw is reused in
+  every row of that column. A column's test episodes are the same test seeds in every row
+  (after each task, and before training), so R[i, j] and R[T, j] of a run are paired
+  outcomes of the same starts; drawing them separately would add the episode noise of both
+  to BWT and forgetting (too wide) and, through the max of forgetting, bias it upward. With
+  the draw shared, a column whose outcomes are the same in two rows (``single``: R[j..T, j])
+  contributes exactly 0 to their difference in every resample. The statistic is the mean
+  over the drawn runs of ``metric``. Percentile interval (Continual World: 90%, 4000
+  resamples).
 - :func:`paired_difference`: the same for ``metric(a) - metric(b)`` of two methods run on
-  the same seeds and the same test episode seeds, resampling both with the same indices
-  (that is what makes it paired: an episode that is hard for both cancels out).
-  ``distinguishable`` is False when the interval holds 0.
+  the same seeds and the same test episode seeds, resampling both with the same run and
+  episode indices (that is what makes it paired: an episode that is hard for both cancels
+  out). ``distinguishable`` is False when the interval holds 0.
 - :func:`paired_statistic`: the same resampling for any statistic of several such arrays
   (e.g. a ratio of two methods' actions): the mean over seeds of ``metric(*cell means)``.
+- Threshold statistics (``resample_episodes=False``): a statistic that counts cells at or
+  above a threshold (tasks completed: success >= 0.5) is not smooth in the episodes, and
+  its plug-in percentile interval is not centred on it: a 5/10 cell counts as completed,
+  but a resample of its 10 episodes stays >= 0.5 with probability 0.62 only, so the
+  resampled counts sit below the estimate and the interval can exclude it (paper's pi:
+  4.40 [3.60, 4.30] before this rule). Such a statistic resamples runs only, each run's
+  count as measured on its test episodes: the interval is over seeds and task orders, the
+  percentile interval of a plain mean (which holds it on every committed board; the
+  leaderboard refuses a triple that does not), and the test-episode noise of each cell is
+  not in it.
+- Vectorised: all resamples' indices are drawn first (resample by resample, runs then
+  episodes), the cell means of all resamples and runs are gathered in chunks, and a metric
+  with a ``batched`` attribute (:func:`batched`; the metrics of
+  :mod:`llftc_bench.evaluation.metrics` have one) is applied to all of them in one call.
 - :func:`iqm` and :func:`probability_of_improvement`: the interquartile mean and
   P(X > Y) of Agarwal et al., "Deep Reinforcement Learning at the Edge of the Statistical
   Precipice" (NeurIPS 2021, the rliable library), section 4, written with NumPy (a few lines
@@ -29,6 +50,7 @@ Every function is deterministic given ``seed`` (NumPy's ``default_rng``).
 """
 from __future__ import annotations
 
+import functools
 import math
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -136,15 +158,91 @@ def _check_level(n_resamples: int, confidence: float) -> None:
         raise ValueError(f"confidence = {confidence!r}; expected a level in (0, 1), e.g. 0.9 for 90%")
 
 
-def _resampled_means(arrays: list[np.ndarray], n_resamples: int, rng: np.random.Generator):
-    """Yield, per resample, each array's cell means of the drawn seeds (shape (S, *cells)),
-    with the same seed and episode indices for every array."""
-    S, E = arrays[0].shape[0], arrays[0].shape[-1]
-    cells = arrays[0].shape[1:-1]
-    for _ in range(int(n_resamples)):
-        seeds = rng.integers(0, S, size=S)
-        eps = rng.integers(0, E, size=(S, *cells, E))
-        yield [np.take_along_axis(a[seeds], eps, axis=-1).mean(axis=-1) for a in arrays]
+def batched(vectorised: Callable[..., np.ndarray]):
+    """Decorator: attach ``vectorised`` to a metric as its ``batched`` attribute.
+
+    ``vectorised`` takes the same arguments with any leading axes (``(..., *cells)`` each)
+    and returns the metric of every leading index at once (shape ``(...)``). The bootstraps
+    call it on all resamples and seeds together, which is what makes a board's intervals
+    take seconds instead of a Python call per resample and seed; a metric without it is
+    called once per (resample, seed), with the same numbers, only slower."""
+    def attach(metric):
+        metric.batched = vectorised
+        return metric
+    return attach
+
+
+def _apply(metric: Callable[..., float], means: list[np.ndarray], ncells: int) -> np.ndarray:
+    """``metric`` of every leading index of ``means`` (each ``(..., *cells)``, ``ncells`` cell axes)."""
+    fb = getattr(metric, "batched", None)
+    if fb is None and metric is np.mean and len(means) == 1:
+        return means[0].mean(axis=tuple(range(-ncells, 0)))
+    if fb is not None:
+        return np.asarray(fb(*means), dtype=float)
+    lead = means[0].shape[: means[0].ndim - ncells]
+    flat = [m.reshape(-1, *m.shape[len(lead):]) for m in means]
+    return np.array([metric(*per) for per in zip(*flat, strict=True)], dtype=float).reshape(lead)
+
+
+#: the most episode outcomes one chunk of resamples gathers at once (about 32 MB of float64)
+_CHUNK = 4_000_000
+
+
+@functools.lru_cache(maxsize=4)
+def _draws(S: int, T: int, E: int, n_resamples: int, seed: int, episodes: bool):
+    """The resamples for ``default_rng(seed)``: the drawn runs ``(n, S)``; with ``episodes``, how
+    often each test episode was drawn, ``(n, S, T, E, 1)`` (per drawn run and column, drawn once for
+    every row). Drawn resample by resample, runs then episodes, so that cells of one row (``(S, T, E)``
+    outcomes) draw what one draw per cell did. Cached (read-only): a board's bootstraps share their
+    shape and seed, so they drew the same indices anyway, and drawing them once per board instead of
+    once per statistic saves the Python loop's 0.1 s a time."""
+    rng = np.random.default_rng(seed)
+    n = int(n_resamples)
+    if not episodes:
+        seeds, counts = rng.integers(0, S, size=(n, S)), None
+    else:
+        seeds = np.empty((n, S), dtype=np.intp)
+        eps = np.empty((n, S, T, E), dtype=np.intp)
+        for k in range(n):
+            seeds[k] = rng.integers(0, S, size=S)
+            eps[k] = rng.integers(0, E, size=(S, T, E))
+        flat = (np.arange(n * S * T)[:, None] * E + eps.reshape(-1, E)).ravel()
+        counts = np.bincount(flat, minlength=n * S * T * E).reshape(n, S, T, E, 1).astype(float)
+        counts.flags.writeable = False
+    seeds.flags.writeable = False
+    return seeds, counts
+
+
+def _resampled_stats(arrays: list[np.ndarray], stat: Callable[[list[np.ndarray]], np.ndarray],
+                     n_resamples: int, seed: int, episodes: bool = True) -> np.ndarray:
+    """``stat`` (drawn runs' cell means of each array, each ``(c, S, *cells)`` -> ``(c,)``) of every
+    resample, with the same run and episode indices for every array (paired).
+
+    A run's column ``j`` holds the same test episodes in every row (its test seeds depend on the
+    run's seed, the task and the episode number only), so the episodes of a drawn run are drawn
+    once per column and reused in every row: R[i, j] and R[T, j] stay paired, and a column whose
+    outcomes are the same in two rows differs by exactly 0 in every resample. ``episodes`` False:
+    runs only, each run's cell means as measured.
+
+    A drawn cell's mean is its episodes weighted by how often each was drawn, over ``E``: one
+    matrix product per chunk of resamples, several times faster than gathering the drawn episodes.
+    The weights are whole numbers, so on whole-number outcomes (successes, action counts) it is the
+    mean of the drawn episodes to the bit."""
+    a0 = arrays[0]
+    S, E, cells = a0.shape[0], a0.shape[-1], a0.shape[1:-1]
+    T = cells[-1]
+    seeds, counts = _draws(S, T, E, int(n_resamples), int(seed), bool(episodes))
+    if counts is None:
+        return stat([a.mean(axis=-1)[seeds] for a in arrays])
+    # (S, T, rows, E): a column's rows side by side, so that one product weights them all
+    by_column = [np.ascontiguousarray(np.moveaxis(a.reshape(S, -1, T, E), 2, 1)) for a in arrays]
+    chunk = max(1, _CHUNK // max(1, a0.size))
+    out = []
+    for k in range(0, seeds.shape[0], chunk):
+        s, w = seeds[k: k + chunk], counts[k: k + chunk]
+        means = [np.moveaxis(np.matmul(a[s], w)[..., 0], 2, 3).reshape(s.shape[0], S, *cells) / E for a in by_column]
+        out.append(stat(means))
+    return np.concatenate(out)
 
 
 def _interval(point: float, stats: np.ndarray, confidence: float, S: int, E: int) -> Interval:
@@ -154,21 +252,27 @@ def _interval(point: float, stats: np.ndarray, confidence: float, S: int, E: int
 
 
 def two_level_bootstrap(x, metric: Metric, n_resamples: int = 4000, confidence: float = 0.9,
-                        seed: int = 0) -> Interval:
+                        seed: int = 0, resample_episodes: bool = True) -> Interval:
     """The mean over seeds of ``metric(cell means)`` with its two-level percentile interval.
 
-    ``x``: per-episode outcomes, shape ``(S, *cells, E)`` (see the module docstring).
+    ``x``: per-episode outcomes, shape ``(S, *rows, T, E)`` (see the module docstring), episode
+    ``e`` of column ``t`` the same test episode in every row. ``resample_episodes`` False: runs
+    only (for a threshold statistic, see the module docstring).
     """
     a = _episodes(x, "x")
     _check_level(n_resamples, confidence)
-    point = float(np.mean([metric(m) for m in a.mean(axis=-1)]))
-    rng = np.random.default_rng(seed)
-    stats = np.array([np.mean([metric(m) for m in means]) for (means,) in _resampled_means([a], n_resamples, rng)])
+    n = a.ndim - 2
+
+    def stat(means: list[np.ndarray]) -> np.ndarray:
+        return _apply(metric, means, n).mean(axis=-1)
+
+    point = float(stat([a.mean(axis=-1)]))
+    stats = _resampled_stats([a], stat, n_resamples, seed, resample_episodes)
     return _interval(point, stats, confidence, a.shape[0], a.shape[-1])
 
 
 def paired_difference(a, b, metric: Metric, n_resamples: int = 4000, confidence: float = 0.9,
-                      seed: int = 0) -> Interval:
+                      seed: int = 0, resample_episodes: bool = True) -> Interval:
     """``mean_s metric(a_s) - mean_s metric(b_s)`` with its paired two-level interval.
 
     ``a`` and ``b``: per-episode outcomes of two methods, the same shape ``(S, *cells, E)``,
@@ -179,18 +283,18 @@ def paired_difference(a, b, metric: Metric, n_resamples: int = 4000, confidence:
         raise ValueError(f"a has shape {A.shape}, b {B.shape}: a paired difference needs the same seeds, cells and "
                          "test episodes for both. Fix: compare runs of one config that differ only in the method")
     _check_level(n_resamples, confidence)
+    n = A.ndim - 2
 
-    def stat(ma: np.ndarray, mb: np.ndarray) -> float:
-        return float(np.mean([metric(m) for m in ma]) - np.mean([metric(m) for m in mb]))
+    def stat(means: list[np.ndarray]) -> np.ndarray:
+        return _apply(metric, [means[0]], n).mean(axis=-1) - _apply(metric, [means[1]], n).mean(axis=-1)
 
-    point = stat(A.mean(axis=-1), B.mean(axis=-1))
-    rng = np.random.default_rng(seed)
-    stats = np.array([stat(ma, mb) for ma, mb in _resampled_means([A, B], n_resamples, rng)])
+    point = float(stat([A.mean(axis=-1), B.mean(axis=-1)]))
+    stats = _resampled_stats([A, B], stat, n_resamples, seed, resample_episodes)
     return _interval(point, stats, confidence, A.shape[0], A.shape[-1])
 
 
 def paired_statistic(arrays, metric: Callable[..., float], n_resamples: int = 4000, confidence: float = 0.9,
-                     seed: int = 0, skip_undefined: bool = False) -> Interval:
+                     seed: int = 0, skip_undefined: bool = False, resample_episodes: bool = True) -> Interval:
     """``mean_s metric(x1_s, x2_s, ...)`` with its paired two-level interval.
 
     ``arrays``: per-episode arrays ``x1, x2, ...`` of one shape ``(S, *cells, E)``, episode
@@ -208,18 +312,18 @@ def paired_statistic(arrays, metric: Callable[..., float], n_resamples: int = 40
         raise ValueError(f"arrays have shapes {[x.shape for x in xs]}: a paired statistic needs one or more arrays "
                          "of one shape (seeds, *cells, episodes). Fix: align them on the same seeds and test episodes")
     _check_level(n_resamples, confidence)
+    n = xs[0].ndim - 2
 
-    def stat(means: list[np.ndarray]) -> float:
-        v = np.array([metric(*per_seed) for per_seed in zip(*means, strict=True)], dtype=float)
-        if skip_undefined:
-            v = v[~np.isnan(v)]
-            if v.size == 0:
-                return math.nan
-        return float(np.mean(v))
+    def stat(means: list[np.ndarray]) -> np.ndarray:
+        v = _apply(metric, means, n)
+        if not skip_undefined:
+            return v.mean(axis=-1)
+        with np.errstate(invalid="ignore", divide="ignore"):
+            k = (~np.isnan(v)).sum(axis=-1)
+            return np.where(k > 0, np.nansum(v, axis=-1) / np.maximum(k, 1), math.nan)
 
-    point = stat([x.mean(axis=-1) for x in xs])
-    rng = np.random.default_rng(seed)
-    stats = np.array([stat(means) for means in _resampled_means(xs, n_resamples, rng)])
+    point = float(stat([x.mean(axis=-1) for x in xs]))
+    stats = _resampled_stats(xs, stat, n_resamples, seed, resample_episodes)
     if skip_undefined:
         stats = stats[~np.isnan(stats)]
         if stats.size == 0 or math.isnan(point):
