@@ -172,6 +172,8 @@ def test_all_metrics_keys_and_values():
             "mean_actions",
             "action_forgetting",
             "action_ratio_vs_pi",
+            "task_just_trained",
+            "task_final",
         )
     )
     assert m["acc"] == approx(2.2 / 3)
@@ -182,11 +184,13 @@ def test_all_metrics_keys_and_values():
     assert m["mean_actions"] == approx([80, 50, 20])
     assert m["action_forgetting"] == approx(30.0)
     assert m["action_ratio_vs_pi"] == approx(0.5)
+    assert m["task_just_trained"] == approx([0.8, 0.9, 1.0]) and m["task_final"] == approx(list(R3[-1]))
     # a final row works as A_pi too, and JSON-ready python types come back
     m_row = all_metrics(R5, A5, A_pi=A5_PI)
     assert m_row["action_ratio_vs_pi"] == approx(95 / 140)
-    assert all(type(v) is float for k, v in m_row.items() if k != "mean_actions")
-    assert all(type(v) is float for v in m_row["mean_actions"])
+    lists = ("mean_actions", "task_just_trained", "task_final")
+    assert all(type(v) is float for k, v in m_row.items() if k not in lists)
+    assert all(type(v) is float for k in lists for v in m_row[k])
 
 
 def test_all_metrics_without_pi_gives_nan_ratio():

@@ -33,6 +33,10 @@ def tables(results: RunResults) -> str:
         keys = ("acc", "bwt", "plasticity", "fwt", "forgetting", "action_ratio_vs_pi") if "bwt" in mp else \
             ("acc", "action_ratio_vs_pi")
         lines.append(f"{p} ({where}): " + ", ".join(f"{k.replace('_', ' ')} {fmt(mp.get(k))}" for k in keys))
+        if mp.get("task_just_trained") and mp.get("task_final"):  # where a BWT comes from, task by task
+            lines.append(f"{p} per task, just trained R[j, j] -> final R[T, j]: " + ", ".join(
+                f"{name} {fmt(a)} -> {fmt(b)}" for name, a, b in zip(order, mp["task_just_trained"], mp["task_final"],
+                                                                    strict=False)))
     c = results.combined
     if c:
         lines.append(f"LLfTC combined test - pi alone, same {c['episodes']} test seeds per task (row {c['row']}): "

@@ -35,6 +35,7 @@ __all__ = [
     "acc",
     "bwt",
     "plasticity",
+    "just_trained",
     "fwt",
     "forgetting",
     "mean_actions",
@@ -53,6 +54,8 @@ METRIC_KEYS = (
     "mean_actions",
     "action_forgetting",
     "action_ratio_vs_pi",
+    "task_just_trained",
+    "task_final",
 )
 """The keys of :func:`all_metrics`, fixed: result files and leaderboards use them."""
 
@@ -95,6 +98,17 @@ def plasticity(R) -> float:
     R = _check_R(R)
     T = R.shape[1]
     return float(R[np.arange(1, T + 1), np.arange(T)].mean())
+
+
+def just_trained(R) -> np.ndarray:
+    """``R[j, j]`` per task ``j`` (1-based rows, as :func:`plasticity` averages them): the success on
+    each task right after its own training. Beside the final row ``R[T, :]`` it shows where a
+    positive BWT comes from: a task learned late (low ``R[j, j]``, high ``R[T, j]``: it kept
+    improving while later tasks trained) rather than a task remembered better
+    (docs/protocol-and-metrics.md)."""
+    R = _check_R(R)
+    T = R.shape[1]
+    return R[np.arange(1, T + 1), np.arange(T)].copy()
 
 
 def fwt(R) -> float:
@@ -240,7 +254,8 @@ def all_metrics(R, A, A_pi=None) -> dict:
     Keys (fixed, :data:`METRIC_KEYS`): ``acc``, ``bwt``, ``plasticity``, ``fwt``, ``forgetting`` (floats),
     ``mean_actions`` (list of T floats, one per task, the final row of ``A``),
     ``action_forgetting`` (float), ``action_ratio_vs_pi`` (float; ``nan`` when ``A_pi``
-    is None). ``A_pi`` is pi alone's action matrix of the same shape as ``A`` (its final
+    is None), ``task_just_trained`` and ``task_final`` (lists of T floats: ``R[j, j]`` per task,
+    :func:`just_trained`, and the final row ``R[T, j]``). ``A_pi`` is pi alone's action matrix of the same shape as ``A`` (its final
     row is used) or directly its final row of length T. Undefined values are ``nan``.
     """
     R = _check_R(R)
@@ -266,6 +281,8 @@ def all_metrics(R, A, A_pi=None) -> dict:
         "mean_actions": mean_actions(A),
         "action_forgetting": action_forgetting(A),
         "action_ratio_vs_pi": ratio,
+        "task_just_trained": just_trained(R),
+        "task_final": R[-1].copy(),
     }
     return {k: _to_python(out[k]) for k in METRIC_KEYS}
 
