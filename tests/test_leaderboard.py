@@ -15,7 +15,7 @@ import pytest
 import scipy.stats
 
 from llftc_bench.cli import leaderboard
-from llftc_bench.cli.leaderboard import aggregate, collect, main, write
+from llftc_bench.cli.leaderboard import aggregate, collect, collect_all, main, write
 from llftc_bench.protocol.results import RunResults
 
 ORDER = ["kitchen", "kitchen_island", "dining", "living", "studio"]
@@ -37,6 +37,7 @@ def make_result(
     wall=100.0,
     rss=600.0,
     task_order=ORDER,
+    config=None,
 ):
     T = len(task_order)
     R = [[0.0] * T for _ in range(T + 1)]
@@ -47,7 +48,7 @@ def make_result(
         "protocol": protocol,
         "seed": seed,
         "task_order": list(task_order),
-        "config": {"lr": 0.001, "buffer": {"capacity": 300}},
+        "config": config or {"lr": 0.001, "buffer": {"capacity": 300}},
         "config_hash": config_hash,
         "git_commit": git_commit,
         "versions": {"llftc_bench": "0.1.0", "torch": "2.13.0", "python": "3.11.7"},
@@ -114,6 +115,7 @@ def three_runs(tmp_path):
     put(
         runs,
         make_result(
+            config={"lr": 0.01, "buffer": {"capacity": 300}},  # config B: another grid of runs than A's
             seed=0,
             config_hash="bbbbbbbbbbbb",
             acc=0.3,
@@ -197,22 +199,26 @@ def test_numbers_equal_hand_computed_means_and_intervals(three_runs, tmp_path):
             got = tuple(float(row[f"{key}_{p}"]) for p in ("mean", "low", "high"))
             assert got == pytest.approx((mean, low, high), abs=1e-12), (row["config_hash"], key)
 
-    # all-columns.md: same numbers, formatted, one row per group, ACC descending within the protocol
+    # all-columns.md: same numbers, formatted, one row per group; A, with a run stopped part-way, says so
+    # and is listed after the complete row B, unranked (llftc_bench/analysis/run_counts.py)
     readme = (out / "README.md").read_text()
     table = _all_columns(out)
-    assert [r["config hash"] for r in table] == ["aaaaaaaaaaaa", "bbbbbbbbbbbb"]
-    assert table[0]["runs"] == "2" and table[0]["task orders (n distinct)"] == "1"
-    assert table[0]["ACC"] == "0.70 [0.60, 0.80]"
-    assert table[0]["BWT"] == "-0.10 [-0.20, 0.00]"
-    assert _parse_cell(table[0]["mean actions"]) == (25.0, 20.0, 30.0)
-    assert _parse_cell(table[0]["peak memory (MB)"]) == (620.0, 600.0, 640.0)
-    assert table[1]["ACC"] == "0.30 [0.30, 0.30]"
-    assert _parse_cell(table[1]["action ratio vs pi"]) == (0.9, 0.9, 0.9)
+    assert [r["config hash"] for r in table] == ["bbbbbbbbbbbb", "aaaaaaaaaaaa"]
+    assert table[1]["runs"] == "2 of 3 (1 unfinished)" and table[1]["task orders (n distinct)"] == "1"
+    assert (a["runs_launched"], a["runs_diverged"], a["runs_missing"]) == ("3", "0", "0")
+    assert table[1]["ACC"] == "0.70 [0.60, 0.80]"
+    assert table[1]["BWT"] == "-0.10 [-0.20, 0.00]"
+    assert _parse_cell(table[1]["mean actions"]) == (25.0, 20.0, 30.0)
+    assert _parse_cell(table[1]["peak memory (MB)"]) == (620.0, 600.0, 640.0)
+    assert table[0]["ACC"] == "0.30 [0.30, 0.30]" and table[0]["runs"] == "1"
+    assert _parse_cell(table[0]["action ratio vs pi"]) == (0.9, 0.9, 0.9)
     # the README's main table: the same rows and cells, two gem rows told apart by config and commit
     main_rows = _readme_table(readme)
-    assert [r["method"] for r in main_rows] == ["gem (aaaaaaaaaaaa, cccccccccc)", "gem (bbbbbbbbbbbb, cccccccccc)"]
-    assert _parse_cell(main_rows[0]["mean actions"]) == (25.0, 20.0, 30.0) and main_rows[0]["runs"] == "2"
-    assert _parse_cell(main_rows[1]["wall time (s)"]) == (90.0, 90.0, 90.0)
+    assert [r["method"] for r in main_rows] == ["gem (bbbbbbbbbbbb, cccccccccc)", "gem (aaaaaaaaaaaa, cccccccccc)"]
+    assert _parse_cell(main_rows[1]["mean actions"]) == (25.0, 20.0, 30.0)
+    assert main_rows[1]["runs"] == "2 of 3 (1 unfinished)"
+    assert _parse_cell(main_rows[0]["wall time (s)"]) == (90.0, 90.0, 90.0)
+    assert "## Runs lost" in readme and "- gem / cyclic / aaaaaaaaaaaa: 2 of 3 (1 unfinished)" in readme
     # how it was generated, and no date (regenerating is reproducible)
     for text in (readme, (out / "all-columns.md").read_text()):
         assert f"python -m llftc_bench.leaderboard --runs {three_runs} --out {out}" in text
@@ -280,7 +286,8 @@ def test_regenerating_gives_the_same_bytes(three_runs, tmp_path):
     main(["--runs", str(three_runs), "--out", str(tmp_path / "one")])
     main(["--runs", str(three_runs), "--out", str(tmp_path / "one")])
     first = {p: (tmp_path / "one" / p).read_bytes() for p in ("results.csv", "README.md", "all-columns.md")}
-    write(aggregate(collect([three_runs])), tmp_path / "two", command="x")
+    every = collect_all([three_runs])
+    write(aggregate(collect([three_runs]), every), tmp_path / "two", command="x", every=every)
     assert (tmp_path / "two" / "results.csv").read_bytes() == first["results.csv"]
     main(["--runs", str(three_runs), "--out", str(tmp_path / "one")])
     assert {p: (tmp_path / "one" / p).read_bytes() for p in first} == first
@@ -390,7 +397,7 @@ def test_wandb_offline_table(three_runs, tmp_path, monkeypatch):
     )
     assert len(list((tmp_path / "wb").glob("wandb/offline-run-*/files/media/table/leaderboard_*.table.json"))) == 1
     logged = list(csv.reader((tmp_path / "logs" / "leaderboard" / "leaderboard.csv").open()))
-    assert logged[1][leaderboard.table_rows([])[0].index("ACC")] == "0.70 [0.60, 0.80]"
+    assert logged[2][leaderboard.table_rows([])[0].index("ACC")] == "0.70 [0.60, 0.80]"  # A: after complete B
 
 
 def test_pi_theta_columns_come_from_metrics_by_policy(tmp_path):

@@ -23,6 +23,7 @@ rest on one episode per cell, and each row says so.
 """
 from __future__ import annotations
 
+import json
 import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
@@ -163,6 +164,31 @@ def combined_difference(members: Sequence[RunResults]) -> Interval | None:
     return paired_difference(A, B, np.mean, n_resamples=RESAMPLES)
 
 
+#: a task is learned late when its final success exceeds its success right after its own training by this
+LATE_MIN = 0.5
+
+
+def per_task(x: np.ndarray | None, seed_keys: Sequence[str]) -> dict[str, tuple[float, float]]:
+    """Per task name: (mean R[j, j], mean R[T, j]) of pi_theta over the runs of ``x`` (``(runs, T + 1,
+    T, E)``), each run's position ``j`` mapped back to its task through its order (``seed_keys``:
+    ``seed/<json order>``). Empty without per-episode records."""
+    if x is None:
+        return {}
+    R = x.mean(axis=-1)
+    T = R.shape[-1]
+    by: dict[str, list[tuple[float, float]]] = {}
+    for k, key in enumerate(seed_keys):
+        order = json.loads(key.split("/", 1)[1])
+        for j in range(T):
+            by.setdefault(str(order[j]), []).append((float(R[k, j + 1, j]), float(R[k, T, j])))
+    return {t: (float(np.mean([a for a, _ in v])), float(np.mean([b for _, b in v]))) for t, v in by.items()}
+
+
+def late_tasks(tasks: dict[str, tuple[float, float]]) -> list[str]:
+    """The tasks of :func:`per_task` learned late: final minus just-trained success at least :data:`LATE_MIN`."""
+    return [t for t, (trained, final) in tasks.items() if final - trained >= LATE_MIN - 1e-12]
+
+
 @dataclass(frozen=True)
 class Aggregates:
     """rliable's aggregates of one row: IQM of the per-seed ACC; P(this method > finetune)."""
@@ -181,5 +207,5 @@ def aggregates(x: np.ndarray | None, y: np.ndarray | None) -> Aggregates:
     return Aggregates(iqm(per_seed_acc), p)
 
 
-__all__ = ["Aggregates", "THETA_METRICS", "aggregates", "combined_difference", "episode_array", "paired_to",
+__all__ = ["Aggregates", "LATE_MIN", "THETA_METRICS", "late_tasks", "per_task", "aggregates", "combined_difference", "episode_array", "paired_to",
            "run_outcomes", "summary_rows", "theta_stats"]

@@ -37,19 +37,19 @@ from llftc_bench.analysis.episode_stats import (
     combined_difference,
     episode_array,
     paired_to,
+    per_task,
     theta_stats,
 )
+from llftc_bench.analysis.run_counts import UNPAIRED_KEYS, RunCounts, count, group_key, order_key, pairing_of
 from llftc_bench.analysis.table2 import table2
 from llftc_bench.evaluation import claims
 from llftc_bench.evaluation.statistics import Interval, bootstrap_interval
 from llftc_bench.protocol.results import RunResults, read_results
 
-__all__ = ["BASELINE", "METRICS", "Memory", "Row", "Stat", "UNPAIRED_KEYS", "aggregate", "collect", "kept_offered"]
+__all__ = ["BASELINE", "METRICS", "Memory", "Row", "RunCounts", "Stat", "UNPAIRED_KEYS", "aggregate", "collect",
+           "collect_all", "kept_offered"]
 
 DEFAULT_RUNS = Path("leaderboards/runs")
-#: config keys that do not keep two rows from pairing (the method, and what does not change the numbers)
-UNPAIRED_KEYS = frozenset({"method", "run_name", "seed", "output", "wandb", "checkpoint_every", "video", "resume",
-                           "overwrite"})
 #: the method every other is compared with (paired differences, probability of improvement)
 BASELINE = "finetune"
 
@@ -164,6 +164,15 @@ class Row:
     fingerprints: list = field(default_factory=list, repr=False)
     method_stats: dict[str, float] = field(default_factory=dict)  # summed over the runs
     identical_to: list[str] = field(default_factory=list)  # methods of its pairing with identical runs
+    #: launched, finished, diverged and missing runs (:mod:`llftc_bench.analysis.run_counts`); None: every run
+    #: finished, as far as the result files given to :func:`aggregate` tell
+    counts: RunCounts | None = None
+    #: per task name: pi_theta's (R[j, j], R[T, j]), means over the runs (:func:`~llftc_bench.analysis.episode_stats.per_task`)
+    tasks: dict[str, tuple[float, float]] = field(default_factory=dict)
+
+    @property
+    def run_counts(self) -> RunCounts:
+        return self.counts or RunCounts(len(self.seeds), len(self.seeds))
 
     @property
     def acc(self) -> float:
@@ -177,11 +186,17 @@ class Row:
 def collect(paths: Sequence[Path | str]) -> list[RunResults]:
     """Every finished result under each folder of ``paths`` (``**/results.json``), read by
     :func:`llftc_bench.protocol.results.read_results` (schema 1 and 2; ``path`` is the file
-    as found under the given folder).
+    as found under the given folder): :func:`collect_all` without the files whose ``status``
+    is not ``"finished"``."""
+    return [r for r in collect_all(paths) if r.finished]
 
-    Results whose ``status`` is not ``"finished"`` are skipped. A folder that does not
-    exist, or holds no finished result, raises ``FileNotFoundError`` naming it; a file that
-    is not valid JSON or lacks a needed key raises ``ValueError`` naming it.
+
+def collect_all(paths: Sequence[Path | str]) -> list[RunResults]:
+    """Every result file under each folder of ``paths``, whatever its ``status`` (the runs a row
+    launched, :mod:`llftc_bench.analysis.run_counts`).
+
+    A folder that does not exist, or holds no finished result, raises ``FileNotFoundError``
+    naming it; a file that is not valid JSON or lacks a needed key raises ``ValueError`` naming it.
     """
     out: list[RunResults] = []
     for folder in map(Path, paths):
@@ -191,17 +206,11 @@ def collect(paths: Sequence[Path | str]) -> list[RunResults]:
                 f"<run>/results.json files. Fix: pass --runs with an existing folder (default {DEFAULT_RUNS})."
             )
         files = sorted(folder.rglob("results.json"))
-        found, skipped = [], 0
-        for f in files:
-            res = read_results(f)  # ResultsError is a ValueError naming the file
-            if not res.finished:
-                skipped += 1
-                continue
-            found.append(res)
-        if not found:
+        found = [read_results(f) for f in files]  # ResultsError is a ValueError naming the file
+        if not any(r.finished for r in found):
             raise FileNotFoundError(
                 f"runs folder {str(folder)!r} holds no finished result: {len(files)} results.json file(s), "
-                f"{skipped} not finished (status != 'finished'). Expected at least one "
+                f"{len(files)} not finished (status != 'finished'). Expected at least one "
                 f"<run>/results.json with status 'finished'. Fix: let the runs finish, or pass another --runs folder."
             )
         out.extend(found)
@@ -270,6 +279,7 @@ def _sort_key(row: Row):
     acc = row.acc
     return (
         row.protocol,
+        0 if row.run_counts.complete else 1,  # a row with a run diverged or missing is not ranked
         0 if math.isfinite(acc) else 1,
         -acc if math.isfinite(acc) else 0.0,
         row.method,
@@ -278,20 +288,22 @@ def _sort_key(row: Row):
     )
 
 
-def aggregate(results: Sequence[RunResults]) -> list[Row]:
-    """Group results by (method, protocol, config_hash, git_commit); one :class:`Row` each,
-    sorted by protocol, then ACC descending. Raises ``ValueError`` on a duplicate
-    (same seed and task order twice in one group), naming both files."""
+def aggregate(results: Sequence[RunResults], every: Sequence[RunResults] | None = None) -> list[Row]:
+    """Group finished results by (method, protocol, config_hash, git_commit); one :class:`Row` each,
+    sorted by protocol, complete rows first (:mod:`llftc_bench.analysis.run_counts`), then ACC
+    descending. ``every``: the result files of any status the runs folders hold (:func:`collect_all`),
+    which count each row's launched, diverged and missing runs; None: ``results`` alone. Raises
+    ``ValueError`` on a duplicate (same seed and task order twice in one group), naming both files."""
+    results = [r for r in results if r.finished]
+    counts = count(list(every) if every is not None else results)
     groups: dict[tuple[str, str, str, str], list[RunResults]] = {}
     for res in results:
-        m = res.meta
-        groups.setdefault((m.method, m.protocol, m.config_hash, m.git_commit or "unknown"), []).append(res)
+        groups.setdefault(group_key(res), []).append(res)
 
     def path(r: RunResults) -> str:
         return "?" if r.path is None else str(r.path)
 
-    def order(r: RunResults) -> str:
-        return json.dumps(r.meta.slots())
+    order = order_key
 
     rows = []
     for (method, protocol, chash, commit), members in groups.items():
@@ -317,9 +329,6 @@ def aggregate(results: Sequence[RunResults]) -> list[Row]:
             )
         x = episode_array(members)
         ratios = [kept_offered(r) for r in members]
-        config = {k: v for k, v in members[0].meta.config.items() if k not in UNPAIRED_KEYS}
-        config["scenes"] = sorted(map(str, config.get("scenes") or []))  # a row holds every task order
-        config["tasks"] = sorted(map(str, config.get("tasks") or []))
         rows.append(
             Row(
                 method=method,
@@ -334,7 +343,7 @@ def aggregate(results: Sequence[RunResults]) -> list[Row]:
                 theta=theta_stats(x),
                 episodes=0 if x is None else int(x.shape[-1]),
                 combined=combined_difference(members),
-                pairing=json.dumps([protocol, commit, config], sort_keys=True),
+                pairing=pairing_of(members[0]),
                 outcomes=x,
                 seed_keys=[f"{r.meta.seed}/{order(r)}" for r in members],
                 memory=Memory.of(members[0]),
@@ -342,6 +351,8 @@ def aggregate(results: Sequence[RunResults]) -> list[Row]:
                 claims=claims.measure(members),
                 fingerprints=[identical.fingerprint(r) for r in members],
                 method_stats=identical.summed_stats(members),
+                counts=counts[(method, protocol, chash, commit)],
+                tasks=per_task(x, [f"{r.meta.seed}/{order(r)}" for r in members]),
             )
         )
     for r in rows:  # paired to finetune of the same protocol, commit and config but the method

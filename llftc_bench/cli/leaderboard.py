@@ -30,6 +30,7 @@ import sys
 from collections.abc import Sequence
 from pathlib import Path
 
+from llftc_bench.analysis.episode_stats import late_tasks
 from llftc_bench.analysis.gates import gate_lines
 from llftc_bench.analysis.identical import identical_lines
 from llftc_bench.analysis.leaderboard_rows import (
@@ -41,7 +42,11 @@ from llftc_bench.analysis.leaderboard_rows import (
     Stat,
     aggregate,
     collect,
+    collect_all,
 )
+from llftc_bench.analysis.run_counts import unranked_lines
+from llftc_bench.analysis.triples import check_triples, outside_triples
+from llftc_bench.cli.leaderboard_text import LATE_HEADER, LEGEND, MAIN_LEGEND, PER_TASK_HEADER, TIES_HEADER
 from llftc_bench.cli.provenance import provenance_lines
 from llftc_bench.cli.suites import leaderboard_suites, suite_gates
 from llftc_bench.config.validate import not_a_folder
@@ -49,8 +54,9 @@ from llftc_bench.evaluation.claims import CLAIMS
 from llftc_bench.evaluation.statistics import Interval
 from llftc_bench.protocol.results import RunResults
 
-__all__ = ["Row", "Stat", "METRICS", "BASELINE", "UNPAIRED_KEYS", "collect", "aggregate", "write", "main",
-           "DEFAULT_RUNS", "DEFAULT_OUT", "MAIN_COLUMNS", "main_table", "provenance_lines", "table_rows"]
+__all__ = ["Row", "Stat", "METRICS", "BASELINE", "UNPAIRED_KEYS", "collect", "collect_all", "aggregate", "write", "main",
+           "DEFAULT_RUNS", "DEFAULT_OUT", "MAIN_COLUMNS", "main_table", "provenance_lines", "table_rows",
+           "check_triples", "outside_triples"]
 
 DEFAULT_OUT = Path("leaderboards")
 #: the ranking figure, relative to a leaderboard's folder (``python -m llftc_bench.plot``'s ``leaderboard.png``)
@@ -81,11 +87,9 @@ CSV_COLUMNS = ["method", "protocol", "config_hash", "git_commit", "seeds", "task
     "iqm_acc", "p_improvement_vs_finetune", "acc_ties"] + [
     f"{_file_key(key)}_{part}" for key, _, _ in METRICS for part in ("mean", "low", "high")
 ] + ["memory_capacity", "memory_per_task", "memory_selection", "kept_offered"] + [
-    f"{c.key}_{part}" for c in CLAIMS for part in ("mean", "low", "high")] + ["identical_to"]
+    f"{c.key}_{part}" for c in CLAIMS for part in ("mean", "low", "high")] + ["identical_to"] + [
+    "runs_launched", "runs_diverged", "runs_missing", "late_tasks", "late_task_names", "per_task"]
 
-
-#: the README column of :attr:`Row.ties`
-TIES_HEADER = "ACC not told apart from (paired)"
 
 #: The README's main table: headers of :func:`table_rows`, in this order (at most 14, so it
 #: fits a screen). Every column, these included, is in ``all-columns.md`` and ``results.csv``.
@@ -130,20 +134,28 @@ def table_rows(rows: Sequence[Row]) -> tuple[list[str], list[list[str]]]:
     header = ["method", "protocol", "config hash", "commit", "runs", "task orders (n distinct)",
               "test episodes per cell"] + [h for _, h in THETA_COLUMNS] + [h for _, h in PAIRED_COLUMNS] + [
         "IQM pi_theta ACC", "P(better than finetune)", TIES_HEADER] + [h for _, h, _ in METRICS] + [
-        MEMORY_HEADER, KEPT_HEADER]
+        MEMORY_HEADER, KEPT_HEADER, LATE_HEADER, PER_TASK_HEADER]
     cells = []
     for r in rows:
         fmt = lambda v: "n/a" if not math.isfinite(v) else f"{v:.2f}"  # noqa: E731
         cells.append(
-            [r.method, r.protocol, r.config_hash, _short(r.git_commit), str(len(r.seeds)), str(r.task_orders),
+            [r.method, r.protocol, r.config_hash, _short(r.git_commit), r.run_counts.label(), str(r.task_orders),
              str(r.episodes) if r.episodes else "n/a"]
             + [_iv(r.theta.get(k)) for k, _ in THETA_COLUMNS]
             + [_iv(_paired(r)[k], paired=True) for k, _ in PAIRED_COLUMNS]
             + [fmt(r.agg.iqm_acc), fmt(r.agg.p_improvement), ", ".join(r.ties) or "-"]
             + [r.stats[k].format(d) for k, _, d in METRICS]
-            + [r.memory.label, " ".join(fmt(v) for v in r.kept_offered_mean) or "n/a"]
+            + [r.memory.label, " ".join(fmt(v) for v in r.kept_offered_mean) or "n/a", _late_cell(r),
+               "; ".join(f"{t} {fmt(a)} -> {fmt(b)}" for t, (a, b) in r.tasks.items()) or "n/a"]
         )
     return header, cells
+
+
+def _late_cell(r: Row) -> str:
+    if not r.tasks:
+        return "n/a"
+    late = late_tasks(r.tasks)
+    return f"{len(late)} ({', '.join(late)})" if late else "0"
 
 
 def _columns(rows: Sequence[Row]) -> tuple[str, ...]:
@@ -189,77 +201,38 @@ def _md_table(header: Sequence[str], cells: Sequence[Sequence[str]]) -> list[str
             + ["| " + " | ".join(c) + " |" for c in cells])
 
 
-#: the definitions of every column (all-columns.md)
-LEGEND = (
-    "One row per (method, protocol, config hash, git commit): runs of different configs or code are never "
-    "averaged together. `runs`: the row's result files (seeds x task orders). Main columns: pi_theta alone (the "
-    "learned policy), ACC, BWT, plasticity (mean "
-    "R[j, j]), forgetting and FWT of its summary matrix (the last pass of the cyclic protocol when every "
-    "row of it was tested, else rows 0..T), each the mean over runs [90% two-level bootstrap interval: "
-    "runs resampled, then test episodes within runs, 2000 resamples], with `test "
-    "episodes per cell` episodes each (result files of schema 1 have 1). `ACC - finetune`, `BWT - "
-    "finetune`: the paired difference to finetune of the same protocol, commit and config (same seeds "
-    "and test episodes), with its interval; `≈`: the interval holds 0, the two cannot be told apart. "
-    "`LLfTC - pi`: the LLfTC combined test (Eq. 4) minus pi alone, success of the last row, paired on "
-    "the same test seeds. IQM: rliable's interquartile mean of the per-seed pi_theta ACC; P(better "
-    "than finetune): rliable's probability of improvement on the per-seed, per-task final success. "
-    f"`{TIES_HEADER}`: the methods of the same protocol, commit and config whose paired pi_theta ACC "
-    "difference to this row's holds 0 in its interval (every pair bootstrapped as the columns vs finetune). "
-    "The columns after those are the per-seed metrics of the file (seed-level bootstrap, 4000 "
-    "resamples, seed 0): ACC, BWT, FWT and forgetting are on the success matrix of the method's main "
-    "test policy (GEM paper definitions, `llftc_bench/evaluation/metrics.py`; schema 1: LLfTC's combined "
-    "test, rows 0..T); mean actions is the mean over "
-    "tasks of the final row of the action matrix (failures count at max_actions); action ratio vs pi is "
-    "mean actions over pi alone's (below 1: fewer actions); LLfTC tasks completed and LLfTC / pi actions are "
-    "LLfTC's final row per run (tasks with success >= 0.5; LLfTC's mean "
-    "actions over pi alone's in the same run, attempted actions, failures at the budget; the paper's claims "
-    "like for like: section Claims of a paper-suite leaderboard); LIBERO FWT, NBT and AUC are LIBERO's curve "
-    "metrics of the main policy (`llftc_bench/evaluation/libero.py`, one checkpoint per pass: defined when a "
-    "cyclic run tested every task of every pass, `eval.every_cycle`); wall time and peak memory are each run's "
-    "own. `memory`: the shared buffer's capacity (`/task`: of each task) and selection rule "
-    "(`llftc_bench/llftc/selection.py`); `kept/offered per task`: per task position of the order, the entries "
-    "held at the end over the pairs offered during the run (`buffer_stats`), mean over runs (`n/a`: result files "
-    "without buffer_stats). `n/a`: undefined in every run; `(k/n seeds)`: defined in k of n runs only. Sorted by "
-    "protocol, then pi_theta ACC descending. Machine-readable numbers: `results.csv`."
-)
-
-#: the main table's legend (README.md)
-MAIN_LEGEND = (
-    "pi_theta alone (the learned policy): mean over runs (seeds x task orders) [90% two-level bootstrap "
-    "interval: runs, then test episodes]. `ACC - finetune`: paired difference to finetune on the same seeds and "
-    f"test episodes (`≈`: the interval holds 0). `{TIES_HEADER}`: the methods whose paired ACC difference to "
-    "this row holds 0. `LLfTC - pi`: the combined test (Eq. 4) minus pi alone, last row. `mean actions`: the "
-    "main test policy's final row (failures count at the budget). `memory` and `kept/offered per task` (where the "
-    "rows' buffers differ): the buffer's capacity and selection rule, and per task position the entries kept "
-    "at the end over the pairs offered. Every column and its definition: "
-    "[all-columns.md](all-columns.md); machine-readable: [results.csv](results.csv)."
-)
-
-
 def write(rows: Sequence[Row], out_dir: Path | str, command: str | None = None, suite: str | None = None,
-          results: Sequence[RunResults] | None = None) -> tuple[Path, Path]:
+          results: Sequence[RunResults] | None = None, every: Sequence[RunResults] | None = None
+          ) -> tuple[Path, Path]:
     """Write ``out_dir/results.csv``, ``out_dir/README.md`` and ``out_dir/all-columns.md``;
     returns the first two paths. ``command`` is the command line printed in both Markdown files
     (default: the default command); ``suite`` adds that suite's learnability gates
     (:mod:`llftc_bench.analysis.gates`); ``results`` (the rows' result files) adds the provenance
-    section."""
+    section; ``every`` (the result files of any status) adds the groups without a finished run."""
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     csv_path = out_dir / "results.csv"
+    lines_csv = []
+    for r in rows:
+        lines_csv.append(
+            [r.method, r.protocol, r.config_hash, r.git_commit, len(r.seeds), r.task_orders, r.episodes]
+            + [v for k, _ in THETA_COLUMNS for v in _iv_csv(r.theta.get(k))]
+            + [v for k, _ in PAIRED_COLUMNS for v in _iv_csv(_paired(r)[k])]
+            + [_csv_num(r.agg.iqm_acc), _csv_num(r.agg.p_improvement), " ".join(r.ties)]
+            + [_csv_num(getattr(r.stats[k], part)) for k, _, _ in METRICS for part in ("mean", "low", "high")]
+            + [r.memory.capacity, r.memory.per_task, r.memory.selection,
+               " ".join(_csv_num(v) or "nan" for v in r.kept_offered_mean)]
+            + [v for c in CLAIMS for v in _iv_csv(r.claims.get(c.key))] + [" ".join(r.identical_to)]
+            + [r.run_counts.launched, r.run_counts.diverged, r.run_counts.missing,
+               len(late_tasks(r.tasks)) if r.tasks else "", " ".join(late_tasks(r.tasks)),
+               "; ".join(f"{t} {_csv_num(a)} {_csv_num(b)}" for t, (a, b) in r.tasks.items())]
+        )
+    for cells in lines_csv:
+        check_triples(CSV_COLUMNS, [str(c) for c in cells])
     with csv_path.open("w", newline="") as fh:
         w = csv.writer(fh, lineterminator="\n")
         w.writerow(CSV_COLUMNS)
-        for r in rows:
-            w.writerow(
-                [r.method, r.protocol, r.config_hash, r.git_commit, len(r.seeds), r.task_orders, r.episodes]
-                + [v for k, _ in THETA_COLUMNS for v in _iv_csv(r.theta.get(k))]
-                + [v for k, _ in PAIRED_COLUMNS for v in _iv_csv(_paired(r)[k])]
-                + [_csv_num(r.agg.iqm_acc), _csv_num(r.agg.p_improvement), " ".join(r.ties)]
-                + [_csv_num(getattr(r.stats[k], part)) for k, _, _ in METRICS for part in ("mean", "low", "high")]
-                + [r.memory.capacity, r.memory.per_task, r.memory.selection,
-                   " ".join(_csv_num(v) or "nan" for v in r.kept_offered_mean)]
-                + [v for c in CLAIMS for v in _iv_csv(r.claims.get(c.key))] + [" ".join(r.identical_to)]
-            )
+        w.writerows(lines_csv)
     command = command or "python -m llftc_bench.leaderboard"
     title = "# llftc_bench leaderboard" + (f": suite `{suite}`" if suite else "")
     head = [title, "", "Generated by the command below from the finished result files; do not edit by hand.", "",
@@ -278,6 +251,13 @@ def write(rows: Sequence[Row], out_dir: Path | str, command: str | None = None, 
     lines += [""] + identical_lines(rows)
     if suite is not None:
         lines += [""] + gate_lines(rows, suite_gates(suite))
+    incomplete = [r for r in rows if not r.run_counts.complete]
+    lost = unranked_lines(every) if every is not None else []
+    if incomplete or lost:
+        lines += ["", "## Runs lost", "", "Rows averaged over their finished runs only, listed after the complete rows "
+                  "and not ranked (a diverged or missing run is where a method failed or cost most; "
+                  "`llftc_bench/analysis/run_counts.py`):", ""]
+        lines += [f"- {r.method} / {r.protocol} / {r.config_hash}: {r.run_counts.label()}" for r in incomplete] + lost
     warnings = [w for r in rows for w in r.warnings]
     if warnings:
         lines += ["", "## Warnings", ""] + [f"- {w}" for w in warnings]
@@ -346,8 +326,9 @@ def main(argv: Sequence[str] | None = None) -> int:
                   "folder (created when missing). Fix: pass another path", file=sys.stderr)
             return 2
     try:
-        results = collect(runs)
-        rows = aggregate(results)
+        every = collect_all(runs)
+        results = [r for r in every if r.finished]
+        rows = aggregate(results, every)
     except (TypeError, KeyError, IndexError, AttributeError) as err:  # a result file of odd values
         print(f"llftc_bench.leaderboard: error: a result file under {' '.join(map(str, runs))} holds values of "
               f"the wrong type ({type(err).__name__}: {err}); expected result files of llftc_bench.run. Fix: "
@@ -357,7 +338,11 @@ def main(argv: Sequence[str] | None = None) -> int:
         print(f"llftc_bench.leaderboard: error: {err}", file=sys.stderr)
         return 2
     command = " ".join(["python -m llftc_bench.leaderboard", *map(shlex.quote, argv)]).strip()
-    csv_path, readme = write(rows, args.out, command=command, suite=args.suite, results=results)
+    try:
+        csv_path, readme = write(rows, args.out, command=command, suite=args.suite, results=results, every=every)
+    except ValueError as err:  # a triple with its mean outside its interval (check_triples)
+        print(f"llftc_bench.leaderboard: error: {err}", file=sys.stderr)
+        return 2
     if args.wandb != "disabled":
         from llftc_bench.outputs.loggers import RunLogger
 
