@@ -64,6 +64,17 @@ def test_a_budget_axis_shows_the_presets_buffer_and_a_methods_x_memory_table(tmp
     assert "Suites with several buffers show the rows with their preset's: budget 300 b." in lines
 
 
+def test_a_row_with_runs_lost_says_so_in_its_cell(tmp_path):
+    lost = theta("gem", (0.6, 0.5, 0.7), (0.0, -0.1, 0.1), seeds=8) | {
+        "runs_launched": 9, "runs_diverged": 1, "runs_missing": 1}
+    whole = theta("er", (0.7, 0.6, 0.8), (0.0, 0.0, 0.0), seeds=10) | {
+        "runs_launched": 10, "runs_diverged": 0, "runs_missing": 0}
+    board(tmp_path, "rooms", [lost, whole])
+    lines = summary.table(tmp_path)
+    assert lines[2] == "| gem | 0.60 [0.50, 0.70] / 0.00 [-0.10, 0.10] (8 of 10 runs) |"
+    assert lines[3] == "| er | 0.70 [0.60, 0.80] / 0.00 [0.00, 0.00] |"
+
+
 def test_write_replaces_only_the_block(tmp_path):
     board(tmp_path, "paper", [theta("gem", (0.2, 0.1, 0.3), (0.0, 0.0, 0.0), protocol="cyclic")])
     readme = tmp_path / "R.md"

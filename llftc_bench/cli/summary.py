@@ -45,6 +45,15 @@ def _cell(row: dict[str, str], key: str) -> str:
     return "n/a" if math.isnan(m) else f"{m:.2f} [{lo:.2f}, {hi:.2f}]"
 
 
+def _lost(row: dict[str, str]) -> str:
+    """`` (8 of 10 runs)`` for a row with runs diverged, unfinished or missing (its leaderboard does not rank
+    it: llftc_bench/analysis/run_counts.py); "" for a complete row or a CSV without the counts."""
+    if not row.get("runs_launched"):
+        return ""
+    planned = int(row["runs_launched"]) + int(row.get("runs_missing") or 0)
+    return f" ({row['seeds']} of {planned} runs)" if int(row["seeds"]) < planned else ""
+
+
 def _memory(row: dict[str, str]) -> str:
     """A row's buffer as the leaderboard names it (``300 b``, ``2000/task b``); "" for a CSV without it."""
     if not row.get("memory_capacity"):
@@ -119,7 +128,7 @@ def table(root: Path) -> list[str]:
         cells = []
         for s in names:
             r = suites[s].get(m)
-            cells.append("-" if r is None else f"{_cell(r, 'acc')} / {_cell(r, 'bwt')}")
+            cells.append("-" if r is None else f"{_cell(r, 'acc')} / {_cell(r, 'bwt')}{_lost(r)}")
         lines.append(f"| {m} | " + " | ".join(cells) + " |")
     sizes = []
     for s in names:
@@ -129,7 +138,8 @@ def table(root: Path) -> list[str]:
         count = str(runs[0]) if len(runs) == 1 else f"{runs[0]}-{runs[-1]}"
         sizes.append(f"{s}: {rows[0]['protocol']}, {count} runs per method "
                      f"(seeds x task orders), {episodes} test episodes per cell")
-    lines += ["", "pi_theta alone, mean over runs [90% two-level interval]; `-`: not run; " + "; ".join(sizes) + "."]
+    lines += ["", "pi_theta alone, mean over the finished runs [90% two-level interval]; `(k of n runs)`: runs "
+              "diverged or missing, the row is not ranked on its leaderboard; `-`: not run; " + "; ".join(sizes) + "."]
     missing = [s for s in leaderboard_suites() if s not in suites]
     if missing:
         lines.append(f"Not measured yet: {', '.join(missing)}.")
