@@ -3,12 +3,15 @@
     python benchmarks/boards.py check [ROOT]         # every mean/low/high triple whose mean is outside [low, high]
     python benchmarks/boards.py snapshot OUT [ROOT]  # copy every results.csv under ROOT to OUT (same relative paths)
     python benchmarks/boards.py diff OLD NEW [--min 0.01]  # every cell that moved by more than --min
+    python benchmarks/boards.py time RUNS            # seconds to read a board's result files and aggregate them
 
 ``ROOT`` defaults to ``leaderboards``. ``check`` prints one line per triple outside its
 interval and the count over every triple (exit 1 when any); ``diff`` pairs the rows of two
 snapshots by (method, protocol, config_hash, memory) -- not the commit, which a regeneration
 keeps -- and prints, per board, each numeric cell whose value changed by more than ``--min``,
-as Markdown lines for CHANGELOG.md.
+as Markdown lines for CHANGELOG.md. ``time`` reads ``RUNS`` (``collect``) and aggregates its rows
+(``aggregate``: every bootstrap of the board) with the ``llftc_bench`` on ``PYTHONPATH``, and prints
+the seconds of each; run it with another checkout on ``PYTHONPATH`` for a before/after.
 """
 from __future__ import annotations
 
@@ -116,6 +119,20 @@ def diff(old: Path, new: Path, minimum: float) -> int:
     return 0
 
 
+def timing(runs: Path) -> int:
+    import time
+
+    from llftc_bench.analysis.leaderboard_rows import aggregate, collect
+
+    t0 = time.perf_counter()
+    results = collect([runs])
+    t1 = time.perf_counter()
+    rows = aggregate(results)
+    t2 = time.perf_counter()
+    print(f"{runs}: read {t1 - t0:.1f} s, aggregate (the bootstraps) {t2 - t1:.1f} s, {len(rows)} rows")
+    return 0
+
+
 def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(prog="python benchmarks/boards.py", description=__doc__.split("\n\n")[0])
     sub = p.add_subparsers(dest="cmd", required=True)
@@ -128,11 +145,15 @@ def main(argv: list[str] | None = None) -> int:
     d.add_argument("old", type=Path)
     d.add_argument("new", type=Path)
     d.add_argument("--min", type=float, default=0.01)
+    t = sub.add_parser("time")
+    t.add_argument("runs", type=Path)
     a = p.parse_args(argv)
     if a.cmd == "check":
         return check(a.root)
     if a.cmd == "snapshot":
         return snapshot(a.out, a.root)
+    if a.cmd == "time":
+        return timing(a.runs)
     return diff(a.old, a.new, a.min)
 
 
