@@ -68,27 +68,30 @@ def test_a_group_with_no_finished_run_is_named_not_tabled(tmp_path):
 
 
 def test_per_task_diagonal_and_final_and_the_tasks_learned_late(tmp_path):
-    # gem: kitchen 0 right after its training, 1 at the end (+1: late); living 1 and 1
+    # gem, order kitchen, living: kitchen 0 right after its training, 1 at the end (+1: late); living 1, 1
     late = [[0, 0], [0, 1], [1, 1]]
-    for s in (0, 1):
-        put(tmp_path, with_episodes("gem", s, late))
-    # another order of the same tasks (living first): mapped back by name, kitchen is 1 -> 1 there, so its
-    # means over the 3 runs are (0 + 0 + 1) / 3 -> 1, +0.67: late
+    put(tmp_path, with_episodes("gem", 0, late))
+    put(tmp_path, with_episodes("gem", 1, [[0, 0], [1, 1], [1, 1]]))  # kitchen 1 -> 1: the mean is 0.5 -> 1
+    # the other order (living first): kitchen is trained last, its R[T, T] is its final; by position, it
+    # does not dilute kitchen@1
     other = with_episodes("gem", 2, [[0, 0], [1, 1], [1, 1]])
     other["task_order"] = ["living", "kitchen"]
     put(tmp_path, other)
     row = aggregate(collect([tmp_path]))[0]
-    assert row.tasks == {"kitchen": pytest.approx((1 / 3, 1.0)), "living": pytest.approx((1.0, 1.0))}
-    assert late_tasks(row.tasks) == ["kitchen"]
-    assert late_tasks({"a": (0.2, 0.7), "b": (0.2, 0.69)}) == ["a"]  # the tie (exactly 0.5) counts
+    assert row.tasks == {"kitchen@1": pytest.approx((0.5, 1.0)), "living@1": pytest.approx((1.0, 1.0)),
+                         "kitchen@2": pytest.approx((1.0, 1.0)), "living@2": pytest.approx((1.0, 1.0))}
+    assert list(row.tasks) == ["kitchen@1", "living@1", "kitchen@2", "living@2"]
+    assert late_tasks(row.tasks) == ["kitchen@1"]  # +0.5: the tie counts
+    assert late_tasks({"a": (0.2, 0.7), "b": (0.2, 0.69)}) == ["a"]
     assert per_task(None, []) == {}
     out = tmp_path / "out"
     assert main(["--runs", str(tmp_path), "--out", str(out)]) == 0
     table = _all_columns(out)[0]
-    assert table["tasks learned late"] == "1 (kitchen)"
-    assert table["per task: just trained R[j, j] -> final R[T, j]"] == "kitchen 0.33 -> 1.00; living 1.00 -> 1.00"
+    assert table["tasks learned late"] == "1 (kitchen@1)"
+    assert table["per task: just trained R[j, j] -> final R[T, j]"] == \
+        "kitchen@1 0.50 -> 1.00; living@1 1.00 -> 1.00; kitchen@2 1.00 -> 1.00; living@2 1.00 -> 1.00"
     r = next(csv.DictReader((out / "results.csv").open()))
-    assert (r["late_tasks"], r["late_task_names"]) == ("1", "kitchen")
+    assert (r["late_tasks"], r["late_task_names"]) == ("1", "kitchen@1")
 
 
 def test_the_run_summary_prints_each_task_just_trained_and_final():

@@ -169,19 +169,23 @@ LATE_MIN = 0.5
 
 
 def per_task(x: np.ndarray | None, seed_keys: Sequence[str]) -> dict[str, tuple[float, float]]:
-    """Per task name: (mean R[j, j], mean R[T, j]) of pi_theta over the runs of ``x`` (``(runs, T + 1,
-    T, E)``), each run's position ``j`` mapped back to its task through its order (``seed_keys``:
-    ``seed/<json order>``). Empty without per-episode records."""
+    """Per task and position, ``<task>@<j>`` (task ``j``, 1-based, of its run's order: ``seed_keys`` are
+    ``seed/<json order>``): (mean R[j, j], mean R[T, j]) of pi_theta over the runs of ``x`` (``(runs,
+    T + 1, T, E)``) that hold that task there, in order of position, then task. By position, not by task
+    alone: a task trained first has every later task to learn from before the end, trained last it has
+    none (its R[T, T] is its final), and a mean over both would hide the late learning of the first.
+    Empty without per-episode records."""
     if x is None:
         return {}
     R = x.mean(axis=-1)
     T = R.shape[-1]
-    by: dict[str, list[tuple[float, float]]] = {}
+    by: dict[tuple[int, str], list[tuple[float, float]]] = {}
     for k, key in enumerate(seed_keys):
         order = json.loads(key.split("/", 1)[1])
         for j in range(T):
-            by.setdefault(str(order[j]), []).append((float(R[k, j + 1, j]), float(R[k, T, j])))
-    return {t: (float(np.mean([a for a, _ in v])), float(np.mean([b for _, b in v]))) for t, v in by.items()}
+            by.setdefault((j + 1, str(order[j])), []).append((float(R[k, j + 1, j]), float(R[k, T, j])))
+    return {f"{t}@{j}": (float(np.mean([a for a, _ in v])), float(np.mean([b for _, b in v])))
+            for (j, t), v in sorted(by.items())}
 
 
 def late_tasks(tasks: dict[str, tuple[float, float]]) -> list[str]:
