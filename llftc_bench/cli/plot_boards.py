@@ -27,6 +27,11 @@ def read_leaderboard(csv_path: Path) -> list[dict]:
     return rows
 
 
+def _planned(r: dict) -> int:
+    """The runs of a CSV row's grid (launched + missing, llftc_bench/analysis/run_counts.py); 0 without the counts."""
+    return int(r.get("runs_launched") or 0) + int(r.get("runs_missing") or 0)
+
+
 def _f(s: str) -> float:
     return float(s) if s not in ("", None) else math.nan
 
@@ -54,7 +59,8 @@ def plot_leaderboard(csv_path: Path | str, path: Path | str) -> Path:
         for p in protocols:
             members = sorted(
                 (r for r in rows if r["protocol"] == p),
-                key=lambda r: (-_rank(r) if math.isfinite(_rank(r)) else math.inf, r["method"]),
+                key=lambda r: (_planned(r) > int(r.get("seeds") or 0),  # a row with runs lost: unranked, last
+                               -_rank(r) if math.isfinite(_rank(r)) else math.inf, r["method"]),
             )
             multi = {m for m in methods if sum(r["method"] == m for r in members) > 1}
             start = x
@@ -71,6 +77,8 @@ def plot_leaderboard(csv_path: Path | str, path: Path | str) -> Path:
                             x, mean, yerr=[[mean - low], [high - mean]], color="black", capsize=4, linewidth=1.2
                         )
                     n = r.get("seeds", "?")
+                    if _planned(r) > int(r.get("seeds") or 0):
+                        n = f"{n} of {_planned(r)}"
                     ax.text(
                         x,
                         (high if math.isfinite(high) else mean) + 0.02,
