@@ -8,8 +8,8 @@
 ``ROOT`` defaults to ``leaderboards``. ``check`` prints one line per triple outside its
 interval and the count over every triple (exit 1 when any); ``diff`` pairs the rows of two
 snapshots by (method, protocol, config_hash, memory) -- not the commit, which a regeneration
-keeps -- and prints, per board, each numeric cell whose value changed by more than ``--min``,
-as Markdown lines for CHANGELOG.md. ``time`` reads ``RUNS`` (``collect``) and aggregates its rows
+keeps -- and prints, per board and row, each numeric cell whose value changed by more than
+``--min``, as Markdown lines for CHANGELOG.md. ``time`` reads ``RUNS`` (``collect``) and aggregates its rows
 (``aggregate``: every bootstrap of the board) with the ``llftc_bench`` on ``PYTHONPATH``, and prints
 the seconds of each; run it with another checkout on ``PYTHONPATH`` for a before/after.
 """
@@ -103,14 +103,17 @@ def diff(old: Path, new: Path, minimum: float) -> int:
             if n is None:
                 lines.append(f"  - {label}: row gone")
                 continue
+            cells = []
             for c in oh:
                 if c not in nh or c in KEY:
                     continue
                 a, b = _num(r[c]), _num(n[c])
                 if math.isfinite(a) and math.isfinite(b) and abs(a - b) > minimum:
-                    lines.append(f"  - {label} `{c}`: {a:.2f} -> {b:.2f}")
+                    cells.append(f"`{c}` {a:.2f} -> {b:.2f}")
                 elif math.isfinite(a) != math.isfinite(b):
-                    lines.append(f"  - {label} `{c}`: {r[c] or 'empty'} -> {n[c] or 'empty'}")
+                    cells.append(f"`{c}` {r[c] or 'empty'} -> {n[c] or 'empty'}")
+            if cells:
+                lines.append(f"  - {label}: " + "; ".join(cells))
         added = [c for c in nh if c not in oh]
         if added:
             lines.append(f"  - new columns: {', '.join(f'`{c}`' for c in added)}")

@@ -31,8 +31,8 @@ a ``metric`` that maps one seed's cell means (shape ``cells``) to a number (e.g.
   above a threshold (tasks completed: success >= 0.5) is not smooth in the episodes, and
   its plug-in percentile interval is not centred on it: a 5/10 cell counts as completed,
   but a resample of its 10 episodes stays >= 0.5 with probability 0.62 only, so the
-  resampled counts sit below the estimate and the interval can exclude it (paper's pi:
-  4.40 [3.60, 4.30] before this rule). Such a statistic resamples runs only, each run's
+  resampled counts sit below the estimate and the interval can exclude it (pi's 4.40 tasks
+  on `paper` get [3.60, 4.30] that way). Such a statistic resamples runs only, each run's
   count as measured on its test episodes: the interval is over seeds and task orders, the
   percentile interval of a plain mean (which holds it on every committed board; the
   leaderboard refuses a triple that does not), and the test-episode noise of each cell is
