@@ -23,6 +23,7 @@ rest on one episode per cell, and each row says so.
 """
 from __future__ import annotations
 
+import json
 import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
@@ -160,7 +161,36 @@ def combined_difference(members: Sequence[RunResults]) -> Interval | None:
         b.append(y[0, :, :E])
     E = min(v.shape[-1] for v in a + b)
     A, B = np.stack([v[:, :E] for v in a]), np.stack([v[:, :E] for v in b])
-    return paired_difference(A, B, lambda m: float(m.mean()), n_resamples=RESAMPLES)
+    return paired_difference(A, B, np.mean, n_resamples=RESAMPLES)
+
+
+#: a task is learned late when its final success exceeds its success right after its own training by this
+LATE_MIN = 0.5
+
+
+def per_task(x: np.ndarray | None, seed_keys: Sequence[str]) -> dict[str, tuple[float, float]]:
+    """Per task and position, ``<task>@<j>`` (task ``j``, 1-based, of its run's order: ``seed_keys`` are
+    ``seed/<json order>``): (mean R[j, j], mean R[T, j]) of pi_theta over the runs of ``x`` (``(runs,
+    T + 1, T, E)``) that hold that task there, in order of position, then task. By position, not by task
+    alone: a task trained first has every later task to learn from before the end, trained last it has
+    none (its R[T, T] is its final), and a mean over both would hide the late learning of the first.
+    Empty without per-episode records."""
+    if x is None:
+        return {}
+    R = x.mean(axis=-1)
+    T = R.shape[-1]
+    by: dict[tuple[int, str], list[tuple[float, float]]] = {}
+    for k, key in enumerate(seed_keys):
+        order = json.loads(key.split("/", 1)[1])
+        for j in range(T):
+            by.setdefault((j + 1, str(order[j])), []).append((float(R[k, j + 1, j]), float(R[k, T, j])))
+    return {f"{t}@{j}": (float(np.mean([a for a, _ in v])), float(np.mean([b for _, b in v])))
+            for (j, t), v in sorted(by.items())}
+
+
+def late_tasks(tasks: dict[str, tuple[float, float]]) -> list[str]:
+    """The tasks of :func:`per_task` learned late: final minus just-trained success at least :data:`LATE_MIN`."""
+    return [t for t, (trained, final) in tasks.items() if final - trained >= LATE_MIN - 1e-12]
 
 
 @dataclass(frozen=True)
@@ -181,5 +211,5 @@ def aggregates(x: np.ndarray | None, y: np.ndarray | None) -> Aggregates:
     return Aggregates(iqm(per_seed_acc), p)
 
 
-__all__ = ["Aggregates", "THETA_METRICS", "aggregates", "combined_difference", "episode_array", "paired_to",
+__all__ = ["Aggregates", "LATE_MIN", "THETA_METRICS", "late_tasks", "per_task", "aggregates", "combined_difference", "episode_array", "paired_to",
            "run_outcomes", "summary_rows", "theta_stats"]

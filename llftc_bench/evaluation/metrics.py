@@ -35,6 +35,7 @@ __all__ = [
     "acc",
     "bwt",
     "plasticity",
+    "just_trained",
     "fwt",
     "forgetting",
     "mean_actions",
@@ -53,6 +54,8 @@ METRIC_KEYS = (
     "mean_actions",
     "action_forgetting",
     "action_ratio_vs_pi",
+    "task_just_trained",
+    "task_final",
 )
 """The keys of :func:`all_metrics`, fixed: result files and leaderboards use them."""
 
@@ -97,6 +100,17 @@ def plasticity(R) -> float:
     return float(R[np.arange(1, T + 1), np.arange(T)].mean())
 
 
+def just_trained(R) -> np.ndarray:
+    """``R[j, j]`` per task ``j`` (1-based rows, as :func:`plasticity` averages them): the success on
+    each task right after its own training. Beside the final row ``R[T, :]`` it shows where a
+    positive BWT comes from: a task learned late (low ``R[j, j]``, high ``R[T, j]``: it kept
+    improving while later tasks trained) rather than a task remembered better
+    (docs/protocol-and-metrics.md)."""
+    R = _check_R(R)
+    T = R.shape[1]
+    return R[np.arange(1, T + 1), np.arange(T)].copy()
+
+
 def fwt(R) -> float:
     """Forward transfer (GEM paper): ``FWT = 1/(T-1) sum_{j=2}^{T} (R[j-1, j] - R[0, j])``.
 
@@ -128,6 +142,49 @@ def forgetting(R) -> float:
         return math.nan
     best = R[1:T, : T - 1].max(axis=0)
     return float((best - R[T, : T - 1]).mean())
+
+
+# Batched forms: the same formulas on ``(..., T+1, T)`` stacks (every resample and run of a
+# bootstrap at once, :func:`llftc_bench.evaluation.statistics.batched`), without the checks
+# (the bootstraps pass cell means of checked 0/1 outcomes). tests/test_metrics.py holds each
+# equal to its scalar form.
+
+
+def _acc_batched(R: np.ndarray) -> np.ndarray:
+    return R[..., -1, :].mean(axis=-1)
+
+
+def _bwt_batched(R: np.ndarray) -> np.ndarray:
+    T = R.shape[-1]
+    if T == 1:
+        return np.full(R.shape[:-2], math.nan)
+    j = np.arange(T - 1)
+    return (R[..., T, j] - R[..., j + 1, j]).sum(axis=-1) / (T - 1)
+
+
+def _plasticity_batched(R: np.ndarray) -> np.ndarray:
+    T = R.shape[-1]
+    return R[..., np.arange(1, T + 1), np.arange(T)].mean(axis=-1)
+
+
+def _fwt_batched(R: np.ndarray) -> np.ndarray:
+    T = R.shape[-1]
+    if T == 1:
+        return np.full(R.shape[:-2], math.nan)
+    c = np.arange(1, T)
+    return (R[..., c, c] - R[..., 0, c]).sum(axis=-1) / (T - 1)
+
+
+def _forgetting_batched(R: np.ndarray) -> np.ndarray:
+    T = R.shape[-1]
+    if T == 1:
+        return np.full(R.shape[:-2], math.nan)
+    return (R[..., 1:T, : T - 1].max(axis=-2) - R[..., T, : T - 1]).mean(axis=-1)
+
+
+for _f, _b in ((acc, _acc_batched), (bwt, _bwt_batched), (plasticity, _plasticity_batched), (fwt, _fwt_batched),
+               (forgetting, _forgetting_batched)):
+    _f.batched = _b  # what statistics.batched attaches (metrics sits beside statistics, not above it)
 
 
 # --------------------------------------------------------------------------- action metrics
@@ -197,7 +254,8 @@ def all_metrics(R, A, A_pi=None) -> dict:
     Keys (fixed, :data:`METRIC_KEYS`): ``acc``, ``bwt``, ``plasticity``, ``fwt``, ``forgetting`` (floats),
     ``mean_actions`` (list of T floats, one per task, the final row of ``A``),
     ``action_forgetting`` (float), ``action_ratio_vs_pi`` (float; ``nan`` when ``A_pi``
-    is None). ``A_pi`` is pi alone's action matrix of the same shape as ``A`` (its final
+    is None), ``task_just_trained`` and ``task_final`` (lists of T floats: ``R[j, j]`` per task,
+    :func:`just_trained`, and the final row ``R[T, j]``). ``A_pi`` is pi alone's action matrix of the same shape as ``A`` (its final
     row is used) or directly its final row of length T. Undefined values are ``nan``.
     """
     R = _check_R(R)
@@ -223,6 +281,8 @@ def all_metrics(R, A, A_pi=None) -> dict:
         "mean_actions": mean_actions(A),
         "action_forgetting": action_forgetting(A),
         "action_ratio_vs_pi": ratio,
+        "task_just_trained": just_trained(R),
+        "task_final": R[-1].copy(),
     }
     return {k: _to_python(out[k]) for k in METRIC_KEYS}
 
