@@ -4,6 +4,7 @@
     python benchmarks/llftc_trace.py record er.jsonl -- --suite paper_learns --method er --output /tmp/t --run-name er
     python benchmarks/llftc_trace.py compare gem.jsonl er.jsonl   # two methods, same seed and order
     python benchmarks/llftc_trace.py buffer /tmp/t/gem /tmp/t/er   # the verbs of each run's final buffer
+    python benchmarks/llftc_trace.py same leaderboards/paper_learns/runs   # which methods' LLfTC rows are identical
 
 ``record`` runs ``python -m llftc_bench.run`` (the flags after ``--``) in this process with
 :meth:`~llftc_bench.agents.lookahead.LLfTCActor.choose` wrapped: every decision of every LLfTC
@@ -17,14 +18,17 @@ an untraced run writes (tests/test_llftc_identity.py checks it on the smoke pres
 
 ``compare`` aligns two traces decision by decision and counts, per test row, the decisions on
 the same state (an episode is followed until the two trajectories split), the verbs A's
-pi_theta proposes, who A executed, the decisions whose logits are equal (the nets' outputs
+pi_theta proposes, who A executed (and how often every candidate failed, pi's retries too: the
+tie at B = +inf goes to the first simulated, pi_theta's), the decisions whose logits are equal (the nets' outputs
 bit for bit), those where the two pi_theta proposals differ, where that changed the executed
 action, and otherwise why not (each trace's pi_theta candidate proposed pi's action, or lost to
 pi's: pi's completed the sub-goal, pi's B was lower, or pi_theta's failed). ``--json`` prints the
 counts as one object. pi acts in every training episode, so the pairs offered to the buffer do
 not depend on the method, and two methods with the same buffer settings train on the same
 entries (joint keeps every pair); ``buffer`` prints their verbs from a run folder's last
-checkpoint.
+checkpoint. ``same`` reads committed result files only: per seed and task order, the learning
+methods grouped by identical last-row LLfTC episodes, and how many of each method's last-row
+pi_theta-alone episodes equal gem's.
 """
 from __future__ import annotations
 
@@ -147,6 +151,8 @@ def compare(a: Path, b: Path) -> dict[str, dict[str, int]]:
             continue
         c["decisions"] += 1
         c[f"A chose {da['by']}"] += 1
+        if all(x["B"] is None for x in da["cands"]):  # every candidate failed: the first simulated is executed
+            c[f"A chose {da['by']}, every candidate failed"] += 1
         c[f"A's pi_theta proposes {ACTION_NAMES[da['theta'][0]]}"] += 1
         c["pi_theta logits equal"] += da["logits_top2"] == db["logits_top2"]
         if da["theta"] == db["theta"]:
@@ -175,6 +181,37 @@ def buffer_actions(run: Path) -> dict[str, int]:
     return {ACTION_NAMES[int(v)]: int(c) for v, c in zip(verbs, counts, strict=True)}
 
 
+def _last_row(res: dict, policy: str) -> tuple:
+    eps = [e for e in res["episodes"] if e["policy"] == policy and e["phase"] == "test"]
+    last = eps[-1]["after_task"] if eps else None
+    return tuple((e["task"], e["seed"], e["success"], e["actions"], e["failed_actions"],
+                  json.dumps(e["chosen_by"], sort_keys=True)) for e in eps if e["after_task"] == last)
+
+
+def same_episodes(runs: Path) -> list[tuple[int, str, list[list[str]], dict[str, float]]]:
+    """For each (seed, task order) of the result files under ``runs``: the learning methods grouped
+    by identical last-row LLfTC episodes (task, seed, success, actions, failed actions, chosen_by),
+    and each method's share of last-row pi_theta-alone episodes equal to gem's (when gem ran)."""
+    by_run: dict[tuple[int, str], dict[str, dict]] = {}
+    for f in sorted(runs.glob("*/results.json")):
+        res = json.loads(f.read_text())
+        if _last_row(res, "llftc"):
+            by_run.setdefault((res["seed"], ",".join(res["task_order"])), {})[res["method"]] = res
+    out = []
+    for (seed, order), methods in sorted(by_run.items()):
+        groups: dict[tuple, list[str]] = {}
+        for m, res in sorted(methods.items()):
+            groups.setdefault(_last_row(res, "llftc"), []).append(m)
+        agree = {}
+        if "gem" in methods:
+            ref = _last_row(methods["gem"], "pi_theta")
+            for m, res in sorted(methods.items()):
+                mine = _last_row(res, "pi_theta")
+                agree[m] = sum(x == y for x, y in zip(ref, mine, strict=True)) / len(ref)
+        out.append((seed, order, list(groups.values()), agree))
+    return out
+
+
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     sub = ap.add_subparsers(dest="cmd", required=True)
@@ -185,9 +222,17 @@ def main() -> int:
     c.add_argument("a", type=Path)
     c.add_argument("b", type=Path)
     c.add_argument("--json", action="store_true", help="print the counts as one JSON object")
+    q = sub.add_parser("same", help="committed runs: methods with identical last-row LLfTC episodes, per seed and order")
+    q.add_argument("runs", type=Path, help="a folder of run folders, e.g. leaderboards/paper_learns/runs")
     k = sub.add_parser("buffer", help="the verbs of the shared buffer in each run folder's last checkpoint")
     k.add_argument("runs", type=Path, nargs="+")
     args = ap.parse_args()
+    if args.cmd == "same":
+        for seed, order, groups, agree in same_episodes(args.runs):
+            print(f"seed {seed}, order {order}: identical LLfTC last rows: {' | '.join(map(', '.join, groups))}")
+            print("  pi_theta alone, last row, share of episodes equal to gem's: "
+                  + ", ".join(f"{m} {v:.2f}" for m, v in agree.items()))
+        return 0
     if args.cmd == "buffer":
         for run in args.runs:
             print(f"{run}: {buffer_actions(run)}")

@@ -71,3 +71,10 @@ def test_paper_learns_pi_theta_proposes_moveahead_at_every_llftc_decision_for_tw
     assert last["A chose pi_theta"] > 0
     # so the last row's LLfTC episodes are the same, episode by episode
     assert _llftc(res_a, "2") == _llftc(res_b, "2") != []
+
+
+def test_the_claims_section_says_why_its_rows_can_be_one_number():
+    from llftc_bench.analysis.gates import LLFTC_IDENTITY, claim_lines
+
+    lines = claim_lines([])
+    assert lines.index(LLFTC_IDENTITY) < lines.index("| row | claim | paper | runs | measured | verdict |")

@@ -246,6 +246,18 @@ def gate_lines(rows: Sequence, suite: SuiteGates) -> list[str]:
     return lines
 
 
+#: the sentence of the "Claims" section on why its rows can be one number: Eq. 4 reads pi_theta only
+#: through its proposal, so methods whose pi_theta proposes the same verb at every state the test
+#: visits get the same LLfTC episodes (measured by ``benchmarks/llftc_trace.py``)
+LLFTC_IDENTITY = (
+    "Eq. 4 reads pi_theta only through its proposed action, so where every method's pi_theta proposes the same "
+    "action at every state the test visits, the LLfTC episodes and these claims are the same for every method and "
+    "measure pi with one fixed extra candidate, not what a method learned: on `paper_learns` (seed 0, default "
+    "order) gem's and er's pi_theta propose MoveAhead at all 2768 decisions of the last row's LLfTC episodes, "
+    "with logits that differ at every one, after training on the same buffer of 252 MoveAhead, 44 PickupObject "
+    "and 4 rotation pairs (`python benchmarks/llftc_trace.py`).")
+
+
 def claim_lines(rows: Sequence) -> list[str]:
     """The README's "Claims" section: every claim of :data:`llftc_bench.evaluation.claims.CLAIMS`
     on every row that tested LLfTC and pi alone (``Row.claims``), with its verdict."""
@@ -264,7 +276,7 @@ def claim_lines(rows: Sequence) -> list[str]:
              "least it for the counts and the difference, below it for the ratios); `not reproduced`: it lies "
              "wholly on the other side; `not told apart`: it holds the paper's value. The paper's 3 of 5 for pi "
              "alone is its RRT column (under the budget in scenes 1, 3, 4); row 0 is held against LLfTC's 3 of "
-             "5: where it reaches it, the paper's count needs no training.", "",
+             "5: where it reaches it, the paper's count needs no training.", "", LLFTC_IDENTITY, "",
              "| row | claim | paper | runs | measured | verdict |", "|---|---|---|---|---|---|"]
     found = [r for r in rows if r.claims]
     if not found:
