@@ -19,8 +19,8 @@ an untraced run writes (tests/test_llftc_identity.py checks it on the smoke pres
 ``compare`` aligns two traces decision by decision and counts, per test row, the decisions on
 the same state (an episode is followed until the two trajectories split), the verbs A's
 pi_theta proposes, who A executed (and how often every candidate failed, pi's retries too: the
-tie at B = +inf goes to the first simulated, pi_theta's), the decisions whose logits are equal (the nets' outputs
-bit for bit), those where the two pi_theta proposals differ, where that changed the executed
+tie at B = +inf goes to the first simulated, pi_theta's), the decisions whose two largest
+logits are equal (to 5 decimals), those where the two pi_theta proposals differ, where that changed the executed
 action, and otherwise why not (each trace's pi_theta candidate proposed pi's action, or lost to
 pi's: pi's completed the sub-goal, pi's B was lower, or pi_theta's failed). ``--json`` prints the
 counts as one object. pi acts in every training episode, so the pairs offered to the buffer do
@@ -133,7 +133,7 @@ def why_theta_lost(d: dict) -> str:
 def compare(a: Path, b: Path) -> dict[str, dict[str, int]]:
     """Per test row: the decisions of A and B on the same state (until their episodes split), those
     where pi_theta's proposals differ, where that changed the executed action, and otherwise why not;
-    pi_theta's verbs in A; the decisions whose pi_theta logits are equal."""
+    pi_theta's verbs in A; the decisions whose two largest pi_theta logits are equal."""
     from llftc_bench.sim.vocabulary import ACTION_NAMES
 
     ta, tb = load(a), load(b)
