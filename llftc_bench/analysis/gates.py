@@ -253,7 +253,7 @@ LLFTC_IDENTITY = (
     "Eq. 4 reads pi_theta only through its proposed action, so where every method's pi_theta proposes the same "
     "action at every state the test visits, the LLfTC episodes and these claims are the same for every method and "
     "measure pi with one fixed extra candidate, not what a method learned: on `paper_learns` (seed 0, default "
-    "order) gem's and er's pi_theta propose MoveAhead at all 2768 decisions of the last row's LLfTC episodes, "
+    "order) gem's, er's and joint's pi_theta propose MoveAhead at all 2768 decisions of the last row's LLfTC episodes, "
     "with logits that differ at every one, after training on the same buffer of 252 MoveAhead, 44 PickupObject "
     "and 4 rotation pairs (`python benchmarks/llftc_trace.py`).")
 
