@@ -272,3 +272,15 @@ def test_relaunch_skips_finished_resumes_restarts_and_reports_failures(local_swe
     assert p.returncode == 0, p.stdout + p.stderr
     assert "3 finished (skipped), 0 new, 0 to resume, 1 to restart" in p.stdout
     assert rows(tmp_path / "lb") == expected
+
+
+def test_a_diverged_run_is_skipped_not_resumed(smoke_specs, tmp_path):
+    """A diverged run's folder (results.json status diverged, its last checkpoint kept) is a
+    measured outcome: a re-launched sweep skips it instead of resuming it (a resume is refused)."""
+    spec = smoke_specs[0]
+    run_dir = tmp_path / spec.name
+    run_dir.mkdir()
+    (run_dir / "checkpoint.pt").write_bytes(b"kept")
+    for status, action in (("running", "resume"), ("diverged", "skip"), ("finished", "skip")):
+        (run_dir / "results.json").write_text(json.dumps({"status": status}))
+        assert plan(spec, tmp_path).action == action, status

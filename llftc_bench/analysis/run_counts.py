@@ -28,13 +28,11 @@ import json
 from collections.abc import Sequence
 from dataclasses import dataclass
 
-from llftc_bench.protocol.results import RunResults
+from llftc_bench.protocol.results import DIVERGED, RunResults
 
 #: config keys that do not keep two rows from pairing (the method, and what does not change the numbers)
 UNPAIRED_KEYS = frozenset({"method", "run_name", "seed", "output", "wandb", "checkpoint_every", "video", "resume",
                            "overwrite"})
-#: the ``status`` of a run stopped for a non-finite or unbounded training loss
-DIVERGED = "diverged"
 
 
 @dataclass(frozen=True)

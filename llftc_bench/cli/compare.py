@@ -25,10 +25,12 @@ orders and protocols, each the command line
 by hand with the same flags lands in the same folder, and a changed preset or flag makes new
 names instead of silently reusing old results. Every run is validated before any is
 launched (a typo fails the sweep at once, listing every problem, exit status 2).
-A run counts as done only when it exits 0 and its ``results.json`` says ``finished``.
+A run counts as done when it exits 0 and its ``results.json`` says ``finished``, or when it
+exits 3 and says ``diverged`` (its training loss went past ``policy.max_loss``: a measured
+outcome that a re-run would repeat, counted by the leaderboard and never averaged).
 
 State of ``OUT/NAME`` decides what a run does, so a re-launched sweep only does what is
-missing: ``results.json`` with status ``finished`` -> skipped; a ``checkpoint.pt`` but not
+missing: ``results.json`` with status ``finished`` or ``diverged`` -> skipped; a ``checkpoint.pt`` but not
 finished -> ``--resume OUT/NAME``; a ``results.json`` that is not finished and no
 checkpoint -> restarted with ``--overwrite``; nothing -> a fresh run. A run that exits
 non-zero is reported with the tail of its log (each run's stdout and stderr are appended
@@ -74,9 +76,10 @@ from llftc_bench.cli.launchers import (
     log_tail,
     run_pythonpath,
 )
+from llftc_bench.cli.run import EXIT_NONFINITE
 from llftc_bench.cli.sweep import Order, RunSpec, Sweep, SweepError, expand, load_sweep
 from llftc_bench.config.validate import not_a_folder
-from llftc_bench.protocol.results import read_status
+from llftc_bench.protocol.results import DIVERGED, read_status
 
 __all__ = [
     "Order",
@@ -119,7 +122,7 @@ def plan(spec: RunSpec, output: Path, python: str = sys.executable) -> Job:
     run_dir = output / spec.name
     base = [python, "-m", "llftc_bench.run", *spec.args, "--output", str(output), "--run-name", spec.name]
     status = read_status(run_dir)
-    if status == "finished":
+    if status in ("finished", DIVERGED):
         action, extra = "skip", None
     elif (run_dir / "checkpoint.pt").exists():
         action, extra = "resume", ["--resume", str(run_dir)]
@@ -159,6 +162,9 @@ def _drive(launcher: Any, jobs: list[Job], workers: int, say: Callable[[str], No
             if rc == 0 and status == "finished":
                 done += 1
                 line(f"done    {job.spec.name} ({secs:.1f} s)")
+            elif rc == EXIT_NONFINITE and status == DIVERGED:
+                done += 1
+                line(f"done    {job.spec.name}: diverged after {secs:.1f} s (counted, not averaged); log {job.log}")
             else:
                 # exit 0 without a finished result happens too (a resume from a checkpoint of the
                 # last step whose results.json still said running); it is not a result
@@ -256,9 +262,11 @@ def main(argv: Sequence[str] | None = None) -> int:
     jobs = [plan(r, output) for r in runs]
     todo = [j for j in jobs if j.action != "skip"]
     counts = {a: sum(j.action == a for j in jobs) for a in ("skip", "fresh", "resume", "restart")}
+    diverged = sum(j.action == "skip" and read_status(j.run_dir) == DIVERGED for j in jobs)
     say(
         f"{args.sweep}: {len(jobs)} runs in {output}: {counts['skip']} finished (skipped), {counts['fresh']} new, "
         f"{counts['resume']} to resume, {counts['restart']} to restart"
+        + (f"; {diverged} of the skipped diverged (counted by the leaderboard, not averaged)" if diverged else "")
     )
     if args.dry_run:
         for j in jobs:

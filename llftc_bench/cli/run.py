@@ -52,11 +52,10 @@ from pathlib import Path
 from llftc_bench import pins
 from llftc_bench.cli.build import RunParts, build, recorded_config, run_name
 from llftc_bench.config import Config, ConfigError, config_hash, parse_cli
+from llftc_bench.protocol.results import DIVERGED
 
 EXIT_USAGE = 2
 EXIT_NONFINITE = 3  # training diverged (a NaN/inf loss or gradient, or a loss above policy.max_loss)
-#: the ``status`` of a diverged run's results.json
-DIVERGED = "diverged"
 EXIT_WRITE_FAILED = 4
 #: errors of a write that failed for want of room or a working disk (exit status 4)
 WRITE_ERRNOS = (errno.ENOSPC, errno.EDQUOT, errno.EFBIG, errno.EIO, errno.EROFS)

@@ -34,6 +34,8 @@ import numpy as np
 from llftc_bench.protocol.schedule import TestRow
 
 #: the result-file format written by this version (2: written through this module; 1: before it)
+#: the ``status`` of a run stopped because its training loss was NaN/inf or above ``policy.max_loss``
+DIVERGED = "diverged"
 SCHEMA = 2
 #: the formats :func:`read_results` reads
 READABLE_SCHEMAS = (1, 2)
@@ -347,5 +349,5 @@ def write_results(path: Path, results: RunResults) -> None:
         raise OSError(e.errno, e.strerror or str(e), str(path)) from e
 
 
-__all__ = ["EpisodeRecord", "Matrix", "PolicyResults", "READABLE_SCHEMAS", "ResultsError", "Row", "RunMeta", "RunResults",
+__all__ = ["DIVERGED", "EpisodeRecord", "Matrix", "PolicyResults", "READABLE_SCHEMAS", "ResultsError", "Row", "RunMeta", "RunResults",
            "SCHEMA", "json_safe", "read_results", "read_status", "results_text", "write_results"]
