@@ -1,20 +1,24 @@
 """Wall time of one ``Method.update`` of every learning method on the same realistic buffer.
 
-    python benchmarks/update.py [--repeats 15] [--steps 20]
+    python benchmarks/update.py [--repeats 15] [--steps 20] [--optimizer adam|sgd]
 
 The buffer is what the default preset's pi_theta trains from late in a run: 300 entries,
 60 of each of 5 tasks (tasks 0-3 are the past tasks, 4 the current one), the ``default``
 features (x, y, z, cos heading, sin heading; headings on the four compass points), random
-verbs; pi_theta is the preset's 100-100 MLP, trained with Adam, lr 0.001, 20 steps per
-update, all train entries per step, torch on 1 thread (as runs are). EWC and online EWC
-first close the visits of tasks 0-3 (their Fishers), so the penalty has 4 past tasks.
+verbs; pi_theta is the preset's 100-100 MLP, trained with Adam (the default preset's; the
+paper preset's plain SGD with ``--optimizer sgd``), lr 0.001, 20 steps per update, all train
+entries per step, torch on 1 thread (as runs are). EWC and online EWC first close the visits
+of tasks 0-3 (their Fishers), so the penalty has 4 past tasks.
 
 Every repeat restores each method's starting state (net, optimizer, counters) and times
 one update; the methods take turns within a repeat, so a load spike on the machine hits
 them alike. Prints the median ms and its ratio to finetune's median from the same run,
-then GEM's previous implementation (one backward per past task, reading the buffer at
-every step; kept here only as the reference) against the library's, with a check that
-both end at bit-identical parameters, and the cost of EWC's Fisher (once per task visit).
+beside three references kept here only for that: GEM and A-GEM unfused (the loss's backward,
+then the memories' batched backward, ``fuse = False``) and GEM with one buffer read and one
+backward per past task at every step. Then one update of the library's GEM against the
+per-task and the unfused GEM, and of A-GEM against the unfused A-GEM, from the same
+parameters: whether they end at bit-identical parameters. Last, the cost of EWC's Fisher
+(once per task visit).
 """
 from __future__ import annotations
 
@@ -31,8 +35,10 @@ from llftc_bench.llftc.buffer import SharedBuffer
 from llftc_bench.llftc.features import feature_dim
 from llftc_bench.llftc.policy_net import PolicyNet
 from llftc_bench.methods import make_method
+from llftc_bench.methods.agem import AGEM
 from llftc_bench.methods.base import Method
 from llftc_bench.methods.gem import GEM
+from llftc_bench.methods.memories import PastMemories
 from llftc_bench.sim.vocabulary import NUM_ACTIONS
 
 METHODS = ("finetune", "gem", "agem", "er", "ewc", "ewc_online", "joint", "single")
@@ -58,14 +64,32 @@ def realistic_buffer(seed: int = 0) -> SharedBuffer:
 
 
 class PerTaskGEM(GEM):
-    """GEM as it was before the batched gradients: one buffer read and one backward per past task per step
-    (the rest of the update, projection and step re-projection, is the library's)."""
+    """The reference GEM: one buffer read, one forward and backward of the loss, then one ``torch.autograd.grad``
+    per past task, at every step (the projection and the step re-projection are the library's)."""
 
-    def memory_gradients(self, task: int, buffer: SharedBuffer) -> tuple[list[int], torch.Tensor]:
-        past = [k for k in buffer.tasks_present() if k != task]
-        if not past:
-            return super().memory_gradients(task, buffer)
-        return past, torch.stack([self.grad_of(buffer.entries(tasks=[k])) for k in past])
+    def data_loss(self, batch: TensorDict) -> torch.Tensor:
+        return Method.data_loss(self, batch)
+
+    def backward(self, loss: torch.Tensor, penalty: torch.Tensor) -> None:
+        loss.backward()
+
+    def step_gradients(self, task: int, buffer: SharedBuffer) -> tuple[PastMemories, torch.Tensor]:
+        past = PastMemories(buffer, task, self.num_updates)
+        if not past.tasks:
+            return past, torch.zeros(0, sum(p.numel() for p in self.params))
+        return past, torch.stack([self.grad_of(buffer.entries(tasks=[k])) for k in past.tasks])
+
+
+class UnfusedGEM(GEM):
+    """GEM with the loss's backward and its memories' batched backward apart (``fuse = False``)."""
+
+    fuse = False
+
+
+class UnfusedAGEM(AGEM):
+    """A-GEM with the loss's backward and the reference sample's apart (``fuse = False``)."""
+
+    fuse = False
 
 
 def prepared(method: Method, buf: SharedBuffer) -> Method:
@@ -94,34 +118,42 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--repeats", type=int, default=15)
     ap.add_argument("--steps", type=int, default=20)
+    ap.add_argument("--optimizer", choices=("adam", "sgd"), default="adam")
     args = ap.parse_args()
     torch.set_num_threads(1)
     buf = realistic_buffer()
     dim = feature_dim("default")
-    kw = dict(steps=args.steps, optimizer="adam", lr=1e-3)
+    kw = dict(steps=args.steps, optimizer=args.optimizer, lr=1e-3)
 
     def net() -> PolicyNet:
         torch.manual_seed(0)
         return PolicyNet(dim)
 
     methods = {name: prepared(make_method(name, net(), **kw), buf) for name in METHODS}
-    methods["gem (per-task backward, before)"] = PerTaskGEM(net(), **kw)
+    methods["gem (unfused: the loss's backward apart)"] = UnfusedGEM(net(), **kw)
+    methods["agem (unfused)"] = UnfusedAGEM(net(), **kw)
+    methods["gem (per-task backward)"] = PerTaskGEM(net(), **kw)
     times = time_updates(methods, buf, args.repeats)
     med = {name: statistics.median(ts) for name, ts in times.items()}
     print(f"one update: {args.steps} steps, {len(buf)} entries ({TASKS} tasks x {PER_TASK}, current {CURRENT}), "
-          f"features 'default' ({dim}), MLP 100-100, adam, torch threads {torch.get_num_threads()}, "
+          f"features 'default' ({dim}), MLP 100-100, {args.optimizer}, torch threads {torch.get_num_threads()}, "
           f"median of {args.repeats}")
-    print(f"{'method':34s} {'ms':>8s} {'x finetune':>11s}")
+    print(f"{'method':42s} {'ms':>8s} {'x finetune':>11s}")
     for name, ms in med.items():
-        print(f"{name:34s} {ms:8.2f} {ms / med['finetune']:11.2f}")
+        print(f"{name:42s} {ms:8.2f} {ms / med['finetune']:11.2f}")
 
-    # the two GEM implementations take the same steps
-    new, old = make_method("gem", net(), **kw), PerTaskGEM(net(), **kw)
-    s_new, s_old = new.update(CURRENT, buf), old.update(CURRENT, buf)
-    same = all(torch.equal(a, b) for a, b in zip(new.net.parameters(), old.net.parameters(), strict=True))
-    print(f"\ngem new vs before: {med['gem (per-task backward, before)'] / med['gem']:.2f}x faster; "
-          f"parameters after one update bit-identical: {same}; projections {s_new['projections']:.0f} "
-          f"vs {s_old['projections']:.0f} of {args.steps} steps")
+    # the library's GEM and A-GEM take the references' steps
+    print()
+    for fused, ref in ((make_method("gem", net(), **kw), PerTaskGEM(net(), **kw)),
+                       (make_method("gem", net(), **kw), UnfusedGEM(net(), **kw)),
+                       (make_method("agem", net(), **kw), UnfusedAGEM(net(), **kw))):
+        s_new, s_ref = fused.update(CURRENT, buf), ref.update(CURRENT, buf)
+        pairs = [(a.detach(), b.detach()) for a, b in zip(fused.net.parameters(), ref.net.parameters(), strict=True)]
+        same = all(torch.equal(a, b) for a, b in pairs)
+        diff = max(float((a - b).abs().max()) for a, b in pairs) if pairs else 0.0
+        print(f"{fused.name} vs {type(ref).__name__}: parameters after one update bit-identical: {same} (largest "
+              f"difference {diff:.3g}); projections {s_new['projections']:.0f} vs {s_ref['projections']:.0f} of "
+              f"{args.steps} steps")
 
     ewc = make_method("ewc", net(), **kw)
     fisher = []

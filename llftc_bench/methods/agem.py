@@ -9,7 +9,8 @@ past-task entries (B-ranked, not a per-task ring buffer); "other tasks" are all 
 present except the current one (in the cyclic protocol that includes tasks visited after
 it in the previous epoch). The sample is drawn without replacement by the method's seeded
 generator, once per optimizer step. The memories are read from the buffer once per update
-(:mod:`.memories`); g_ref is one backward on the sample.
+(:mod:`.memories`); g and g_ref come from one forward over the current batch and the sample
+together and one backward (:mod:`.fused`).
 
 The guarantee is about the PARAMETER CHANGE d = theta_old - theta_new of every optimizer step:
 g_ref . d >= 0 for that step's g_ref (computed at theta_old), up to the float32 rounding of
@@ -27,10 +28,10 @@ from __future__ import annotations
 from typing import Any
 
 import torch
-from tensordict import TensorDict
 
-from llftc_bench.llftc.buffer import SharedBuffer
-from llftc_bench.methods.base import Method, flat_grad, flat_params, reproject_step, set_flat_grad
+from llftc_bench.llftc.buffer import ACTION, FEATURES, SharedBuffer
+from llftc_bench.methods.base import flat_params, reproject_step
+from llftc_bench.methods.fused import FusedMethod
 from llftc_bench.methods.memories import PastMemories
 
 
@@ -46,7 +47,7 @@ def project_agem(g: torch.Tensor, g_ref: torch.Tensor) -> tuple[torch.Tensor, bo
     return g - (dot / ref_sq) * g_ref, True
 
 
-class AGEM(Method):
+class AGEM(FusedMethod):
     """A-GEM; ``sample_size`` = entries of the reference batch (paper: 256)."""
 
     name = "agem"
@@ -60,7 +61,6 @@ class AGEM(Method):
         self.total_projections = 0
         self.total_step_projections = 0
 
-    _past: PastMemories | None = None          # the memories read by this update's train_entries
     _step: tuple[torch.Tensor, torch.Tensor] | None = None    # (theta_old, g_ref) of the step in progress
 
     @property
@@ -68,27 +68,25 @@ class AGEM(Method):
         """True when the parameter change is re-projected after the step: any optimizer but plain SGD."""
         return self.optimizer_name != "sgd"
 
-    def train_entries(self, task: int, buffer: SharedBuffer) -> TensorDict:
-        self._past = PastMemories(buffer, task, self.num_updates)
-        return super().train_entries(task, buffer)
+    def memory_rows(self, past: PastMemories) -> tuple[torch.Tensor, torch.Tensor, list[int]]:
+        """One group: ``sample_size`` of all past entries drawn anew (all of them when there are no more)."""
+        mem = past.entries
+        n = mem.batch_size[0]
+        if n > self.sample_size:
+            mem = mem[torch.randperm(n, generator=self.generator)[: self.sample_size]]
+        return mem.get(FEATURES), mem.get(ACTION), [mem.batch_size[0]]
 
     def after_backward(self, task: int, buffer: SharedBuffer) -> dict[str, float]:
         self._step = None
-        past = self._past
-        if past is None or not past.matches(buffer, task, self.num_updates):
-            past = PastMemories(buffer, task, self.num_updates)
-        mem = past.entries
-        n = mem.batch_size[0]
-        if n == 0:
+        past, M = self.step_gradients(task, buffer)
+        if not past.tasks:
             return {"projections": 0.0}
-        if n > self.sample_size:
-            mem = mem[torch.randperm(n, generator=self.generator)[: self.sample_size]]
-        g_ref = self.grad_of(mem)
+        g_ref = M[0]
         if self.projects_steps:
             self._step = (flat_params(self.params), g_ref.detach())
-        g_tilde, projected = project_agem(flat_grad(self.params), g_ref)
+        g_tilde, projected = project_agem(self.current_gradient(), g_ref)
         if projected:
-            set_flat_grad(self.params, g_tilde)
+            self.write_gradient(g_tilde)
             self.total_projections += 1
         return {"projections": float(projected)}
 

@@ -17,8 +17,10 @@ episode per visit in the ``cyclic`` protocol, all epochs of the task in ``sequen
    ``cross_entropy(net(features), action)``; joint's: the mean over tasks of each task's),
 3. raises :class:`NonFiniteLossError` if that is NaN/inf (before any backward or step,
    so the parameters and the optimizer state are unchanged),
-4. backward, then ``after_backward(task, buffer)`` (GEM and A-GEM rewrite the gradients),
-   re-checks the gradients are finite, and steps the optimizer,
+4. ``backward(loss, penalty)`` (default: ``loss.backward()``; GEM and A-GEM take the current
+   batch's and their memories' gradients in one pass), then ``after_backward(task, buffer)``
+   (GEM and A-GEM rewrite the gradients), re-checks the gradients are finite, and steps the
+   optimizer,
 5. ``after_step(task, buffer)``: may rewrite the parameters the step made (GEM and A-GEM
    project the parameter change itself when the optimizer is not plain SGD).
 
@@ -171,6 +173,12 @@ class Method:
         """A term added to the cross-entropy (differentiable in the net's parameters). Default: 0."""
         return torch.zeros((), device=self.params[0].device if self.params else None)
 
+    def backward(self, loss: torch.Tensor, penalty: torch.Tensor) -> None:
+        """Fill every ``p.grad`` with the gradient of ``loss`` (= the data loss + ``penalty``). Default:
+        ``loss.backward()``. ``penalty`` comes apart so that a method taking the data loss's gradient its
+        own way (GEM's and A-GEM's fused pass, :mod:`.fused`) can add the penalty's."""
+        loss.backward()
+
     def after_backward(self, task: int, buffer: SharedBuffer) -> dict[str, float] | None:
         """Called after backward, before the step; may rewrite ``p.grad``. Returns stats summed over steps."""
         return None
@@ -262,7 +270,7 @@ class Method:
                     f"method {self.name!r}, task {task}, step {step}: loss is {float(loss.detach())} (cross-entropy "
                     f"{float(ce.detach())}, penalty {float(penalty.detach())}); no step taken. Check the buffer's features for "
                     "NaN/inf and lower lr if the net diverged")
-            loss.backward()
+            self.backward(loss, penalty)
             hook_stats = self.after_backward(task, buffer) or {}
             for k, v in hook_stats.items():
                 extra[k] = extra.get(k, 0.0) + float(v)

@@ -49,9 +49,10 @@ left (it then imposes no constraint); g_k uses all of M_k by default, or, with
 replacement by the method's seeded generator), a minibatch estimate of g_k; "past" means
 every task present other than the current one (cyclic protocol).
 
-Cost: the memories are read from the buffer once per update (:mod:`.memories`) and all rows
-of G come from one batched forward and backward (:mod:`.gradients`), equal to one backward
-per past task; the QP is solved only on a step where some g . g_k < 0.
+Cost: the memories are read from the buffer once per update (:mod:`.memories`); g and all
+rows of G come from one forward over the current batch and the memories together and one
+backward (:mod:`.fused`, :mod:`.gradients`), equal to one backward per task; the QP is solved
+only on a step where some g . g_k < 0.
 """
 from __future__ import annotations
 
@@ -60,12 +61,11 @@ from typing import Any
 import numpy as np
 import quadprog
 import torch
-from tensordict import TensorDict
 
 from llftc_bench.llftc.buffer import SharedBuffer
 from llftc_bench.methods.agem import project_agem
-from llftc_bench.methods.base import Method, flat_grad, flat_params, reproject_step, set_flat_grad
-from llftc_bench.methods.gradients import GroupGradients
+from llftc_bench.methods.base import flat_params, reproject_step
+from llftc_bench.methods.fused import FusedMethod
 from llftc_bench.methods.memories import PastMemories
 
 
@@ -102,7 +102,7 @@ def project_gem(g: torch.Tensor, G: torch.Tensor, margin: float = 0.5, eps: floa
     return g_tilde, True
 
 
-class GEM(Method):
+class GEM(FusedMethod):
     """GEM over the shared buffer; ``memory_strength`` = the QP margin (paper: 0.5), ``eps`` = 1e-3,
     ``memory_batch`` = entries of each memory per step (None: all)."""
 
@@ -127,8 +127,6 @@ class GEM(Method):
         self.total_step_projections = 0
         self.total_step_fallbacks = 0
 
-    _past: PastMemories | None = None          # the memories read by this update's train_entries
-    _group_grads: GroupGradients | None = None
     _step: tuple[torch.Tensor, torch.Tensor] | None = None    # (theta_old, G) of the step in progress
 
     @property
@@ -136,35 +134,31 @@ class GEM(Method):
         """True when the parameter change is re-projected after the step: any optimizer but plain SGD."""
         return self.optimizer_name != "sgd"
 
-    def train_entries(self, task: int, buffer: SharedBuffer) -> TensorDict:
-        self._past = PastMemories(buffer, task, self.num_updates)
-        return super().train_entries(task, buffer)
+    def memory_rows(self, past: PastMemories) -> tuple[torch.Tensor, torch.Tensor, list[int]]:
+        """One group per past task: all of its entries, or ``memory_batch`` of them drawn anew."""
+        return past.grouped() if self.memory_batch is None else past.sampled(self.memory_batch, self.generator)
 
     def memory_gradients(self, task: int, buffer: SharedBuffer) -> tuple[list[int], torch.Tensor]:
-        """The past tasks and G: row i the cross-entropy gradient on all of past task i's entries."""
-        past = self._past
-        if past is None or not past.matches(buffer, task, self.num_updates):
-            past = PastMemories(buffer, task, self.num_updates)
+        """The past tasks and G: row i the cross-entropy gradient on past task i's memory, taken now."""
+        past = self.past_memories(task, buffer)
         if not past.tasks:
-            return [], torch.zeros(0, sum(p.numel() for p in self.params))
-        if self._group_grads is None:
-            self._group_grads = GroupGradients(self.net, self.params)
-        rows = past.grouped() if self.memory_batch is None else past.sampled(self.memory_batch, self.generator)
-        return past.tasks, self._group_grads(*rows)
+            return [], torch.zeros(0, self.group_gradients.numel)
+        return past.tasks, self.group_gradients(*self.memory_rows(past))
 
     def after_backward(self, task: int, buffer: SharedBuffer) -> dict[str, float]:
         self._step = None
-        past, G = self.memory_gradients(task, buffer)
+        memories, G = self.step_gradients(task, buffer)
+        past = memories.tasks
         if not past:
             return {"past_tasks": 0.0, "projections": 0.0, "fallbacks": 0.0}
         if self.projects_steps:
             self._step = (flat_params(self.params), G.detach())
-        g = flat_grad(self.params)
+        g = self.current_gradient()
         conflict = bool((G @ g < 0).any())
         ok = True
         if conflict:
             g_tilde, ok = project_gem(g, G, margin=self.memory_strength, eps=self.eps)
-            set_flat_grad(self.params, g_tilde)
+            self.write_gradient(g_tilde)
             self.total_projections += 1
             self.total_fallbacks += int(not ok)
         return {"past_tasks": float(len(past)), "projections": float(conflict), "fallbacks": float(not ok)}

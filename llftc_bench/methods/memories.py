@@ -37,6 +37,11 @@ class PastMemories:
         self._key = (weakref.ref(buffer), task, update)
         self._grouped: tuple[torch.Tensor, torch.Tensor, list[int]] | None = None
 
+    @property
+    def update(self) -> int:
+        """The method's update number this read was made in."""
+        return self._key[2]
+
     def matches(self, buffer: SharedBuffer, task: int, update: int) -> bool:
         """True when this read is of ``buffer`` for ``task`` in update number ``update``."""
         ref, t, u = self._key
