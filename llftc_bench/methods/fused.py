@@ -13,7 +13,10 @@ gradient is taken), :meth:`FusedMethod.backward` takes the groups' gradients and
 
 Bit for bit: the batched forward's rows, the per-row weights and the per-group products are
 those of the separate passes (the :mod:`.gradients` docstring), so the loss, g and the memory
-rows equal those of the unfused step and a run's results do not change. The step is unfused
+rows equal those of the unfused step and a run's results do not change. That holds with torch
+on one thread, as runs are (``cli/build.py``); on more, MKL splits a product's rows among its
+threads by the batch's size, so a row of the 300-row batch can round otherwise (about 1e-8)
+than in the current batch alone. The step is unfused
 (``loss.backward()``, then the memories' gradients by :class:`~.gradients.GroupGradients` on
 their own) where fusing does not apply or gains nothing: no memories (no past task), a current
 batch of fewer than :data:`~.gradients.SMALL_GROUP` rows (such a group is forwarded on its own

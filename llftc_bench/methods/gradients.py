@@ -19,7 +19,9 @@ each group's weight gradient as one matrix product over its own rows, its bias g
 one sum over them), so on this project's CPU builds the rows equal the per-group results
 exactly; groups of fewer than :data:`SMALL_GROUP` rows are the exception (a matrix product of
 so few rows takes BLAS's matrix-vector path, which rounds differently), so they are computed
-on their own. The tests hold the two paths to each other, bit for bit.
+on their own. That is with torch on one thread, as runs are: on more, MKL splits a
+product's rows among its threads by the batch's size, and a row can round otherwise. The
+tests hold the two paths to each other (``tests/test_fused_step.py``: bit for bit on one thread).
 """
 from __future__ import annotations
 
