@@ -83,6 +83,11 @@ def project_gem(g: torch.Tensor, G: torch.Tensor, margin: float = 0.5, eps: floa
                          "with p = len(g)")
     if G.shape[0] == 0 or bool((G @ g >= 0).all()):
         return g, True
+    return _solve(g, G, margin, eps)
+
+
+def _solve(g: torch.Tensor, G: torch.Tensor, margin: float, eps: float) -> tuple[torch.Tensor, bool]:
+    """:func:`project_gem` past its check, for a caller that has found a conflict already."""
     mem = G.detach().double().cpu().numpy()
     grad = g.detach().double().cpu().numpy()
     t = mem.shape[0]
@@ -156,8 +161,8 @@ class GEM(FusedMethod):
         g = self.current_gradient()
         conflict = bool((G @ g < 0).any())
         ok = True
-        if conflict:
-            g_tilde, ok = project_gem(g, G, margin=self.memory_strength, eps=self.eps)
+        if conflict:                             # project_gem's own check is this one: go straight to its solve
+            g_tilde, ok = _solve(g, G, self.memory_strength, self.eps)
             self.write_gradient(g_tilde)
             self.total_projections += 1
             self.total_fallbacks += int(not ok)
@@ -176,7 +181,7 @@ class GEM(FusedMethod):
             nonlocal failed
             if not bool((G64 @ d < 0).any()):
                 return d, False
-            d_tilde, ok = project_gem(d, G64, margin=0.0, eps=self.eps)
+            d_tilde, ok = _solve(d, G64, 0.0, self.eps)
             failed = not ok
             return d_tilde, True
 

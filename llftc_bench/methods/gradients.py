@@ -172,12 +172,12 @@ class GroupGradients:
             return False                         # a layer's forward is already replaced: leave it alone
         seen = self._seen = [[] for _ in self.layers]
         for m, recorder in zip(self.layers, self._recorders, strict=True):
-            m.forward = recorder                 # an instance attribute: the module's call stays on its fast path
+            m.__dict__["forward"] = recorder     # an instance attribute: the module's call stays on its fast path
         try:
             logits = self.net(x)
         finally:
             for m in self.layers:
-                del m.forward
+                del m.__dict__["forward"]
         if any(len(v) != 1 or v[0][0].dim() != 2 for v in seen):
             return False
         _check_logits(logits, y)
