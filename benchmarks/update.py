@@ -1,4 +1,4 @@
-"""Wall time of one ``Method.update`` of every learning method on the same realistic buffer.
+"""Time of one ``Method.update`` of every learning method on the same realistic buffer.
 
     python benchmarks/update.py [--repeats 15] [--steps 20] [--optimizer adam|sgd]
 
@@ -12,7 +12,8 @@ of tasks 0-3 (their Fishers), so the penalty has 4 past tasks.
 
 Every repeat restores each method's starting state (net, optimizer, counters) and times
 one update; the methods take turns within a repeat, so a load spike on the machine hits
-them alike. Prints the median ms and its ratio to finetune's median from the same run,
+them alike. Prints the median ms, wall and this thread's CPU time (the steadier one when
+other jobs share the cores; numpy's BLAS threads, which GEM's QP may wake, are not in it), each with its ratio to finetune's median from the same run,
 beside three references kept here only for that: GEM and A-GEM unfused (the loss's backward,
 then the memories' batched backward, ``fuse = False``) and GEM with one buffer read and one
 backward per past task at every step. Then one update of the library's GEM against the
@@ -25,6 +26,7 @@ from __future__ import annotations
 import argparse
 import copy
 import math
+import os
 import statistics
 import time
 
@@ -99,18 +101,20 @@ def prepared(method: Method, buf: SharedBuffer) -> Method:
     return method
 
 
-def time_updates(methods: dict[str, Method], buf: SharedBuffer, repeats: int) -> dict[str, list[float]]:
-    """ms of one update per repeat per method, each from the method's starting state."""
+def time_updates(methods: dict[str, Method], buf: SharedBuffer, repeats: int
+                 ) -> dict[str, tuple[list[float], list[float]]]:
+    """ms of one update per repeat per method, each from the method's starting state: (wall, this thread's CPU)."""
     start = {name: copy.deepcopy(m.state_dict()) for name, m in methods.items()}
-    times: dict[str, list[float]] = {name: [] for name in methods}
+    times: dict[str, tuple[list[float], list[float]]] = {name: ([], []) for name in methods}
     for r in range(repeats + 1):              # repeat 0 is the warm-up
         for name, m in methods.items():
             m.load_state_dict(copy.deepcopy(start[name]))
-            t = time.perf_counter()
+            t, c = time.perf_counter(), time.thread_time()
             m.update(CURRENT, buf)
-            dt = (time.perf_counter() - t) * 1e3
+            dt, dc = (time.perf_counter() - t) * 1e3, (time.thread_time() - c) * 1e3
             if r:
-                times[name].append(dt)
+                times[name][0].append(dt)
+                times[name][1].append(dc)
     return times
 
 
@@ -134,13 +138,16 @@ def main() -> None:
     methods["agem (unfused)"] = UnfusedAGEM(net(), **kw)
     methods["gem (per-task backward)"] = PerTaskGEM(net(), **kw)
     times = time_updates(methods, buf, args.repeats)
-    med = {name: statistics.median(ts) for name, ts in times.items()}
+    wall = {name: statistics.median(ts[0]) for name, ts in times.items()}
+    cpu = {name: statistics.median(ts[1]) for name, ts in times.items()}
     print(f"one update: {args.steps} steps, {len(buf)} entries ({TASKS} tasks x {PER_TASK}, current {CURRENT}), "
           f"features 'default' ({dim}), MLP 100-100, {args.optimizer}, torch threads {torch.get_num_threads()}, "
-          f"median of {args.repeats}")
-    print(f"{'method':42s} {'ms':>8s} {'x finetune':>11s}")
-    for name, ms in med.items():
-        print(f"{name:42s} {ms:8.2f} {ms / med['finetune']:11.2f}")
+          f"median of {args.repeats}; load average {os.getloadavg()[0]:.1f} on {os.cpu_count()} cores")
+    print("(wall ms and this thread's CPU ms: on a loaded machine the CPU time is the steadier figure)")
+    print(f"{'method':42s} {'ms':>8s} {'x finetune':>11s} {'cpu ms':>8s} {'x finetune':>11s}")
+    for name in times:
+        print(f"{name:42s} {wall[name]:8.2f} {wall[name] / wall['finetune']:11.2f} {cpu[name]:8.2f} "
+              f"{cpu[name] / cpu['finetune']:11.2f}")
 
     # the library's GEM and A-GEM take the references' steps
     print()
