@@ -33,7 +33,15 @@ key           shape            dtype  meaning
 ``episode``   ()               i64    episode counter of the run (the trainer's)
 ``seq``       ()               i64    assigned by the buffer: insertion number, unique over the
                                       buffer's life, never reused (the tie-break uses it)
+``logits``    (logits_dim,)    f32    only in a buffer made with ``logits_dim``: pi_theta's
+                                      output for the state when the pair was offered (DER++'s
+                                      stored logits, ``methods.derpp``); kept with its row
 ============  ===============  =====  ==========================================================
+
+``logits`` is a key of the storage like the others, so a shrink keeps each kept row's own
+logits, :meth:`SharedBuffer.state_dict` carries them and a resumed run reads them back. A
+buffer made without ``logits_dim`` (every method but one that sets ``stores_logits``) has no
+such key and refuses one, so the other methods neither store nor pay for it.
 
 Ranking and tie-break (deterministic): entries are sorted by ``B`` ascending and, among
 equal ``B``, the NEWER entry (larger ``seq``) ranks first, so +inf entries are ejected first
@@ -71,6 +79,7 @@ TASK = "task"
 EPOCH = "epoch"
 EPISODE = "episode"
 SEQ = "seq"
+LOGITS = "logits"
 
 #: the keys a caller passes to :meth:`SharedBuffer.extend`
 INPUT_KEYS: tuple[str, ...] = (FEATURES, ACTION, OBJECT, B_KEY, TASK, EPOCH, EPISODE)
@@ -87,9 +96,11 @@ def _check_int(name: str, value: int, minimum: int, fix: str) -> int:
     return value
 
 
-def validate_pairs(td: TensorDict, feature_dim: int, device: torch.device) -> TensorDict:
-    """The pairs of ``td`` as the buffer stores them (float32 features and B, int64 ids), or a
-    ValueError naming the bad key, its shape or dtype and the fix."""
+def validate_pairs(td: TensorDict, feature_dim: int, device: torch.device, logits_dim: int | None = None
+                   ) -> TensorDict:
+    """The pairs of ``td`` as the buffer stores them (float32 features, B and logits, int64 ids), or a
+    ValueError naming the bad key, its shape or dtype and the fix. ``logits`` is required with
+    ``logits_dim`` and refused without."""
     if not isinstance(td, TensorDict):
         raise ValueError(f"extend got a {type(td).__name__}: expected a TensorDict with keys {list(INPUT_KEYS)} "
                          "and batch_size [N]; build one with TensorDict({...}, batch_size=[N])")
@@ -101,6 +112,11 @@ def validate_pairs(td: TensorDict, feature_dim: int, device: torch.device) -> Te
         raise ValueError(f"extend: missing keys {missing}; expected {list(INPUT_KEYS)} (object=-1 if none)")
     if SEQ in td.keys():
         raise ValueError(f"extend: key {SEQ!r} is assigned by the buffer; remove it from the input")
+    if (LOGITS in td.keys()) != (logits_dim is not None):
+        raise ValueError(f"extend: key {LOGITS!r} {'given' if LOGITS in td.keys() else 'missing'}, but the buffer was "
+                         f"made with logits_dim={logits_dim}; "
+                         + ("drop it (only a buffer made with logits_dim stores logits)" if logits_dim is None
+                            else f"pass pi_theta's ({td.batch_size[0]}, {logits_dim}) logits of the pairs"))
     n = td.batch_size[0]
     feats = td.get(FEATURES)
     if feats.shape != (n, feature_dim) or not feats.is_floating_point():
@@ -124,6 +140,12 @@ def validate_pairs(td: TensorDict, feature_dim: int, device: torch.device) -> Te
         raise ValueError(f"extend: B has {int(torch.isnan(b).sum())} NaN value(s): expected a number or +inf; "
                          "fix the optimality function (Eq. 2) for those pairs")
     out[B_KEY] = b.to(torch.float32)
+    if logits_dim is not None:
+        lg = td.get(LOGITS)
+        if lg.shape != (n, logits_dim) or not lg.is_floating_point() or not torch.isfinite(lg).all():
+            raise ValueError(f"extend: logits has shape {tuple(lg.shape)} dtype {lg.dtype}: expected finite floating "
+                             f"({n}, {logits_dim}), pi_theta's output for each pair's features")
+        out[LOGITS] = lg.detach().to(torch.float32)
     if (out[TASK] < 0).any():
         raise ValueError(f"extend: task ids {out[TASK][out[TASK] < 0].tolist()}: expected ids >= 0")
     return TensorDict(out, batch_size=[n], device=device)
@@ -146,11 +168,13 @@ class SharedBuffer:
         selection: the rule :meth:`shrink` keeps entries by, a key of
             :data:`~llftc_bench.llftc.registry.SELECTIONS` (default ``b``, the paper's).
         seed: seeds a random rule (``reservoir``'s tags).
+        logits_dim: store a ``logits`` key of this width with every entry (a method with
+            ``stores_logits``: DER++); None (default): no logits.
     """
 
     def __init__(self, capacity: int | None, feature_dim: int, headroom: int = 200,
                  device: torch.device | str = "cpu", per_task: bool = False, num_tasks: int = 1,
-                 selection: str = "b", seed: int = 0) -> None:
+                 selection: str = "b", seed: int = 0, logits_dim: int | None = None) -> None:
         self.capacity = None if capacity is None else _check_int(
             "capacity", capacity, 1, "pass the number of entries to keep, e.g. 300 (paper), or None for unbounded")
         self.feature_dim = _check_int("feature_dim", feature_dim, 1, "pass pi_theta's input width, e.g. 3 (paper) or 4")
@@ -158,6 +182,10 @@ class SharedBuffer:
                                    "pass the most pairs added between shrinks, e.g. max_actions=200")
         self.num_tasks = _check_int("num_tasks", num_tasks, 1, "pass the run's number of tasks")
         self.per_task = bool(per_task)
+        self.logits_dim = None if logits_dim is None else _check_int(
+            "logits_dim", logits_dim, 1, "pass pi_theta's number of outputs, or None to store no logits")
+        #: the keys of every entry read back: ENTRY_KEYS, plus ``logits`` with logits_dim
+        self.entry_keys: tuple[str, ...] = ENTRY_KEYS + ((LOGITS,) if self.logits_dim is not None else ())
         self.device = torch.device(device)
         self.selection = make_selection(selection, seed)
         if (self.selection.balanced and not self.per_task and self.capacity is not None
@@ -194,7 +222,7 @@ class SharedBuffer:
         Raises ValueError on bad keys, shapes, dtypes, NaN B, or if the storage
         (``capacity + headroom``) would overflow before the next :meth:`shrink`.
         """
-        rows = validate_pairs(td, self.feature_dim, self.device)
+        rows = validate_pairs(td, self.feature_dim, self.device, self.logits_dim)
         n = rows.batch_size[0]
         if n == 0:
             return
@@ -247,15 +275,17 @@ class SharedBuffer:
         if n == 0:
             return self._empty_entries()
         td = self._rb.storage.get(torch.arange(n))
-        return td.select(*ENTRY_KEYS).clone()
+        return td.select(*self.entry_keys).clone()
 
     def _empty_entries(self) -> TensorDict:
         src = {FEATURES: torch.zeros(0, self.feature_dim, dtype=torch.float32), B_KEY: torch.zeros(0)}
         src.update({k: torch.zeros(0, dtype=torch.int64) for k in _INT_KEYS + (SEQ,)})
+        if self.logits_dim is not None:
+            src[LOGITS] = torch.zeros(0, self.logits_dim, dtype=torch.float32)
         return TensorDict(src, batch_size=[0], device=self.device)
 
     def entries(self, tasks: int | list[int] | tuple[int, ...] | set[int] | None = None) -> TensorDict:
-        """A copy of the entries (keys :data:`ENTRY_KEYS`) in ``seq`` order; of all tasks, or those in ``tasks``."""
+        """A copy of the entries (keys :attr:`entry_keys`) in ``seq`` order; of all tasks, or those in ``tasks``."""
         td = self._all()
         if tasks is None:
             return td
@@ -285,21 +315,21 @@ class SharedBuffer:
         td = self._all()
         return {"capacity": self.capacity, "feature_dim": self.feature_dim, "headroom": self.headroom,
                 "per_task": self.per_task, "num_tasks": self.num_tasks, "selection": self.selection.name,
-                "next_seq": self._next_seq, "offered": list(self.offered),
-                "entries": {k: td.get(k).cpu() for k in ENTRY_KEYS}}
+                "next_seq": self._next_seq, "offered": list(self.offered), "logits_dim": self.logits_dim,
+                "entries": {k: td.get(k).cpu() for k in self.entry_keys}}
 
     def load_state_dict(self, state: dict) -> None:
         """Replace the contents with a :meth:`state_dict`; the shape arguments must match."""
-        defaults = {"per_task": False, "num_tasks": self.num_tasks, "selection": "b"}  # older checkpoints
+        defaults = {"per_task": False, "num_tasks": self.num_tasks, "selection": "b", "logits_dim": None}  # older checkpoints
         ours = {"selection": self.selection.name}
-        for name in ("capacity", "feature_dim", "headroom", "per_task", "num_tasks", "selection"):
+        for name in ("capacity", "feature_dim", "headroom", "per_task", "num_tasks", "selection", "logits_dim"):
             if state.get(name, defaults.get(name)) != ours.get(name, getattr(self, name, None)):
                 raise ValueError(f"load_state_dict: checkpoint {name}={state.get(name, defaults.get(name))} but this "
                                  f"buffer has {name}={ours.get(name, getattr(self, name, None))}; make the buffer with "
                                  f"{name}={state.get(name, defaults.get(name))}")
         ent = state["entries"]
         n = int(ent[SEQ].shape[0])
-        td = TensorDict({k: ent[k].to(self.device) for k in ENTRY_KEYS}, batch_size=[n], device=self.device)
+        td = TensorDict({k: ent[k].to(self.device) for k in self.entry_keys}, batch_size=[n], device=self.device)
         self._rb.empty()
         if n:
             if self.kept is None:
