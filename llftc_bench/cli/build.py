@@ -120,6 +120,7 @@ def build(cfg: Config, run_dir: Path, on_episode: Callable | None = None,
     from llftc_bench.protocol.results import RunMeta
     from llftc_bench.protocol.schedule import build_schedule
     from llftc_bench.protocol.trainer import TaskSlot, Trainer, TrainerHooks, TrainerOptions
+    from llftc_bench.sim.vocabulary import NUM_ACTIONS
 
     # one seed for everything (each episode also reseeds its scene and its own generators)
     random.seed(cfg.seed)
@@ -144,7 +145,8 @@ def build(cfg: Config, run_dir: Path, on_episode: Callable | None = None,
     if plan.learns:
         method = make_method(cfg.method, PolicyNet(dim, hidden=cfg.policy.hidden), **method_kwargs(cfg))
     buffer = SharedBuffer(cfg.buffer.capacity, dim, headroom=e.max_actions, per_task=cfg.buffer.per_task,
-                          num_tasks=len(cfg.scenes), selection=cfg.buffer.selection, seed=cfg.seed)
+                          num_tasks=len(cfg.scenes), selection=cfg.buffer.selection, seed=cfg.seed,
+                          logits_dim=NUM_ACTIONS if method is not None and method.stores_logits else None)
     meta = RunMeta(run=run_dir.name, method=cfg.method, protocol=cfg.protocol, seed=cfg.seed,
                    task_order=[s.scene for s in slots], tasks=list(cfg.tasks), config=recorded_config(cfg),
                    config_hash=config_hash(cfg), git_commit=git_commit(), versions=versions())

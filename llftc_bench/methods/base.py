@@ -23,7 +23,11 @@ episode per visit in the ``cyclic`` protocol, all epochs of the task in ``sequen
    project the parameter change itself when the optimizer is not plain SGD).
 
 Test actors use ``net_for(task)`` (default: ``net``, the one pi_theta); a method with one
-network per task (``single``) returns that task's.
+network per task (``single``) returns that task's. Before the first test episode of each test
+row the trainer calls ``before_test(buffer)`` (default: nothing; ``gdumb`` trains its fresh
+network on the memory there). A method with ``stores_logits`` gets a buffer that keeps, with
+each pair, ``entry_logits(task, features)``: pi_theta's output when the pair entered it
+(DER++'s stored logits); the others' buffers store none.
 
 pi_theta is trained on the verb only (``action``); the object argument is chosen by the
 policy's heuristic (the paper's 25 outputs are verbs too). ``net`` maps ``(N, feature_dim)``
@@ -148,6 +152,9 @@ class Method:
     #: the paper it follows and what it trains on: a row of the methods table of docs/methods.md
     reference: ClassVar[str] = ""
     trains_on: ClassVar[str] = ""
+    #: True: the run's buffer keeps each pair's :meth:`entry_logits` beside it (key ``logits``,
+    #: made with ``logits_dim``); False (default): no logits are computed or stored
+    stores_logits: ClassVar[bool] = False
 
     def __init__(self, net: torch.nn.Module, lr: float = 1e-3, steps: int = 1, batch_size: int | None = None,
                  seed: int = 0, optimizer: Literal["sgd", "adam"] = "sgd", max_loss: float = 1e6) -> None:
@@ -205,6 +212,17 @@ class Method:
 
     def after_task(self, task: int, buffer: SharedBuffer) -> None:
         """Called when a task visit ends. Default: nothing."""
+
+    def before_test(self, buffer: SharedBuffer) -> None:
+        """Called before the first test episode of each test row (row 0 included). Default: nothing."""
+
+    def entry_logits(self, task: int, features: torch.Tensor) -> torch.Tensor:
+        """pi_theta's logits ``(N, num_actions)`` for the features of pairs of ``task`` about to enter the
+        buffer, without autograd; stored with them when :attr:`stores_logits`."""
+        with torch.no_grad():
+            net = self.net_for(task)
+            device = next(net.parameters()).device
+            return net(features.to(device, torch.float32)).detach().to(torch.float32).cpu()
 
     def minibatch(self, entries: TensorDict) -> TensorDict:
         """The rows of one optimizer step. Default: ``batch_size`` of ``entries`` drawn uniformly without

@@ -10,7 +10,13 @@ step -> episode -> buffer -> ``method.update`` -> callbacks:
 - a :class:`~llftc_bench.protocol.schedule.TestStep`: one test episode of a policy of the
   run's :class:`~llftc_bench.protocol.plan.TestPlan` on a task; pi_theta (alone or in the
   LLfTC lookahead) in a test of task j is ``method.net_for(j)``: the one net of most methods,
-  task j's own of ``single``.
+  task j's own of ``single``. The first test episode of each row of a run that learns is
+  preceded by ``method.before_test(buffer)`` (``gdumb`` trains there); on resume a row already
+  begun is not prepared again (what the hook did is in the method's checkpointed state).
+
+A method with ``stores_logits`` (DER++) has its pairs enter the buffer with
+``method.entry_logits(task, features)``: pi_theta's output after the episode, before the
+update that follows it. Other methods' pairs enter without logits.
 
 Then ``on_episode(record, done, total)`` and, every ``checkpoint_every`` steps, at the end
 and at a stop, ``on_checkpoint(trainer)`` (the CLI writes ``checkpoint.pt`` and ``results.json``
@@ -49,7 +55,7 @@ from torchrl.envs import EnvBase
 from llftc_bench.agents.actors import ExploreActor, RandomActor
 from llftc_bench.agents.rollout import EpisodeResult, buffer_entries, erase_loops, run_episode
 from llftc_bench.env.llftc_env import LLfTCEnv, base_of
-from llftc_bench.llftc.buffer import SharedBuffer
+from llftc_bench.llftc.buffer import FEATURES, LOGITS, SharedBuffer
 from llftc_bench.methods.base import Method
 from llftc_bench.protocol.assemble import RunProgress
 from llftc_bench.protocol.faults import simulator_fault
@@ -213,7 +219,10 @@ class Trainer:
                           start=self.options.train_start, fast=_bare(slot.env))
         pairs = erase_loops(res.pairs) if res.success else []
         if pairs:
-            self.buffer.extend(buffer_entries(pairs, task=k, epoch=e, episode=self.train_episode))
+            td = buffer_entries(pairs, task=k, epoch=e, episode=self.train_episode)
+            if self.method.stores_logits:
+                td.set(LOGITS, self.method.entry_logits(k, td.get(FEATURES)))
+            self.buffer.extend(td)
         self.buffer.shrink()
         stats = self.method.update(k, self.buffer)
         for key in SUMMED_STATS:
@@ -230,6 +239,8 @@ class Trainer:
         seed = self.options.seed * TRAIN_SEED_BASE + self.options.test_seed_offset + j * 1000 + i
         rng = np.random.default_rng([self.options.seed, j, i, 2])
         hook = self.hooks.test_hook(step) if self.hooks.test_hook is not None else None
+        if self.method is not None and self.plan.learns and self._first_of_row():
+            self.method.before_test(self.buffer)
 
         def on_step(env: LLfTCEnv, n: int) -> str | None:
             if hook is not None:
@@ -243,6 +254,13 @@ class Trainer:
         if hook is not None:
             hook.finish()
         return self._record(j, "test", step.policy, seed, res, row=step.row)
+
+    def _first_of_row(self) -> bool:
+        """Whether the step at the cursor (a test step) is its row's first."""
+        if self.cursor == 0:
+            return True
+        prev = self.schedule[self.cursor - 1]
+        return not isinstance(prev, TestStep) or prev.row != self.schedule[self.cursor].row
 
     # ------------------------------------------------------------------ the loop
     def request_stop(self, why: str) -> None:
