@@ -140,6 +140,14 @@ def validate(config: Config) -> None:
     at_least("ewc.lambda", 0)
     in_range("ewc.gamma", 0, 1, False, " (1 = no decay)")
     at_least("agem.sample_size", 1, " (A-GEM paper: 256)")
+    at_least("derpp.alpha", 0, ", i.e. in [0, inf) (Mammoth: 0.1-0.3)")
+    at_least("derpp.beta", 0, ", i.e. in [0, inf) (Mammoth: 0.5)")
+    if config.derpp.memory_batch is not None and config.derpp.memory_batch < 1:
+        bad("derpp.memory_batch", "expected an integer >= 1, or none for policy.batch_size")
+    at_least("gdumb.steps", 1, " (optimizer steps on the memory before each test row)")
+    at_least("lwf.lambda", 0, ", i.e. in [0, inf) (Li and Hoiem: 1)")
+    if not (config.lwf.temperature > 0 and math.isfinite(config.lwf.temperature)):
+        bad("lwf.temperature", "expected a finite number > 0, i.e. in (0, inf) (Li and Hoiem: 2)")
     at_least("eval.test_episodes", 1)
     at_least("eval.seed_offset", 1, " (0 would reuse the training seeds)")
     if not config.output:

@@ -46,9 +46,12 @@ METHODS = LazyRegistry({
     "er": "llftc_bench.methods.er:ER",
     "joint": "llftc_bench.methods.joint:Joint",
     "single": "llftc_bench.methods.single:Single",
+    "derpp": "llftc_bench.methods.derpp:DERPP",
+    "gdumb": "llftc_bench.methods.gdumb:GDumb",
+    "lwf": "llftc_bench.methods.lwf:LwF",
 })
 #: the classes this package exports, by the module that defines each
-_EXPORTS = {"AGEM": "agem", "DivergedError": "base", "ER": "er", "EWC": "ewc", "GEM": "gem", "FineTune": "finetune", "Joint": "joint",
+_EXPORTS = {"AGEM": "agem", "DERPP": "derpp", "DivergedError": "base", "ER": "er", "GDumb": "gdumb", "LwF": "lwf", "EWC": "ewc", "GEM": "gem", "FineTune": "finetune", "Joint": "joint",
             "Method": "base", "NonFiniteLossError": "base", "OnlineEWC": "ewc", "Single": "single",
             "setting": "hyperparameters"}
 
@@ -201,6 +204,7 @@ def make_method(name: str, net: torch.nn.Module, **kwargs: Any) -> Method:
     return cls(net, **kwargs)
 
 
-__all__ = ["METHODS", "MethodLoadError", "import_root", "is_spec", "load_method", "own_section", "AGEM", "DivergedError", "ER", "EWC",
+__all__ = ["METHODS", "MethodLoadError", "import_root", "is_spec", "load_method", "own_section", "AGEM", "DERPP",
+           "DivergedError", "ER", "EWC", "GDumb", "LwF",
            "GEM", "FineTune", "Joint", "Method", "NonFiniteLossError", "OnlineEWC", "Single", "accepted_arguments",
            "make_method", "setting"]

@@ -10,7 +10,7 @@ refuses, when the method loads, a section the machinery cannot read (not a froze
 field without a default, a field of a type other than :data:`SUPPORTED`), naming the field.
 
 :data:`SHIPPED_SECTIONS` holds the sections of the shipped rules (GEM, EWC and online EWC,
-A-GEM, ER). They are here, not beside each rule, for two reasons: every run's config carries
+A-GEM, ER, DER++, GDumb, LwF). They are here, not beside each rule, for two reasons: every run's config carries
 them (the config hash of every committed result file includes them, so a run keeps its hash),
 and ``--help`` lists their flags without importing torch, which every rule's module imports. A
 method from outside the package (``--method module:Class``) keeps its section in its own module
@@ -110,9 +110,36 @@ class ERConfig:
     replay_batch: int | None = setting(None, "past-task entries drawn per step beside the current task's (ER paper: a memory minibatch as large as the current one); none = train on every entry of the buffer", hash_default=False)
 
 
-#: the shipped rules' sections by name (the ``config_section`` of their classes), in the order
-#: files, ``--help`` and result files list them; every run's config carries them
-SHIPPED_SECTIONS: dict[str, type] = {"gem": GEMConfig, "ewc": EWCConfig, "agem": AGEMConfig, "er": ERConfig}
+@dataclass(frozen=True)
+class DERPPConfig:
+    """DER++'s loss weights and memory batch (``llftc_bench.methods.derpp``); Mammoth's values as the
+    starting point, not tuned here."""
 
-__all__ = ["AGEMConfig", "ERConfig", "EWCConfig", "GEMConfig", "SHIPPED_SECTIONS", "SUPPORTED", "check_section",
+    alpha: float = setting(0.1, "weight of the MSE between the logits and the stored logits on a memory minibatch, >= 0 (Mammoth: 0.1-0.3)", hash_default=False)
+    beta: float = setting(0.5, "weight of the cross-entropy on a second memory minibatch, >= 0 (Mammoth: 0.5)", hash_default=False)
+    memory_batch: int | None = setting(None, "past-task entries in each of the two memory minibatches; none = policy.batch_size (every past entry when that is none)", hash_default=False)
+
+
+@dataclass(frozen=True)
+class GDumbConfig:
+    """GDumb's training on the memory before each test row (``llftc_bench.methods.gdumb``)."""
+
+    steps: int = setting(500, "optimizer steps of the fresh network on the memory before each test row, >= 1 (of policy.batch_size entries, with policy.optimizer and policy.lr)", arg="fit_steps", hash_default=False)
+
+
+@dataclass(frozen=True)
+class LwFConfig:
+    """LwF's distillation (``llftc_bench.methods.lwf``); the paper's values, not tuned here."""
+
+    lambda_: float = setting(1.0, "weight of the distillation loss on the current task's states, >= 0 (Li and Hoiem: 1)", cli="lambda", arg="lwf_lambda", hash_default=False)
+    temperature: float = setting(2.0, "distillation temperature T, > 0 (Li and Hoiem: 2)", hash_default=False)
+
+
+#: the shipped rules' sections by name (the ``config_section`` of their classes), in the order
+#: files, ``--help`` and result files list them; every run's config carries them (the later ones'
+#: fields at their defaults are out of the config hash, so earlier runs keep theirs)
+SHIPPED_SECTIONS: dict[str, type] = {"gem": GEMConfig, "ewc": EWCConfig, "agem": AGEMConfig, "er": ERConfig,
+                                     "derpp": DERPPConfig, "gdumb": GDumbConfig, "lwf": LwFConfig}
+
+__all__ = ["AGEMConfig", "DERPPConfig", "ERConfig", "EWCConfig", "GDumbConfig", "GEMConfig", "LwFConfig", "SHIPPED_SECTIONS", "SUPPORTED", "check_section",
            "setting", "supported"]
