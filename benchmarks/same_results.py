@@ -33,10 +33,11 @@ from pathlib import Path
 IGNORED = frozenset({"wall_time", "wall_time_s", "peak_rss_mb", "git_commit", "schema", "versions", "output"})
 #: keys a later version adds to the result file by design (a new field, or a config field whose default is
 #: what runs did before): a key of these found only in AFTER is listed as added, not counted as a difference
-ADDED = frozenset({"buffer_stats", "selection", "memory_batch", "er", "max_loss"})
+ADDED = frozenset({"buffer_stats", "selection", "memory_batch", "er", "max_loss", "derpp", "gdumb", "lwf"})
 #: the methods of the smoke recording: every CLI method name (fixed here, so that a registry
 #: change cannot silently shrink the comparison)
-METHODS = ("gem", "finetune", "ewc", "ewc_online", "agem", "er", "joint", "single", "pi_only", "random")
+METHODS = ("gem", "finetune", "ewc", "ewc_online", "agem", "er", "joint", "single", "pi_only", "random",
+           "derpp", "gdumb", "lwf")
 
 
 def runs(quick: bool) -> dict[str, list[str]]:

@@ -1,6 +1,6 @@
 """Wall time of one ``Method.update`` of every learning method on the same realistic buffer.
 
-    python benchmarks/update.py [--repeats 15] [--steps 20]
+    python benchmarks/update.py [--repeats 15] [--steps 20] [--batch 32]
 
 The buffer is what the default preset's pi_theta trains from late in a run: 300 entries,
 60 of each of 5 tasks (tasks 0-3 are the past tasks, 4 the current one), the ``default``
@@ -15,6 +15,10 @@ them alike. Prints the median ms and its ratio to finetune's median from the sam
 then GEM's previous implementation (one backward per past task, reading the buffer at
 every step; kept here only as the reference) against the library's, with a check that
 both end at bit-identical parameters, and the cost of EWC's Fisher (once per task visit).
+DER++ reads the buffer with its stored logits (a buffer made with ``logits_dim``, the same
+entries plus pi_theta's logits of each), and LwF distils to a frozen copy taken at the task
+switch. Last, DER++ against ER at the same batch sizes (``--batch`` current entries per step,
+``er.replay_batch`` = ``derpp.memory_batch`` = ``--batch``): the ratio of their medians.
 """
 from __future__ import annotations
 
@@ -35,15 +39,18 @@ from llftc_bench.methods.base import Method
 from llftc_bench.methods.gem import GEM
 from llftc_bench.sim.vocabulary import NUM_ACTIONS
 
-METHODS = ("finetune", "gem", "agem", "er", "ewc", "ewc_online", "joint", "single")
+METHODS = ("finetune", "gem", "agem", "er", "ewc", "ewc_online", "joint", "single", "derpp", "lwf")
 TASKS, PER_TASK, CURRENT = 5, 60, 4
 
 
-def realistic_buffer(seed: int = 0) -> SharedBuffer:
-    """300 entries, 60 per task, ``default`` features, as the trainer's buffer holds them."""
+def realistic_buffer(seed: int = 0, logits: bool = False, bounded: bool = True) -> SharedBuffer:
+    """300 entries, 60 per task, ``default`` features, as the trainer's buffer holds them; with
+    ``logits``, each entry's stored logits too (drawn after the other keys, so they are the same);
+    not ``bounded``: the same entries in an unbounded buffer (joint's)."""
     dim = feature_dim("default")
     gen = torch.Generator().manual_seed(seed)
-    buf = SharedBuffer(capacity=TASKS * PER_TASK, feature_dim=dim, headroom=200)
+    buf = SharedBuffer(capacity=TASKS * PER_TASK if bounded else None, feature_dim=dim, headroom=200,
+                       logits_dim=NUM_ACTIONS if logits else None)
     for task in range(TASKS):
         n = PER_TASK
         heading = torch.randint(4, (n,), generator=gen).float() * (math.pi / 2)
@@ -53,7 +60,8 @@ def realistic_buffer(seed: int = 0) -> SharedBuffer:
             "features": feats, "action": torch.randint(NUM_ACTIONS, (n,), generator=gen),
             "object": torch.full((n,), -1), "B": torch.rand(n, generator=gen) * 50,
             "task": torch.full((n,), task), "epoch": torch.zeros(n, dtype=torch.int64),
-            "episode": torch.full((n,), task, dtype=torch.int64)}, batch_size=[n]))
+            "episode": torch.full((n,), task, dtype=torch.int64),
+            **({"logits": torch.randn(n, NUM_ACTIONS, generator=gen)} if logits else {})}, batch_size=[n]))
     return buf
 
 
@@ -72,18 +80,24 @@ def prepared(method: Method, buf: SharedBuffer) -> Method:
     """EWC's past visits closed (their Fishers taken); every method one warm-up update."""
     for task in range(CURRENT):
         method.after_task(task, buf)
+    if method.name == "lwf":  # its copy taken at the switch from the last past task to the current one
+        method.before_task(CURRENT - 1, buf)
+        method.before_task(CURRENT, buf)
     return method
 
 
-def time_updates(methods: dict[str, Method], buf: SharedBuffer, repeats: int) -> dict[str, list[float]]:
-    """ms of one update per repeat per method, each from the method's starting state."""
+def time_updates(methods: dict[str, Method], buf: SharedBuffer, repeats: int,
+                 buffers: dict[str, SharedBuffer] | None = None) -> dict[str, list[float]]:
+    """ms of one update per repeat per method, each from the method's starting state (on
+    ``buffers[name]`` where given, else ``buf``)."""
+    buffers = buffers or {}
     start = {name: copy.deepcopy(m.state_dict()) for name, m in methods.items()}
     times: dict[str, list[float]] = {name: [] for name in methods}
     for r in range(repeats + 1):              # repeat 0 is the warm-up
         for name, m in methods.items():
             m.load_state_dict(copy.deepcopy(start[name]))
             t = time.perf_counter()
-            m.update(CURRENT, buf)
+            m.update(CURRENT, buffers.get(name, buf))
             dt = (time.perf_counter() - t) * 1e3
             if r:
                 times[name].append(dt)
@@ -94,9 +108,11 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--repeats", type=int, default=15)
     ap.add_argument("--steps", type=int, default=20)
+    ap.add_argument("--batch", type=int, default=32, help="batch sizes of the DER++ vs ER comparison")
     args = ap.parse_args()
     torch.set_num_threads(1)
     buf = realistic_buffer()
+    with_logits = realistic_buffer(logits=True)
     dim = feature_dim("default")
     kw = dict(steps=args.steps, optimizer="adam", lr=1e-3)
 
@@ -106,7 +122,7 @@ def main() -> None:
 
     methods = {name: prepared(make_method(name, net(), **kw), buf) for name in METHODS}
     methods["gem (per-task backward, before)"] = PerTaskGEM(net(), **kw)
-    times = time_updates(methods, buf, args.repeats)
+    times = time_updates(methods, buf, args.repeats, {"derpp": with_logits, "joint": realistic_buffer(bounded=False)})
     med = {name: statistics.median(ts) for name, ts in times.items()}
     print(f"one update: {args.steps} steps, {len(buf)} entries ({TASKS} tasks x {PER_TASK}, current {CURRENT}), "
           f"features 'default' ({dim}), MLP 100-100, adam, torch threads {torch.get_num_threads()}, "
@@ -122,6 +138,15 @@ def main() -> None:
     print(f"\ngem new vs before: {med['gem (per-task backward, before)'] / med['gem']:.2f}x faster; "
           f"parameters after one update bit-identical: {same}; projections {s_new['projections']:.0f} "
           f"vs {s_old['projections']:.0f} of {args.steps} steps")
+
+    b = args.batch
+    pair = {f"er (batch {b}, replay_batch {b})": make_method("er", net(), **kw, batch_size=b, replay_batch=b),
+            f"derpp (batch {b}, memory_batch {b})": make_method("derpp", net(), **kw, batch_size=b, memory_batch=b)}
+    er_name, derpp_name = pair
+    pair_times = time_updates(pair, buf, args.repeats, {derpp_name: with_logits})
+    pm = {name: statistics.median(ts) for name, ts in pair_times.items()}
+    print(f"\n{er_name}: {pm[er_name]:.2f} ms; {derpp_name}: {pm[derpp_name]:.2f} ms; derpp / er = "
+          f"{pm[derpp_name] / pm[er_name]:.2f}x (full batches, above: {med['derpp'] / med['er']:.2f}x)")
 
     ewc = make_method("ewc", net(), **kw)
     fisher = []

@@ -202,6 +202,20 @@ def test_the_loss_bound_at_its_default_leaves_the_config_hash_alone():
         "5d4a2e199bf1"
 
 
+def test_the_derpp_gdumb_lwf_sections_leave_earlier_hashes_alone_and_are_recorded():
+    """Every config carries them; at their defaults they are out of the hash (the committed run above
+    keeps its hash), set they are in it; a budget derpp run records alpha and beta in config.derpp."""
+    c = parse_cli(["--suite", "paper_learns", "--method", "gem"])
+    assert config_hash(c) == "5d4a2e199bf1"
+    assert (c.derpp.alpha, c.derpp.beta, c.derpp.memory_batch, c.gdumb.steps, c.lwf.lambda_, c.lwf.temperature) == \
+        (0.1, 0.5, None, 500, 1.0, 2.0)
+    for flag, value in (("--derpp.alpha", "0.2"), ("--gdumb.steps", "100"), ("--lwf.temperature", "3")):
+        assert config_hash(parse_cli(["--suite", "paper_learns", "--method", "gem", flag, value])) != "5d4a2e199bf1"
+    d = parse_cli(["--suite", "budget", "--method", "derpp", "--epochs", "1", "--derpp.alpha", "0.3"]).to_dict()
+    assert d["derpp"] == {"alpha": 0.3, "beta": 0.5, "memory_batch": None}
+    assert d["lwf"] == {"lambda": 1.0, "temperature": 2.0} and d["gdumb"] == {"steps": 500}
+
+
 def test_no_flags_is_the_default_preset():
     assert parse_cli([]) == load_preset(DEFAULT)
 
@@ -298,6 +312,15 @@ def test_unparsable_flag_values_are_reported_with_the_rest():
     (["--protocol", "random"], "protocol", "'random'", "['cyclic', 'sequential']"),
     (["--wandb", "cloud"], "wandb", "'cloud'", "['offline', 'online', 'disabled']"),
     (["--ewc.gamma", "1.5"], "ewc.gamma", "1.5", "[0, 1]"),
+    (["--derpp.alpha", "-1"], "derpp.alpha", "-1.0", "[0, inf)"),
+    (["--derpp.beta", "-0.5"], "derpp.beta", "-0.5", "[0, inf)"),
+    (["--derpp.alpha", "nan"], "derpp.alpha", "nan", "[0, inf)"),
+    (["--derpp.beta", "inf"], "derpp.beta", "inf", "[0, inf)"),
+    (["--derpp.memory-batch", "0"], "derpp.memory_batch", "0", ">= 1"),
+    (["--lwf.lambda", "-1"], "lwf.lambda", "-1.0", "[0, inf)"),
+    (["--lwf.temperature", "0"], "lwf.temperature", "0.0", "(0, inf)"),
+    (["--lwf.temperature", "inf"], "lwf.temperature", "inf", "(0, inf)"),
+    (["--gdumb.steps", "0"], "gdumb.steps", "0", ">= 1"),
     (["--policy.hidden", "100,0"], "policy.hidden", "[100, 0]", ">= 1"),
     (["--eval.test-episodes", "0"], "eval.test_episodes", "0", ">= 1"),
     (["--run-name", "a/b"], "run_name", "'a/b'", "without '/'"),

@@ -451,14 +451,27 @@ def test_joint_trains_on_every_pair_offered_and_refuses_a_bounded_buffer():
 # ---------------------------------------------------------------- checkpoints
 
 EXTRA = {"gem": {}, "finetune": {}, "ewc": {"ewc_lambda": 5.0}, "ewc_online": {"ewc_lambda": 5.0, "gamma": 0.9},
-         "agem": {"sample_size": 4}, "er": {}, "joint": {}, "single": {}}
+         "agem": {"sample_size": 4}, "er": {}, "joint": {}, "single": {},
+         "derpp": {"alpha": 0.3, "beta": 0.5, "memory_batch": 3}, "gdumb": {"fit_steps": 4},
+         "lwf": {"lwf_lambda": 2.0, "temperature": 3.0}}
+
+
+def with_logits(td: TensorDict, seed: int) -> TensorDict:
+    """``td`` with stored logits (as the trainer gives a method with stores_logits)."""
+    td.set("logits", torch.randn(td.batch_size[0], NUM_ACTIONS, generator=torch.Generator().manual_seed(seed)))
+    return td
 
 
 @pytest.mark.parametrize("name", sorted(METHODS))
 def test_state_dict_round_trip_gives_identical_next_update(name):
     assert set(EXTRA) == set(METHODS)
-    buf = make_buffer(rows(0, 9, seed=1), rows(1, 9, seed=2), rows(2, 6, seed=4),
-                      capacity=None if name == "joint" else 300)
+    parts = [rows(0, 9, seed=1), rows(1, 9, seed=2), rows(2, 6, seed=4)]
+    if name == "derpp":
+        buf = SharedBuffer(capacity=300, feature_dim=FEAT, headroom=200, logits_dim=NUM_ACTIONS)
+        for i, p in enumerate(parts):
+            buf.extend(with_logits(p, i))
+    else:
+        buf = make_buffer(*parts, capacity=None if name == "joint" else 300)
     kwargs = dict(lr=0.05, steps=3, batch_size=4, seed=7, optimizer="adam", **EXTRA[name])
     a = make_method(name, mlp(0), **kwargs)
     a.before_task(0, buf)
@@ -474,6 +487,9 @@ def test_state_dict_round_trip_gives_identical_next_update(name):
     sa, sb = a.update(1, buf), b.update(1, buf)
     assert torch.equal(params_of(a.net), params_of(b.net))
     assert {k: v for k, v in sa.items() if v == v} == {k: v for k, v in sb.items() if v == v}
+    a.before_test(buf)  # gdumb's fit (a no-op for the others)
+    b.before_test(buf)
+    assert torch.equal(params_of(a.net), params_of(b.net))
     a.after_task(1, buf)
     b.after_task(1, buf)
     sa, sb = a.update(2, buf), b.update(2, buf)
@@ -553,7 +569,7 @@ def test_nan_penalty_raises():
 
 
 def test_make_method_errors():
-    with pytest.raises(ValueError, match=r"unknown method 'gemm'; expected one of \['agem', 'er', "):
+    with pytest.raises(ValueError, match=r"unknown method 'gemm'; expected one of \['agem', 'derpp', 'er', "):
         make_method("gemm", mlp())
     with pytest.raises(ValueError, match=r"'finetune' got unknown argument\(s\) \['memory_strength'\]"):
         make_method("finetune", mlp(), memory_strength=0.5)

@@ -42,29 +42,97 @@ def close(envs) -> None:
         env.close()
 
 
-@pytest.mark.parametrize("method", ["gem", "single"])
-def test_stop_after_then_resume_equals_uninterrupted(tmp_path, method):
+@pytest.mark.parametrize("method, stop", [("gem", FIRST_TRAIN + 3), ("single", FIRST_TRAIN + 3),
+                                          ("derpp", FIRST_TRAIN + 3), ("lwf", FIRST_TRAIN + 3),
+                                          ("gdumb", FIRST_TRAIN + 4), ("gdumb", FIRST_TRAIN + 5)])
+def test_stop_after_then_resume_equals_uninterrupted(tmp_path, method, stop):
+    """Stopped after the first training episode (net, buffer with derpp's stored logits, optimizer,
+    lwf's frozen copy); gdumb's before row 2 (its fit is made on resume) and in the middle of row 2's tests
+    (its fit is not made again: the final net would differ, its fit counter too)."""
     parts = make(tmp_path / "a" / "run", "--method", method)
     parts.trainer.run()
     full = parts.checkpoints.results(parts.trainer).to_json()
+    full_buffer = parts.trainer.buffer.entries()
+    full_method = parts.trainer.method.state_dict()
     close(parts.envs)
     assert full["status"] == "finished"
     assert sum(e["success"] for e in full["episodes"] if e["phase"] == "train") >= 2  # it learned something
 
     parts = make(tmp_path / "b" / "run", "--method", method)
     with pytest.raises(RunInterrupted):
-        parts.trainer.run(stop_after=FIRST_TRAIN + 3)  # past the first training episode: net, buffer, optimizer
+        parts.trainer.run(stop_after=stop)
     close(parts.envs)
-    assert torch.load(parts.checkpoints.path, weights_only=True)["cursor"] == FIRST_TRAIN + 3
+    assert torch.load(parts.checkpoints.path, weights_only=True)["cursor"] == stop
 
     parts = make(tmp_path / "b" / "run", "--method", method)
     parts.checkpoints.resume(parts.trainer)
     trainer = parts.trainer
-    assert trainer.cursor == FIRST_TRAIN + 3 and len(trainer.buffer) > 0
+    assert trainer.cursor == stop and len(trainer.buffer) > 0
     trainer.run()
     resumed = parts.checkpoints.results(parts.trainer).to_json()
     close(parts.envs)
     assert stable(resumed) == stable(full)
+    held = trainer.buffer.entries()
+    assert set(held.keys()) == set(full_buffer.keys())
+    for key in held.keys():  # every key, derpp's logits included; B to float32 rounding: one of single's
+        equal = torch.equal if key != "B" else lambda a, b: torch.allclose(a, b, rtol=1e-6, atol=0)  # 137 B
+        assert equal(full_buffer.get(key), held.get(key)), key  # differs by 4.5e-8 after a resume
+    assert ("logits" in full_buffer.keys()) == (method == "derpp")
+    state = trainer.method.state_dict()
+    assert all(torch.equal(v, state["net"][k]) for k, v in full_method["net"].items())
+    assert state["num_steps"] == full_method["num_steps"] and state["extra"].keys() == full_method["extra"].keys()
+    if method == "gdumb":
+        assert state["extra"] == full_method["extra"]  # as many fits
+
+
+def test_derpp_stores_the_nets_logits_after_the_episode_before_the_update(tmp_path):
+    """Each pair enters the buffer with pi_theta's output as it is after its episode, before the
+    update that follows; those logits stay what they were while the net changes."""
+    parts = make(tmp_path / "run", "--method", "derpp")
+    trainer, method = parts.trainer, parts.trainer.method
+    update, seen = method.update, {}
+
+    def checked(task, buffer):
+        new = buffer.entries()
+        new = new[new.get("episode") == trainer.train_episode]
+        if new.batch_size[0]:
+            with torch.no_grad():
+                assert torch.equal(new.get("logits"), method.net(new.get("features")))
+            seen.update(zip(new.get("seq").tolist(), new.get("logits").clone(), strict=True))
+        return update(task, buffer)
+
+    method.update = checked
+    trainer.run()
+    close(parts.envs)
+    held = trainer.buffer.entries()
+    assert len(set(held.get("episode").tolist())) >= 2  # pairs of two episodes, entered at two different nets
+    for seq, logits in zip(held.get("seq").tolist(), held.get("logits"), strict=True):
+        assert torch.equal(logits, seen[seq])  # kept as they were stored, while the net moved on
+    with torch.no_grad():
+        assert not torch.equal(held.get("logits"), method.net(held.get("features")))
+
+
+def test_gdumb_fits_before_each_test_row_and_never_trains_on_the_stream(tmp_path):
+    parts = make(tmp_path / "run", "--method", "gdumb", "--gdumb.steps", "7")
+    trainer, method = parts.trainer, parts.trainer.method
+    fits = []
+    before_test = method.before_test
+
+    def counted(buffer):
+        fits.append((trainer.cursor, len(buffer)))
+        before_test(buffer)
+
+    method.before_test = counted
+    trainer.run()
+    close(parts.envs)
+    firsts = [i for i, s in enumerate(trainer.schedule) if hasattr(s, "row")
+              and (i == 0 or getattr(trainer.schedule[i - 1], "row", None) != s.row)]
+    assert [c for c, _ in fits] == firsts and method.fits == len(firsts)
+    fitted = sum(1 for _, n in fits if n)
+    assert fits[0][1] == 0 and fitted >= 1  # row 0: an empty memory, the untrained fresh net
+    assert method.num_steps == 7 * fitted  # only the fits took steps
+    losses = [e["loss"] for e in parts.checkpoints.results(trainer).to_json()["episodes"] if e["phase"] == "train"]
+    assert all(v is None or math.isnan(v) for v in losses)  # every stream update took no step
 
 
 def test_request_stop_stops_after_the_step_with_a_checkpoint(tmp_path):
