@@ -44,7 +44,8 @@ class Joint(Method):
 
     #: docs/methods.md's methods table (python -m llftc_bench.cli.catalog --write docs/methods.md)
     reference = 'the multi-task reference (A-GEM paper, section 6)'
-    trains_on = 'every entry that survived a shrink, kept in its own unbounded archive; each task weighs the same in each step'
+    trains_on = ("every pair of every task seen so far (its buffer is unbounded in every suite, see below); each task "
+                 "weighs the same in each step, with the others' steps and batch size")
 
     name = "joint"
 
