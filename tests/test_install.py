@@ -161,10 +161,13 @@ def test_import_is_light_and_registers_every_scene(tmp_path):
               "print(sorted(i for i in gymnasium.envs.registration.registry if i.startswith('LLfTC-')))")
     lines = _run([sys.executable, "-c", script], cwd=tmp_path, pythonpath=REPO).stdout.splitlines()
     assert lines[0] == "[]"
-    from llftc_bench.sim.household import SCENE_IDS  # the real registrations
+    from mani_skill.utils.registration import REGISTERED_ENVS
 
-    assert registration.SCENE_IDS == SCENE_IDS
-    assert json.loads(lines[1].replace("'", '"')) == sorted([registration.HOUSEHOLD_ID, *SCENE_IDS.values()])
+    import llftc_bench.sim.household  # noqa: F401  (ManiSkill's real registrations of the same ids)
+
+    ids = [registration.HOUSEHOLD_ID, *registration.SCENE_IDS.values()]
+    assert set(ids) <= set(REGISTERED_ENVS)
+    assert json.loads(lines[1].replace("'", '"')) == sorted(ids)
 
 
 def test_placeholder_builds_the_same_env_as_maniskills_registration(tmp_path):

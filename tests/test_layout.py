@@ -8,8 +8,8 @@ import pytest
 import yaml
 
 from llftc_bench.sim.catalog import Capability, scene_objects
-from llftc_bench.sim.household import SCENE_IDS
 from llftc_bench.sim.layout import SCENE_DIR, LayoutError, load_layout, parse_layout, shipped_scenes
+from llftc_bench.sim.registration import SCENE_IDS
 from llftc_bench.sim.vocabulary import Action
 
 SCENES = tuple(SCENE_IDS)

@@ -70,9 +70,9 @@ from llftc_bench.sim.drive import ActionResult
 from llftc_bench.sim.episode import STEP_PENALTY, EpisodeContract, StepOutcome, take_step
 from llftc_bench.sim.executor import ActionExecutor
 from llftc_bench.sim.goals import GoalTask, SubGoal, goal_task
-from llftc_bench.sim.household import SCENE_IDS
 from llftc_bench.sim.layout import SCENE_DIR, SceneLayout, load_layout
 from llftc_bench.sim.perception import Perception
+from llftc_bench.sim.registration import SCENE_IDS
 from llftc_bench.sim.undo import Snapshot
 from llftc_bench.sim.vocabulary import Action
 

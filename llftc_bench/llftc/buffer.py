@@ -55,8 +55,6 @@ silently overwrite the oldest entries (an unbounded buffer grows its storage ins
 """
 from __future__ import annotations
 
-import math
-
 import torch
 from tensordict import TensorDict
 from torchrl.data import LazyTensorStorage, TensorDictReplayBuffer
@@ -274,10 +272,6 @@ class SharedBuffer:
     def stats(self) -> dict[str, list[int]]:
         """``{"offered": [...], "kept": [...]}`` per task id: pairs offered over the buffer's life, entries held now."""
         return {"offered": list(self.offered), "kept": self.kept_per_task()}
-
-    def min_B(self) -> float:
-        """The lowest B held (``math.inf`` when empty); handy for logging."""
-        return float(self._all().get(B_KEY).min()) if len(self) else math.inf
 
     # ------------------------------------------------------------------ checkpoint
     def state_dict(self) -> dict:

@@ -297,6 +297,3 @@ StudioScene = _scene_class("LLfTC-Studio-v0", "studio", _SHEET.format(
          "lies on the desk east of the partition (go round its north end); counter north-west "
          "(mug), fridge on the west wall, switch on the north wall."))
 
-#: scene name -> ManiSkill env id of the shipped scenes
-SCENE_IDS = {"kitchen": "LLfTC-Kitchen-v0", "kitchen_island": "LLfTC-KitchenIsland-v0",
-             "dining": "LLfTC-Dining-v0", "living": "LLfTC-Living-v0", "studio": "LLfTC-Studio-v0"}

@@ -25,7 +25,7 @@ import gymnasium
 
 __all__ = ["HOUSEHOLD_ID", "MAX_EPISODE_STEPS", "SCENE_IDS", "register", "release"]
 
-#: scene name -> env id of the shipped scenes (``llftc_bench.sim.household.SCENE_IDS`` is the same)
+#: scene name -> env id of the shipped scenes
 SCENE_IDS = {"kitchen": "LLfTC-Kitchen-v0", "kitchen_island": "LLfTC-KitchenIsland-v0",
              "dining": "LLfTC-Dining-v0", "living": "LLfTC-Living-v0", "studio": "LLfTC-Studio-v0"}
 #: any scene file: ``gymnasium.make(HOUSEHOLD_ID, layout="path/to/scene.yaml")``

@@ -50,9 +50,3 @@ TAKES_OBJECT = frozenset({Action.PickupObject, Action.PutObject, Action.OpenObje
 IRREVERSIBLE = frozenset({Action.Done, Action.DropHandObject})
 
 
-def action_from_name(name: str) -> Action:
-    """``"PickupObject"`` -> ``Action.PickupObject``; a clear error lists the vocabulary."""
-    try:
-        return Action[name]
-    except KeyError:
-        raise ValueError(f"unknown action {name!r}; the vocabulary is {list(ACTION_NAMES)}") from None
