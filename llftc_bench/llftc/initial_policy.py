@@ -1,6 +1,6 @@
 """The initial policy pi (paper section 3.3 "Initial Policy"): exploration with one heuristic.
 
-Two variants share one interface, ``reset(state, room_bounds)`` at the start of an
+Four policies share one interface, ``reset(state, room_bounds)`` at the start of an
 episode and ``act(state, subgoal, object_names, last_success, rng) -> (verb, object_index)``
 per step (``object_index`` -1 for verbs without an object):
 
@@ -12,15 +12,15 @@ per step (``object_index`` -1 for verbs without an object):
 - :class:`RandomPolicy`, the paper's public code (the authors' released implementation of
   pi): a uniform random walk.
 
-Both follow the paper's heuristic: if the current sub-goal's target is reachable, do the
-sub-goal's verb on it. Neither emits Done or DropHandObject (irreversible, B = +inf
+All four follow the paper's heuristic: if the current sub-goal's target is reachable,
+do the sub-goal's verb on it. None emits Done or DropHandObject (irreversible, B = +inf
 unless completing the goal, and no sub-goal status is reached by them). Multi-step
-prerequisites (open the fridge before taking the egg) are not pi's job: the caller passes
+prerequisites (open the fridge before taking the apple) are not pi's job: the caller passes
 the current sub-goal and advances it.
 
 ``last_success`` is the outcome of the choice this policy returned last (the trainer
 re-asks pi after a failed action, "discard and pick another", section 3.4). So that a
-re-ask never loops on a deterministic failing choice, both variants skip the goal action
+re-ask never loops on a deterministic failing choice, the policies skip the goal action
 right after it failed, and :class:`RRTPolicy` never returns the failed (verb, object)
 again on the next call; :class:`RandomPolicy`'s other draws are random (each repeats
 with probability at most 1/4).
