@@ -108,7 +108,7 @@ def test_the_shipped_methods_get_their_sections_hyperparameters():
     cfg = parse_cli(["--config", "configs/smoke.yaml", "--method", "ewc_online", "--ewc.lambda", "7",
                      "--ewc.gamma", "0.5"])
     assert method_kwargs(cfg) == dict(lr=0.001, steps=2, batch_size=None, seed=0, optimizer="adam",
-                                      ewc_lambda=7.0, gamma=0.5)
+                                      max_loss=1e6, ewc_lambda=7.0, gamma=0.5)
     gem = parse_cli(["--config", "configs/smoke.yaml", "--gem.memory-strength", "0.3"])
     assert {k: method_kwargs(gem)[k] for k in ("memory_strength", "eps")} == {"memory_strength": 0.3, "eps": 1e-3}
     assert "sample_size" not in method_kwargs(gem)

@@ -149,13 +149,17 @@ def test_config_errors_name_the_value_the_rules_and_the_fix():
 
 
 def test_new_fields_at_their_default_keep_the_committed_config_hashes():
-    """Every committed suite run's folder name (its config hash) is what its sweep file expands to now."""
+    """Every committed suite run's folder name (its config hash) is what its sweep file expands to
+    now, but joint's: its one definition (an unbounded buffer in every suite) is a new config, so
+    its planned names may differ from committed runs of the earlier definition, one for one."""
     from llftc_bench.cli.sweep import expand, load_sweep
 
     for suite in ("goals", "paper"):
         names = {r.name for r in expand(load_sweep(REPO / "baselines" / f"{suite}.yaml"))}
         committed = {p.name for p in (REPO / "leaderboards" / suite / "runs").iterdir() if p.is_dir()}
-        assert names == committed, sorted(names ^ committed)[:4]
+        joint = {n for n in names | committed if n.startswith("joint-")}
+        assert names - joint == committed - joint, sorted((names ^ committed) - joint)[:4]
+        assert len(names & joint) == len(committed & joint) == 10
 
 
 def test_budget_sweep_variants_expand_with_their_own_flags():
@@ -172,7 +176,7 @@ def test_budget_sweep_variants_expand_with_their_own_flags():
         assert len(by[(m, 300, False, "b")]) == 10
     for m in ("er", "gem"):
         assert len(by[(m, 300, False, "reservoir")]) == 10
-    assert len(by[("joint", 2000, True, "b")]) == 10 and not any(k[0] == "joint" and k[1] == 300 for k in by)
+    assert len(by[("joint", None, False, "b")]) == 10 and not any(k[0] == "joint" and k[1] is not None for k in by)
     assert len({r.name for r in runs}) == len(runs)
     # seed-major: every run of seed 0 (variants included) before any of seed 1
     seeds = [r.seed for r in runs]
