@@ -79,14 +79,18 @@ def local_sweep(smoke_sweep):
 # ----------------------------------------------------------------------------- expansion
 
 
+#: the contenders of the budget suite's memory axis (docs/suites.md): compared there only
+BUDGET_AXIS = {"derpp", "gdumb", "lwf"}
+
+
 def test_reference_grid_covers_every_method():
     from llftc_bench.protocol.plan import method_names
 
     s = load_sweep(REFERENCE)
-    assert set(s.methods) == set(method_names()) - {"single"}  # single: in the suites' sweeps
+    assert set(s.methods) == set(method_names()) - {"single"} - BUDGET_AXIS  # single: in the suites' sweeps
     runs = expand(s)
     # 9 methods x 5 seeds x 1 task order (the reversed one is commented out for time) x the preset's cyclic
-    assert len(runs) == (len(method_names()) - 1) * 5 * 1 * 1 == 45
+    assert len(runs) == (len(method_names()) - 1 - len(BUDGET_AXIS)) * 5 * 1 * 1 == 45
     assert len({r.name for r in runs}) == 45
     assert {(r.protocol, r.order) for r in runs} == {("cyclic", "default")}
     # seed-major: every method of seed 0 comes before any of seed 1 (a part-way sweep pairs them)
@@ -99,9 +103,9 @@ def test_each_suites_grid_is_every_method_5_seeds_2_orders(suite):
 
     s = load_sweep(REPO / "baselines" / f"{suite}.yaml")
     assert s.suite == suite and s.preset == REPO / "configs" / "suites" / f"{suite}.yaml"
-    assert set(s.methods) == set(method_names()) and len(s.seeds) >= 5
+    assert set(s.methods) == set(method_names()) - BUDGET_AXIS and len(s.seeds) >= 5
     runs = expand(s)
-    assert len(runs) == len(method_names()) * 5 * 2 == 100 and len({r.name for r in runs}) == 100
+    assert len(runs) == (len(method_names()) - len(BUDGET_AXIS)) * 5 * 2 == 100 and len({r.name for r in runs}) == 100
     assert {r.order for r in runs} == {"default", "reversed"}
 
 
