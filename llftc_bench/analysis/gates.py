@@ -98,7 +98,7 @@ class SuiteGates:
 def declared(suite: str, section: Any, capacity: int | None = None) -> SuiteGates:
     """A suite's :class:`SuiteGates` from its preset's ``leaderboard:`` mapping (``gates: {NAME: {kind: gate |
     reported, min/max: x}}``, ``claims: true|false``); :class:`GateDeclarationError` on anything else."""
-    where = f"configs/suites/{suite}.yaml, leaderboard"
+    where = f"{suite if suite.endswith(('.yaml', '.yml')) else f'configs/suites/{suite}.yaml'}, leaderboard"
     section = {} if section is None else section
     if not isinstance(section, dict):
         raise GateDeclarationError(f"{where}: expected a mapping with keys gates, claims (and position), got "

@@ -77,7 +77,8 @@ from llftc_bench.cli.launchers import (
     run_pythonpath,
 )
 from llftc_bench.cli.run import EXIT_NONFINITE
-from llftc_bench.cli.sweep import Order, RunSpec, Sweep, SweepError, expand, load_sweep
+from llftc_bench.cli.suites import leaderboard_suites, suite_label
+from llftc_bench.cli.sweep import SUITE_SEEDS, Order, RunSpec, Sweep, SweepError, expand, load_sweep, suite_sweep
 from llftc_bench.config.validate import not_a_folder
 from llftc_bench.protocol.results import DIVERGED, read_status
 
@@ -188,7 +189,17 @@ def _parser() -> argparse.ArgumentParser:
         description="Run a sweep of llftc_bench runs (skipping finished ones, resuming "
         "interrupted ones), then regenerate the leaderboard.",
     )
-    p.add_argument("sweep", type=Path, help="sweep file, e.g. baselines/reference.yaml")
+    p.add_argument("sweep", type=Path, nargs="?", default=None,
+                   help="sweep file, e.g. baselines/reference.yaml (or --suite instead)")
+    p.add_argument("--suite", default=None,
+                   help="instead of a sweep file: a suite, NAME (configs/suites/NAME.yaml) or a suite file's path "
+                        "(.yaml, anywhere): --methods x --seeds x its orders: x --protocols")
+    p.add_argument("--methods", default=None, help="with --suite: comma-separated methods, e.g. gem,er,finetune "
+                   "(names of llftc_bench.methods.METHODS or module.path:ClassName)")
+    p.add_argument("--seeds", default=None,
+                   help=f"with --suite: comma-separated seeds (default: {','.join(map(str, SUITE_SEEDS))})")
+    p.add_argument("--protocols", default=None,
+                   help="with --suite: comma-separated protocols (default: the suite preset's protocol)")
     p.add_argument(
         "--launcher",
         choices=LAUNCHERS,
@@ -222,6 +233,34 @@ def _parser() -> argparse.ArgumentParser:
     return p
 
 
+def _sweep(args: argparse.Namespace) -> Sweep:
+    """The sweep file's sweep, or ``--suite``'s (:func:`~llftc_bench.cli.sweep.suite_sweep`); a
+    :class:`SweepError` for both or neither, or for ``--methods``/``--seeds``/``--protocols`` without ``--suite``."""
+    given = [f for f in ("methods", "seeds", "protocols") if getattr(args, f) is not None]
+    if (args.sweep is None) == (args.suite is None):
+        raise SweepError(["expected a sweep file or --suite NAME_OR_FILE, not " + ("both" if args.suite else "neither")
+                          + "; e.g. python -m llftc_bench.compare baselines/smoke.yaml, or "
+                          "python -m llftc_bench.compare --suite rooms --methods gem,finetune"])
+    if args.sweep is not None:
+        if given:
+            raise SweepError([f"--{given[0]} goes with --suite; a sweep file lists its own {given[0]}"])
+        return load_sweep(args.sweep)
+    if args.methods is None:
+        raise SweepError([f"--suite {args.suite}: expected --methods, e.g. --methods gem,agem,er,ewc,finetune,joint"])
+
+    def items(flag: str) -> list[str]:
+        return [x.strip() for x in getattr(args, flag).split(",")]
+
+    seeds: list[int] = []
+    for x in items("seeds") if args.seeds is not None else map(str, SUITE_SEEDS):
+        try:
+            seeds.append(int(x))
+        except ValueError:
+            raise SweepError([f"--seeds {args.seeds}: {x!r} is not an integer; expected e.g. --seeds 0,1,2"]) from None
+    return suite_sweep(args.suite, items("methods"), seeds,
+                       items("protocols") if args.protocols is not None else None)
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """CLI entry point: 0 when every run finished, 1 when any failed, 2 for an invalid sweep."""
     args = _parser().parse_args(argv)
@@ -242,15 +281,24 @@ def main(argv: Sequence[str] | None = None) -> int:
         return 2
     t0 = time.perf_counter()
     try:
-        sweep = load_sweep(args.sweep)
+        sweep = _sweep(args)
         runs = expand(sweep)
     except SweepError as e:
         print(f"llftc_bench.compare: error: {e}", file=sys.stderr)
         return 2
+    if args.sweep is None:
+        args.sweep = sweep.path
+    label = suite_label(sweep.suite) if sweep.suite else None
+    if label is not None and label in leaderboard_suites() and sweep.suite != label \
+            and (args.output is None or args.leaderboard_out is None):
+        print(f"llftc_bench.compare: error: suite file {sweep.suite} has the name of the shipped suite {label!r}, "
+              f"whose runs are in {DEFAULT_LEADERBOARD_OUT / label}; expected another file name. Fix: rename the "
+              "file, or pass --output and --leaderboard-out", file=sys.stderr)
+        return 2
     if args.output is None:
-        args.output = DEFAULT_LEADERBOARD_OUT / sweep.suite / "runs" if sweep.suite else DEFAULT_OUTPUT
+        args.output = DEFAULT_LEADERBOARD_OUT / label / "runs" if label else DEFAULT_OUTPUT
     if args.leaderboard_out is None:
-        args.leaderboard_out = DEFAULT_LEADERBOARD_OUT / sweep.suite if sweep.suite else DEFAULT_LEADERBOARD_OUT
+        args.leaderboard_out = DEFAULT_LEADERBOARD_OUT / label if label else DEFAULT_LEADERBOARD_OUT
     output = args.output.resolve()
     blocker = not_a_folder(output)
     if blocker is not None or not_a_folder(args.leaderboard_out) is not None:

@@ -16,9 +16,10 @@ from typing import Any
 
 import yaml
 
-from llftc_bench.cli.suites import leaderboard_suites
+from llftc_bench.analysis.gates import GateDeclarationError
+from llftc_bench.cli.suites import check_suite, leaderboard_suites
 from llftc_bench.config.fields import ConfigError
-from llftc_bench.config.presets import preset_orders
+from llftc_bench.config.presets import is_suite_file, load_preset, preset_orders, suite_preset
 from llftc_bench.resources import shipped_path
 
 REPO = Path(__file__).resolve().parents[2]
@@ -160,6 +161,42 @@ def _variants(raw: Any, problems: list[str], where: str) -> tuple[Variant, ...]:
     return tuple(out)
 
 
+def _orders(raw_orders: Any, problems: list[str], where: str) -> list[Order]:
+    """The task orders of an ``orders:`` section (a sweep file's or a suite preset's)."""
+    orders: list[Order] = []
+    if not isinstance(raw_orders, dict) or not raw_orders:
+        problems.append(
+            f"{where}orders = {raw_orders!r}: expected a mapping of order names to "
+            "{scenes: [...], tasks: [...]}, e.g. orders: {default: {scenes: [kitchen, living]}}, in the sweep "
+            "file or in its preset"
+        )
+    else:
+        for name, o in raw_orders.items():
+            w = f"{where}orders.{name}."
+            if not isinstance(o, dict) or set(o) - {"scenes", "tasks"} or "scenes" not in o:
+                problems.append(f"{w[:-1]} = {o!r}: expected {{scenes: [...]}} with an optional tasks: [...]")
+                continue
+            scenes = _str_list(o, "scenes", [], w) or None
+            if scenes is None:
+                problems.append(f"{w}scenes = {o['scenes']!r}: expected a non-empty list of scene names or paths")
+                continue
+            tasks = None
+            if "tasks" in o:
+                tasks = (
+                    tuple(o["tasks"])
+                    if isinstance(o["tasks"], list) and all(isinstance(t, str) and t for t in o["tasks"])
+                    else None
+                )
+                if tasks is None or len(tasks) != len(scenes):
+                    problems.append(
+                        f"{w}tasks = {o['tasks']!r}: expected one task name per scene "
+                        f"({len(scenes)}), or leave tasks out for the preset's"
+                    )
+                    continue
+            orders.append(Order(str(name), scenes, tasks))
+    return orders
+
+
 def load_sweep(path: str | Path) -> Sweep:
     """Read and check a sweep file; :class:`SweepError` lists every problem, naming the file.
 
@@ -195,7 +232,6 @@ def load_sweep(path: str | Path) -> Sweep:
     methods = _str_list(raw, "methods", problems, where)
     protocols = _str_list(raw, "protocols", problems, where)
     seeds = _seed_list(raw, problems, where)
-    orders: list[Order] = []
     raw_orders = raw.get("orders")
     if raw_orders is None and preset_path.is_file():  # a suite's preset declares its orders
         try:
@@ -204,45 +240,56 @@ def load_sweep(path: str | Path) -> Sweep:
             problems += [f"{where}preset = {preset!r}: {p}" for p in e.problems]
         if raw_orders is not None:
             where = f"{preset_path}: "
-    if not isinstance(raw_orders, dict) or not raw_orders:
-        problems.append(
-            f"{where}orders = {raw_orders!r}: expected a mapping of order names to "
-            "{scenes: [...], tasks: [...]}, e.g. orders: {default: {scenes: [kitchen, living]}}, in the sweep "
-            "file or in its preset"
-        )
-    else:
-        for name, o in raw_orders.items():
-            w = f"{where}orders.{name}."
-            if not isinstance(o, dict) or set(o) - {"scenes", "tasks"} or "scenes" not in o:
-                problems.append(f"{w[:-1]} = {o!r}: expected {{scenes: [...]}} with an optional tasks: [...]")
-                continue
-            scenes = _str_list(o, "scenes", [], w) or None
-            if scenes is None:
-                problems.append(f"{w}scenes = {o['scenes']!r}: expected a non-empty list of scene names or paths")
-                continue
-            tasks = None
-            if "tasks" in o:
-                tasks = (
-                    tuple(o["tasks"])
-                    if isinstance(o["tasks"], list) and all(isinstance(t, str) and t for t in o["tasks"])
-                    else None
-                )
-                if tasks is None or len(tasks) != len(scenes):
-                    problems.append(
-                        f"{w}tasks = {o['tasks']!r}: expected one task name per scene "
-                        f"({len(scenes)}), or leave tasks out for the preset's"
-                    )
-                    continue
-            orders.append(Order(str(name), scenes, tasks))
+    orders = _orders(raw_orders, problems, where)
     where = f"{path}: "
     flags = _flags(raw, problems, where)
     variants = _variants(raw.get("variants"), problems, where)
     suite = raw.get("suite")
-    if suite is not None and (not isinstance(suite, str) or suite not in leaderboard_suites()):
-        problems.append(f"{where}suite = {suite!r}: expected one of {list(leaderboard_suites())} (or leave it out)")
+    if isinstance(suite, str) and is_suite_file(suite):  # a suite file of the user's, next to the sweep file
+        suite = str(_resolve(suite, path.parent))
+        try:
+            check_suite(suite)
+        except (ConfigError, GateDeclarationError) as e:
+            problems.append(f"{where}suite = {raw['suite']!r}: {e}")
+    elif suite is not None and (not isinstance(suite, str) or suite not in leaderboard_suites()):
+        problems.append(f"{where}suite = {suite!r}: expected one of {list(leaderboard_suites())}, or a suite "
+                        "file's path ending in .yaml (or leave it out)")
     if problems:
         raise SweepError(problems)
     return Sweep(path, preset_path, methods, tuple(seeds), protocols, tuple(orders), dict(flags), suite, variants)
+
+
+#: the seeds of ``compare --suite`` without ``--seeds``: those of every shipped reference comparison
+SUITE_SEEDS = (0, 1, 2, 3, 4)
+
+
+def suite_sweep(suite: str, methods: Sequence[str], seeds: Sequence[int] = SUITE_SEEDS,
+                protocols: Sequence[str] | None = None) -> Sweep:
+    """The sweep of ``compare --suite SUITE``: ``methods`` x ``seeds`` x the suite preset's orders x
+    ``protocols`` (default: the preset's own ``protocol``), the preset as it is (no flags).
+
+    ``suite`` is a shipped suite's name or a suite file's path (``.yaml``): the one file holds
+    the runs' settings, their orders and the leaderboard's gates, so a suite needs no sweep file
+    and may live outside the checkout. :class:`SweepError` lists every problem, naming the file.
+    """
+    try:
+        preset = suite_preset(suite)
+        raw_orders = preset_orders(preset)
+        protocols = tuple(protocols) if protocols else (load_preset(preset).protocol,)
+        check_suite(suite)
+    except (ConfigError, GateDeclarationError) as e:
+        raise SweepError(getattr(e, "problems", None) or [str(e)]) from None
+    where = f"{preset}: "
+    problems: list[str] = []
+    methods_t = _str_list({"methods": list(methods)}, "methods", problems, "--methods: ")
+    seeds_t = tuple(_seed_list({"seeds": list(seeds)}, problems, "--seeds: "))
+    protocols_t = _str_list({"protocols": list(protocols)}, "protocols", problems, "--protocols: ")
+    orders = _orders(raw_orders, problems, where)
+    if problems:
+        raise SweepError(problems)
+    # a suite file is named by its resolved path, so the leaderboard (another working directory) finds it
+    return Sweep(preset, preset, methods_t, seeds_t, protocols_t, tuple(orders), {},
+                 str(preset) if is_suite_file(suite) else suite)
 
 
 def _flag_args(name: str, value: Any) -> list[str]:

@@ -22,12 +22,25 @@ def suites() -> list[str]:
     return sorted(q.stem for q in SUITE_DIR.glob("*.yaml"))
 
 
+def is_suite_file(name: str) -> bool:
+    """Whether ``name`` names a suite file (it ends in ``.yaml`` or ``.yml``) rather than a shipped suite."""
+    return name.endswith((".yaml", ".yml"))
+
+
 def suite_preset(name: str) -> Path:
-    """The preset of suite ``name``; :class:`ConfigError` listing the suites for an unknown name."""
+    """The preset of suite ``name``: ``configs/suites/NAME.yaml`` for a shipped suite's name, the file
+    itself for a path ending in ``.yaml`` (a suite is one file, which may live anywhere);
+    :class:`ConfigError` listing the suites for an unknown name or naming the missing file."""
+    if is_suite_file(name):
+        p = Path(name).expanduser()
+        if not p.is_file():
+            raise ConfigError([f"--suite {name!r}: no such file; expected a suite preset (a YAML file with an "
+                               f"orders: section, docs/suites.md) or one of the suites {suites()}"])
+        return p.resolve()
     p = SUITE_DIR / f"{name}.yaml"
     if not p.is_file():
         raise ConfigError([f"--suite {name!r}: no such suite; the suites are {suites()} (configs/suites/), "
-                           "or pass your own preset with --config"])
+                           "or a suite file's path (ending in .yaml), or pass your own preset with --config"])
     return p
 
 
