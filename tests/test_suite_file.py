@@ -1,7 +1,7 @@
 """A suite is one file: ``python -m llftc_bench.compare --suite FILE`` for a suite preset outside the checkout.
 
-Reference: the suite file written here is configs/smoke.yaml with baselines/smoke.yaml's
-protocol and orders, so its grid (2 methods x 1 seed x 2 orders x 1 protocol = 4 runs) must
+Reference: the suite file written here is docs/suites.md's example, configs/smoke.yaml with
+baselines/smoke.yaml's protocol and orders (checked), so its grid (2 methods x 1 seed x 2 orders x 1 protocol = 4 runs) must
 have the very run names of baselines/smoke.yaml (same configs, same hashes), and the smoke
 sweep's finished runs are its runs: compare skips all 4 and makes the leaderboard with the
 gates the file declares. A shipped suite by name is its reference comparison's grid
@@ -23,12 +23,14 @@ SMOKE = REPO / "baselines" / "smoke.yaml"
 
 
 def suite_file(folder: Path, name: str = "my_suite") -> Path:
-    """configs/smoke.yaml as a suite file in ``folder``: its settings, protocol cyclic (smoke.yaml's sweep's),
-    the smoke sweep's two orders and one declared gate."""
-    raw = yaml.safe_load((REPO / "configs" / "smoke.yaml").read_text())
-    raw["protocol"] = "cyclic"
-    raw["orders"] = {"default": {"scenes": ["kitchen", "living"]}, "reversed": {"scenes": ["living", "kitchen"]}}
-    raw["leaderboard"] = {"gates": {"GEM, ER beat finetune": {"kind": "gate"}}}
+    """The example suite file of docs/suites.md ("Adding a suite"), written to ``folder/NAME.yaml``."""
+    doc = (REPO / "docs" / "suites.md").read_text()
+    text = doc[doc.index("# my_suite.yaml"):]
+    raw = yaml.safe_load(text[:text.index("```")])
+    # the reference: configs/smoke.yaml under baselines/smoke.yaml's protocol and orders
+    smoke = {**yaml.safe_load((REPO / "configs" / "smoke.yaml").read_text()), "protocol": "cyclic",
+             "orders": yaml.safe_load(SMOKE.read_text())["orders"]}
+    assert {k: v for k, v in raw.items() if k != "leaderboard"} == smoke
     path = folder / f"{name}.yaml"
     path.write_text(yaml.safe_dump(raw))
     return path

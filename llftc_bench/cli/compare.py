@@ -17,7 +17,12 @@ A sweep file (``baselines/reference.yaml`` is the reference comparison,
       reservoir: {methods: [er], flags: {buffer.selection: reservoir}, seeds: [0, 1]}
                                       # flags over the sweep's; seeds default to the sweep's
 
-It expands to one run per (method, seed, order, protocol), plus each variant's on the sweep's
+``python -m llftc_bench.compare --suite SUITE --methods M,... [--seeds S,...] [--protocols P,...]``
+needs no sweep file: SUITE is a shipped suite's name or a suite file's path (``.yaml``, anywhere),
+and the sweep is :func:`~llftc_bench.cli.sweep.suite_sweep`'s, the preset's ``orders:`` run as
+the preset is (a suite is one file: settings, orders and gates).
+
+A sweep expands to one run per (method, seed, order, protocol), plus each variant's on the sweep's
 orders and protocols, each the command line
 ``python -m llftc_bench.run --config PRESET --method M --protocol P --seed S --scenes ...
 [--tasks ...] [flags] --output OUT --run-name NAME``. NAME is the runner's own default
