@@ -152,3 +152,33 @@ def test_the_methods_table_is_the_commands_output():
     assert sorted(line.split("`")[1] for line in lines[2:]) == sorted(METHODS)
     assert lines[2].startswith("| `gem` | Lopez-Paz and Ranzato, NeurIPS 2017") and lines[2].endswith(
         "| [`gem.py`](../llftc_bench/methods/gem.py) |")
+
+
+def test_the_suites_tables_are_the_commands_output(tmp_path, monkeypatch):
+    """README.md's and docs/suites.md's suites tables are generated from the presets (each one's
+    description and settings), one row per shipped suite in the leaderboard order."""
+    from llftc_bench.cli import suite_tables
+    from llftc_bench.cli.suites import leaderboard_suites
+    from llftc_bench.cli.summary import replace_block
+
+    for doc, begin, end, table in (("README.md", suite_tables.README_BEGIN, suite_tables.README_END,
+                                    suite_tables.readme_table),
+                                   ("docs/suites.md", suite_tables.DOCS_BEGIN, suite_tables.DOCS_END,
+                                    suite_tables.docs_table)):
+        text = (REPO / doc).read_text()
+        lines = table()
+        assert replace_block(text, lines, begin, end) == text, (
+            f"{doc}'s suites table is stale: run python -m llftc_bench.cli.suite_tables --write {doc}")
+        assert tuple(line.split("`")[1] for line in lines[2:]) == leaderboard_suites()
+    goals = next(line for line in suite_tables.docs_table() if line.startswith("| `goals` |"))
+    assert goals.startswith("| `goals` | `kitchen_fridge`: pickup_apple, pickup_mug, open_fridge, light_on, "
+                            "mug_to_counter | `goal` | sequential, 40 epochs per task | 2000 per task | LIBERO-Goal")
+    budget = next(line for line in suite_tables.docs_table() if line.startswith("| `budget` |"))
+    assert "| sequential, 40 epochs per task | 300 shared |" in budget
+    # a suite without a description is refused, naming its file and the fix
+    monkeypatch.setattr(suite_tables, "preset_description", lambda path: None)
+    with pytest.raises(ValueError, match=r"configs/suites/paper.yaml: description = None: expected one line"):
+        suite_tables.readme_table()
+    plain = tmp_path / "plain.md"
+    plain.write_text("no markers\n")
+    assert suite_tables.main(["--write", str(plain)]) == 2

@@ -3,6 +3,7 @@
 # 300 entries over all tasks instead of 2000 of each. Every other value is goals'. The
 # reference comparison (baselines/budget.yaml) ranks the rehearsal methods and the selection
 # rules where memory is scarce; joint keeps goals' unbounded buffer as the upper reference.
+description: "`goals` under the paper's memory of 300 entries shared by all tasks: the rehearsal methods and selection rules where memory is scarce"   # its row in the suites tables (python -m llftc_bench.cli.suite_tables; not a setting of a run)
 method: gem
 protocol: sequential
 epochs: 40               # training episodes per task (sequential); single-task pi_theta (finetune, seed 1000): pickup_apple 1.0 at 20, mug_to_counter 0.2 at 20, 1.0 at 40

@@ -4,6 +4,7 @@
 # putting (the mug on the counter). The goal is pi_theta's input (features: goal), so the
 # same pose needs different actions for different goals, as in LIBERO-Goal: that is where
 # forgetting lives.
+description: "LIBERO-Goal-style forgetting: five goal tasks in one kitchen, the same pose needing different actions"   # its row in the suites tables (python -m llftc_bench.cli.suite_tables; not a setting of a run)
 method: gem
 protocol: sequential
 epochs: 40               # training episodes per task (sequential); single-task pi_theta (finetune, seed 1000): pickup_apple 1.0 at 20, mug_to_counter 0.2 at 20, 1.0 at 40

@@ -1,6 +1,7 @@
 # Suite `long` (docs/suites.md): multi-step tasks, each an ordered list of sub-goals (open
 # the fridge, take the apple, put it on the table; ...), learned one after the other. The
 # active sub-goal is pi_theta's input (features: goal).
+description: "multi-step tasks: chains of sub-goals (open the fridge, take the apple, put it on the table)"   # its row in the suites tables (python -m llftc_bench.cli.suite_tables; not a setting of a run)
 method: gem
 protocol: sequential
 epochs: 40               # training episodes per task (sequential), as in the goals suite; validation seed 1000 (10 test episodes per cell): single-task pi_theta 1.0 on each task, finetune ACC 0.47 (BWT -0.80), gem ACC 1.00

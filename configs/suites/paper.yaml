@@ -8,6 +8,7 @@
 # shipped scenes it lay across the room, behind the partition or, in dining.yaml, in the closed
 # fridge, so pi completed 4-5 of 20 validation episodes; the paper's apples lie in the open);
 # 10 test episodes per cell, no wandb.
+description: "the paper's setting: PickUp apple in five rooms, features (x, y, z), cyclic, the paper's pi"   # its row in the suites tables (python -m llftc_bench.cli.suite_tables; not a setting of a run)
 method: gem
 protocol: cyclic
 epochs: 10

@@ -4,6 +4,7 @@
 # 10 epochs. Only the optimizer, the gradient steps per update and the learning rate differ
 # from `paper` (one SGD step at lr 0.001 per scene visit, the authors' code), chosen on
 # validation seeds by single-task pi_theta (`policy` below).
+description: "`paper` with the optimizer, steps and learning rate of the best single-task pi_theta on validation seeds: the paper's claim tested where pi_theta learns"   # its row in the suites tables (python -m llftc_bench.cli.suite_tables; not a setting of a run)
 method: gem
 protocol: cyclic
 epochs: 10

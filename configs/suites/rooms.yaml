@@ -2,6 +2,7 @@
 # (domain-incremental). pi_theta sees what a robot would (features: egocentric), so one network
 # can solve every room. Dining is its variant with the apple on the sideboard (the shipped
 # dining.yaml keeps it in the closed fridge, a dead task for pi).
+description: "domain-incremental learning: one network, five rooms that look different to the same egocentric sensors"   # its row in the suites tables (python -m llftc_bench.cli.suite_tables; not a setting of a run)
 method: gem
 protocol: sequential
 epochs: 40               # training episodes per task (sequential); single-task pi_theta (finetune, seed 1000): kitchen 0.2 at 8, 1.0 at 20; kitchen_island 0.3 at 20, 0.8 at 40

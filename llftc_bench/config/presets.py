@@ -51,6 +51,12 @@ LEADERBOARD_KEY = "leaderboard"
 #: orders its sweep file runs; not a setting of a run: :func:`load_preset` leaves it out,
 #: :func:`preset_orders` reads it
 ORDERS_KEY = "orders"
+#: the top-level key of a suite's preset that says in one line what the suite tests (its row in the
+#: suites tables of README.md and docs/suites.md, ``python -m llftc_bench.cli.suite_tables``); not a
+#: setting of a run: :func:`load_preset` leaves it out, :func:`preset_description` reads it
+DESCRIPTION_KEY = "description"
+#: the top-level keys of a preset that are not settings of a run (out of every config and its hash)
+NOT_SETTINGS = (LEADERBOARD_KEY, ORDERS_KEY, DESCRIPTION_KEY)
 
 
 def _read_yaml(path: str | Path) -> Any:
@@ -71,13 +77,13 @@ def _read_yaml(path: str | Path) -> Any:
 def load_preset(path: str | Path) -> Config:
     """Read a YAML preset (partial nested mappings; unspecified fields keep the defaults).
 
-    A suite's ``leaderboard:`` and ``orders:`` sections (:data:`LEADERBOARD_KEY`,
-    :data:`ORDERS_KEY`) are not settings and are left out. Raises :class:`ConfigError` naming the file for a missing file, invalid YAML, an
+    A suite's ``leaderboard:``, ``orders:`` and ``description:`` sections (:data:`NOT_SETTINGS`) are
+    not settings and are left out. Raises :class:`ConfigError` naming the file for a missing file, invalid YAML, an
     unknown key or a wrong type. Values are not range-checked here: call :func:`validate`.
     """
     raw = _read_yaml(path)
     if isinstance(raw, dict):
-        raw = {k: v for k, v in raw.items() if k not in (LEADERBOARD_KEY, ORDERS_KEY)}
+        raw = {k: v for k, v in raw.items() if k not in NOT_SETTINGS}
     return Config.from_dict(raw, source=str(path))
 
 
@@ -92,3 +98,9 @@ def preset_orders(path: str | Path) -> Any:
     :func:`llftc_bench.cli.sweep.load_sweep` for a sweep file without orders of its own."""
     raw = _read_yaml(path)
     return raw.get(ORDERS_KEY) if isinstance(raw, dict) else None
+
+
+def preset_description(path: str | Path) -> Any:
+    """The ``description:`` of the preset at ``path`` as written (None when absent)."""
+    raw = _read_yaml(path)
+    return raw.get(DESCRIPTION_KEY) if isinstance(raw, dict) else None
