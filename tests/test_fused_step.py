@@ -21,6 +21,7 @@ from llftc_bench.methods.agem import AGEM
 from llftc_bench.methods.gem import GEM
 from llftc_bench.methods.gradients import SMALL_GROUP
 from llftc_bench.sim.vocabulary import NUM_ACTIONS
+from tests.test_methods import Twice
 
 FEAT = 3
 
@@ -164,16 +165,6 @@ def test_a_penalty_s_gradient_is_added_to_the_fused_one():
 
 def twice_net() -> torch.nn.Module:
     """One Linear applied twice: outside the batched pass, so the step is unfused."""
-
-    class Twice(torch.nn.Module):
-        def __init__(self):
-            super().__init__()
-            self.a = torch.nn.Linear(FEAT, FEAT)
-            self.out = torch.nn.Linear(FEAT, NUM_ACTIONS)
-
-        def forward(self, x):
-            return self.out(torch.tanh(self.a(torch.tanh(self.a(x)))))
-
     torch.manual_seed(2)
     return Twice()
 
