@@ -6,6 +6,7 @@ shipped scene with gymnasium (:mod:`llftc_bench.sim.registration`), so that
 ``gymnasium.make("LLfTC-Kitchen-v0", obs_mode="state", control_mode="discrete",
 sim_backend="cpu", render_backend="none")`` works after it alone. The layers are the
 subpackages, each importing only those below it: resources (where the shipped configs are) | pins
+| registry (:class:`~llftc_bench.registry.LazyRegistry`)
 < sim < env < llftc < agents < methods < evaluation < protocol < outputs | config | analysis
 (none imports another) < cli < the command modules (``run``, ``compare``, ``leaderboard``,
 ``plot``, ``tune``); ``pyproject.toml``'s import-linter contract checks it. ``__version__`` is the package's one version string

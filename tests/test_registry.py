@@ -9,12 +9,13 @@ import pytest
 
 from llftc_bench.llftc.registry import INITIAL_POLICIES, SELECTIONS
 from llftc_bench.methods import METHODS
-from llftc_bench.sim.registry import GRASP_BACKENDS, NAVIGATION_BACKENDS, LazyRegistry
+from llftc_bench.registry import LazyRegistry
+from llftc_bench.sim.registry import GRASP_BACKENDS, NAVIGATION_BACKENDS
 
 
 def test_a_name_is_imported_on_its_first_lookup_only():
     code = ("import sys\n"
-            "from llftc_bench.sim.registry import LazyRegistry\n"
+            "from llftc_bench.registry import LazyRegistry\n"
             "r = LazyRegistry({'od': 'collections:OrderedDict', 'frac': 'fractions:Fraction'})\n"
             "before = 'fractions' in sys.modules\n"
             "names = list(r); member = 'frac' in r\n"

@@ -4,7 +4,7 @@ The registries the values are checked against (method names, feature sets, initi
 policies, selection rules, navigation and grasp backends, scene files and goal tasks) are
 imported when :func:`validate` or :func:`choices` first runs. None of them imports torch,
 SAPIEN or ManiSkill (the classes they name are imported on first use,
-:class:`~llftc_bench.sim.registry.LazyRegistry`), so a command refuses bad input in a
+:class:`~llftc_bench.registry.LazyRegistry`), so a command refuses bad input in a
 fraction of a second; ``tests/test_config.py`` checks it.
 """
 from __future__ import annotations

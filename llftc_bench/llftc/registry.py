@@ -1,5 +1,5 @@
 """The LLfTC package's registries, importable without torch: the config's names are checked
-against them before anything is built (:class:`~llftc_bench.sim.registry.LazyRegistry`).
+against them before anything is built (:class:`~llftc_bench.registry.LazyRegistry`).
 
 - :data:`FEATURE_SETS`: ``policy.features``, each set's components in vector order
   (:mod:`llftc_bench.llftc.features` computes them);
@@ -10,7 +10,7 @@ against them before anything is built (:class:`~llftc_bench.sim.registry.LazyReg
 """
 from __future__ import annotations
 
-from llftc_bench.sim.registry import LazyRegistry
+from llftc_bench.registry import LazyRegistry
 
 #: name -> components, in vector order
 FEATURE_SETS: dict[str, tuple[str, ...]] = {

@@ -28,7 +28,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from llftc_bench.methods.hyperparameters import SHIPPED_SECTIONS, check_section
-from llftc_bench.sim.registry import LazyRegistry
+from llftc_bench.registry import LazyRegistry
 
 if TYPE_CHECKING:
     import torch
