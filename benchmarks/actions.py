@@ -20,7 +20,7 @@ import time
 
 from llftc_bench.env.llftc_env import LLfTCEnv
 from llftc_bench.env.planner import plan_task
-from llftc_bench.sim.vocabulary import Action
+from llftc_bench.sim.actions.vocabulary import Action
 
 
 def timed(env: LLfTCEnv, snap, verb: Action, obj: int, repeats: int) -> tuple[float, str, int]:

@@ -51,7 +51,7 @@ from llftc_bench.llftc.features import feature_dim
 from llftc_bench.llftc.policy_net import PolicyNet
 from llftc_bench.llftc.registry import INITIAL_POLICIES
 from llftc_bench.protocol.faults import simulator_fault
-from llftc_bench.sim.vocabulary import Action
+from llftc_bench.sim.actions.vocabulary import Action
 
 FEATURES = "default"
 SEED0 = 100_000

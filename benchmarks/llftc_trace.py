@@ -134,7 +134,7 @@ def compare(a: Path, b: Path) -> dict[str, dict[str, int]]:
     """Per test row: the decisions of A and B on the same state (until their episodes split), those
     where pi_theta's proposals differ, where that changed the executed action, and otherwise why not;
     pi_theta's verbs in A; the decisions whose two largest pi_theta logits are equal."""
-    from llftc_bench.sim.vocabulary import ACTION_NAMES
+    from llftc_bench.sim.actions.vocabulary import ACTION_NAMES
 
     ta, tb = load(a), load(b)
     rows: dict[str, Counter] = {}
@@ -174,7 +174,7 @@ def buffer_actions(run: Path) -> dict[str, int]:
     """The verbs of the shared buffer in ``run``'s last checkpoint (``checkpoint.pt``), with their counts."""
     import torch
 
-    from llftc_bench.sim.vocabulary import ACTION_NAMES
+    from llftc_bench.sim.actions.vocabulary import ACTION_NAMES
 
     entries = torch.load(run / "checkpoint.pt", weights_only=True)["buffer"]["entries"]
     verbs, counts = torch.unique(entries["action"], return_counts=True)

@@ -61,7 +61,7 @@ BREAKDOWN = {
     "pi's proposals (ExploreActor.propose)": [("llftc_bench.agents.actors", "ExploreActor", "propose")],
     "pi_theta's proposals (GreedyActor.propose)": [("llftc_bench.agents.actors", "GreedyActor", "propose")],
     "actions (LLfTCEnv.step_action)": [("llftc_bench.env.llftc_env", "LLfTCEnv", "step_action")],
-    "  the executor's verbs (execute)": [("llftc_bench.sim.executor", "ActionExecutor", "execute")],
+    "  the executor's verbs (execute)": [("llftc_bench.sim.robot.executor", "ActionExecutor", "execute")],
     "  perception (Perception.read)": [("llftc_bench.sim.perception", "Perception", "read")],
     "  observation extras (Observer.extend)": [("llftc_bench.env.observation", "Observer", "extend")],
     "    lidar ranges (ray_ranges)": [("llftc_bench.env.observation", None, "ray_ranges")],

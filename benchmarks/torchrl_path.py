@@ -25,7 +25,7 @@ from llftc_bench.env.llftc_env import LLfTCEnv
 from llftc_bench.llftc.features import feature_dim
 from llftc_bench.llftc.policy_net import PolicyNet
 from llftc_bench.llftc.registry import INITIAL_POLICIES
-from llftc_bench.sim.vocabulary import Action
+from llftc_bench.sim.actions.vocabulary import Action
 
 FEATURES = "default"
 

@@ -48,7 +48,7 @@ from llftc_bench.methods.agem import AGEM
 from llftc_bench.methods.base import Method
 from llftc_bench.methods.gem import GEM
 from llftc_bench.methods.memories import PastMemories
-from llftc_bench.sim.vocabulary import NUM_ACTIONS
+from llftc_bench.sim.actions.vocabulary import NUM_ACTIONS
 
 METHODS = ("finetune", "gem", "agem", "er", "ewc", "ewc_online", "joint", "single", "derpp", "lwf")
 TASKS, PER_TASK, CURRENT = 5, 60, 4

@@ -2,7 +2,7 @@
 (LLfTC, "Lifelong Learning for Mobile Robot Task Completion") on ManiSkill3 household scenes.
 
 ``import llftc_bench`` is light (gymnasium, no ManiSkill, SAPIEN or torch) and registers every
-shipped scene with gymnasium (:mod:`llftc_bench.sim.registration`), so that
+shipped scene with gymnasium (:mod:`llftc_bench.sim.scene.registration`), so that
 ``gymnasium.make("LLfTC-Kitchen-v0", obs_mode="state", control_mode="discrete",
 sim_backend="cpu", render_backend="none")`` works after it alone. The layers are the
 subpackages, each importing only those below it: resources (where the shipped configs are) | pins
@@ -20,7 +20,7 @@ from llftc_bench import pins as _pins
 
 _pins.apply()
 
-from llftc_bench.sim import registration as _registration  # noqa: E402  (after the pins: it loads numpy)
+from llftc_bench.sim.scene import registration as _registration  # noqa: E402  (after the pins: it loads numpy)
 
 __version__ = "0.1.0"
 

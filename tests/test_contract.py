@@ -1,4 +1,4 @@
-"""One episode contract (llftc_bench.sim.episode): the gymnasium id (VerbWrapper) and the
+"""One episode contract (llftc_bench.sim.actions.episode): the gymnasium id (VerbWrapper) and the
 TorchRL env (LLfTCEnv) give the same terminated, truncated and reward at every step of the
 same actions from the same seed, through a goal completion at the last allowed verb, a
 dropped goal object, ``Done`` and the action limit; the trainer's episodes are the same
@@ -14,9 +14,9 @@ from llftc_bench.agents.actors import Proposal
 from llftc_bench.agents.rollout import run_episode
 from llftc_bench.env.llftc_env import LLfTCEnv
 from llftc_bench.env.planner import plan_task
-from llftc_bench.sim.episode import EpisodeContract, benchmark_contract
-from llftc_bench.sim.verbs import VerbWrapper
-from llftc_bench.sim.vocabulary import Action
+from llftc_bench.sim.actions.episode import EpisodeContract, benchmark_contract
+from llftc_bench.sim.actions.verbs import VerbWrapper
+from llftc_bench.sim.actions.vocabulary import Action
 
 MAKE = dict(obs_mode="state", control_mode="discrete", sim_backend="cpu", render_backend="none")
 STEP = -0.01  # the reward of a verb that completes nothing: 0 sub-goals - the step penalty

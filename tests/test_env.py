@@ -14,8 +14,8 @@ from torchrl.envs.utils import check_env_specs
 
 from llftc_bench.env.llftc_env import LLfTCEnv
 from llftc_bench.env.planner import plan_task
-from llftc_bench.sim.registration import SCENE_IDS
-from llftc_bench.sim.vocabulary import Action
+from llftc_bench.sim.actions.vocabulary import Action
+from llftc_bench.sim.scene.ids import SCENE_IDS
 
 SCENES = tuple(SCENE_IDS)
 

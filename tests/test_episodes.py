@@ -10,7 +10,7 @@ import torch
 
 from llftc_bench.agents.actors import RandomActor
 from llftc_bench.agents.rollout import Pair, erase_loops
-from llftc_bench.sim.vocabulary import NUM_ACTIONS
+from llftc_bench.sim.actions.vocabulary import NUM_ACTIONS
 
 
 def pair(name: str, key) -> Pair:
@@ -96,7 +96,7 @@ def test_cut_loops_ends_a_greedy_cycle_as_the_budget_and_keeps_a_non_cycle(env_c
     fails too."""
     from llftc_bench.agents.actors import GreedyActor
     from llftc_bench.agents.rollout import run_episode
-    from llftc_bench.sim.vocabulary import Action
+    from llftc_bench.sim.actions.vocabulary import Action
     env = env_cache("kitchen", navigation="teleport")
     actor = GreedyActor(_always(int(Action.RotateLeft)), "default")
     cut = run_episode(env, actor, seed=5, max_actions=40, feature_set="default", start="lattice", cut_loops=True)
@@ -120,7 +120,7 @@ def test_escape_loops_takes_the_next_best_verb_where_the_best_led_back(env_cache
     both taken: MoveAhead. The plain cut ends the same episode at action 4."""
     from llftc_bench.agents.actors import GreedyActor
     from llftc_bench.agents.rollout import run_episode
-    from llftc_bench.sim.vocabulary import Action
+    from llftc_bench.sim.actions.vocabulary import Action
     env = env_cache("kitchen", navigation="teleport")
     net = _always(int(Action.RotateLeft))
     with torch.no_grad():
@@ -156,7 +156,7 @@ def test_loop_erasure_keeps_every_sub_goal_of_a_multi_step_task(env_cache):
     from llftc_bench.agents.actors import ExploreActor
     from llftc_bench.agents.rollout import run_episode
     from llftc_bench.llftc.initial_policy import FocusedRRTPolicy
-    from llftc_bench.sim.vocabulary import Action
+    from llftc_bench.sim.actions.vocabulary import Action
     env = env_cache("configs/scenes/variants/kitchen_fridge.yaml", "teleport", task="light_mug_to_counter")
     res = run_episode(env, ExploreActor(FocusedRRTPolicy(), np.random.default_rng(2)), 2, 200, "default",
                       keep_pairs=True, start="lattice")

@@ -20,7 +20,7 @@ from llftc_bench.methods import make_method
 from llftc_bench.methods.agem import AGEM
 from llftc_bench.methods.gem import GEM
 from llftc_bench.methods.gradients import SMALL_GROUP
-from llftc_bench.sim.vocabulary import NUM_ACTIONS
+from llftc_bench.sim.actions.vocabulary import NUM_ACTIONS
 from tests.test_methods import Twice
 
 FEAT = 3

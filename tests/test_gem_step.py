@@ -25,7 +25,7 @@ from llftc_bench.llftc.buffer import SharedBuffer
 from llftc_bench.methods import agem as agem_module
 from llftc_bench.methods import gem as gem_module
 from llftc_bench.methods import make_method
-from llftc_bench.sim.vocabulary import NUM_ACTIONS
+from llftc_bench.sim.actions.vocabulary import NUM_ACTIONS
 
 FEAT = 3
 LR = 0.01

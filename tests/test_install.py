@@ -2,7 +2,7 @@
 folder (not editable) and used from outside the repository.
 
 Also, in the tree: what ``import llftc_bench`` costs and registers (the placeholders of
-:mod:`llftc_bench.sim.registration` build the same env as ManiSkill's own registration), and
+:mod:`llftc_bench.sim.scene.registration` build the same env as ManiSkill's own registration), and
 how :mod:`llftc_bench.resources` finds the shipped ``configs/``.
 """
 from __future__ import annotations
@@ -20,7 +20,7 @@ import pytest
 import yaml
 
 from llftc_bench import resources
-from llftc_bench.sim import registration
+from llftc_bench.sim.scene import ids
 
 REPO = Path(__file__).resolve().parents[1]
 #: what a wheel is built from (what git tracks there, less tests, benchmarks, baselines, leaderboards)
@@ -163,11 +163,11 @@ def test_import_is_light_and_registers_every_scene(tmp_path):
     assert lines[0] == "[]"
     from mani_skill.utils.registration import REGISTERED_ENVS
 
-    import llftc_bench.sim.household  # noqa: F401  (ManiSkill's real registrations of the same ids)
+    import llftc_bench.sim.scene.household  # noqa: F401  (ManiSkill's real registrations of the same ids)
 
-    ids = [registration.HOUSEHOLD_ID, *registration.SCENE_IDS.values()]
-    assert set(ids) <= set(REGISTERED_ENVS)
-    assert json.loads(lines[1].replace("'", '"')) == sorted(ids)
+    scene_ids = [ids.HOUSEHOLD_ID, *ids.SCENE_IDS.values()]
+    assert set(scene_ids) <= set(REGISTERED_ENVS)
+    assert json.loads(lines[1].replace("'", '"')) == sorted(scene_ids)
 
 
 def test_placeholder_builds_the_same_env_as_maniskills_registration(tmp_path):

@@ -11,7 +11,7 @@ from tensordict import TensorDict
 from llftc_bench.llftc.buffer import SharedBuffer
 from llftc_bench.methods import make_method
 from llftc_bench.methods.joint import stratified_sizes
-from llftc_bench.sim.vocabulary import NUM_ACTIONS
+from llftc_bench.sim.actions.vocabulary import NUM_ACTIONS
 
 FEAT = 3
 

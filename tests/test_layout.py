@@ -7,10 +7,17 @@ import math
 import pytest
 import yaml
 
-from llftc_bench.sim.catalog import Capability, scene_objects
-from llftc_bench.sim.layout import SCENE_DIR, LayoutError, load_layout, parse_layout, shipped_scenes
-from llftc_bench.sim.registration import SCENE_IDS
-from llftc_bench.sim.vocabulary import Action
+from llftc_bench.sim.actions.vocabulary import Action
+from llftc_bench.sim.scene.catalog import Capability
+from llftc_bench.sim.scene.ids import SCENE_IDS
+from llftc_bench.sim.scene.layout import (
+    SCENE_DIR,
+    LayoutError,
+    load_layout,
+    parse_layout,
+    scene_objects,
+    shipped_scenes,
+)
 
 SCENES = tuple(SCENE_IDS)
 

@@ -25,8 +25,8 @@ from llftc_bench.llftc.optimality import MIN_GOAL_DISTANCE, goal_state, optimali
 from llftc_bench.llftc.policy_net import PolicyNet
 from llftc_bench.llftc.registry import INITIAL_POLICIES
 from llftc_bench.sim import state as S
+from llftc_bench.sim.actions.vocabulary import NUM_ACTIONS, Action
 from llftc_bench.sim.goals import Status, SubGoal
-from llftc_bench.sim.vocabulary import NUM_ACTIONS, Action
 
 NAMES = ("apple", "cup", "bowl", "table")
 APPLE, CUP, BOWL, TABLE = range(4)

@@ -13,9 +13,9 @@ from mani_skill.utils.wrappers.record import RecordEpisode
 import llftc_bench  # noqa: F401  (registers the scenes)
 from llftc_bench.env.llftc_env import LLfTCEnv
 from llftc_bench.env.planner import plan_task
+from llftc_bench.sim.actions.verbs import VerbWrapper
+from llftc_bench.sim.actions.vocabulary import NUM_ACTIONS, Action
 from llftc_bench.sim.goals import GoalError, Status, SubGoal
-from llftc_bench.sim.verbs import VerbWrapper
-from llftc_bench.sim.vocabulary import NUM_ACTIONS, Action
 
 MAKE = dict(obs_mode="state", control_mode="discrete", sim_backend="cpu", render_backend="none")
 

@@ -20,7 +20,7 @@ from llftc_bench.methods.ewc import EWC, diagonal_fisher, ewc_penalty
 from llftc_bench.methods.gem import GEM, project_gem
 from llftc_bench.methods.gradients import SMALL_GROUP, GroupGradients
 from llftc_bench.methods.memories import PastMemories
-from llftc_bench.sim.vocabulary import NUM_ACTIONS
+from llftc_bench.sim.actions.vocabulary import NUM_ACTIONS
 
 FEAT = 3
 

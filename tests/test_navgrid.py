@@ -6,7 +6,7 @@ import math
 import numpy as np
 
 from llftc_bench.env.navgrid import ROBOT_RADIUS, NavGrid
-from llftc_bench.sim.layout import load_layout, parse_layout
+from llftc_bench.sim.scene.layout import load_layout, parse_layout
 
 ROOM = {"name": "box", "room": [4.0, 4.0],
         "furniture": [{"name": "block", "kind": "counter", "center": [0.0, 0.0], "half_size": [0.2, 1.2], "height": 0.9}],
@@ -69,8 +69,8 @@ def _state(x: float, y: float, heading: float, visible=(), reachable=(), names=(
 
 def test_rrt_on_the_grid_turns_towards_its_path_and_seeks_a_seen_goal():
     from llftc_bench.llftc.initial_policy import RRTPolicy
+    from llftc_bench.sim.actions.vocabulary import Action
     from llftc_bench.sim.goals import parse_goal
-    from llftc_bench.sim.vocabulary import Action
 
     layout = parse_layout(ROOM, "box")
     goal = parse_goal({"object": "apple", "status": "PickUp"}).subgoals[0]

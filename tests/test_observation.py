@@ -15,9 +15,9 @@ import torch
 from llftc_bench.env.llftc_env import LLfTCEnv
 from llftc_bench.env.observation import GOAL_DIM, GOAL_KINDS, MAX_RANGE, goal_code, kinds, ray_ranges
 from llftc_bench.llftc.features import feature_dim, features, needs_extras
+from llftc_bench.sim.actions.vocabulary import Action
 from llftc_bench.sim.goals import goal_file, load_goal
-from llftc_bench.sim.layout import footprints, load_layout
-from llftc_bench.sim.vocabulary import Action
+from llftc_bench.sim.scene.layout import footprints, load_layout
 
 
 def place(env: LLfTCEnv, x: float, y: float, yaw: float) -> None:

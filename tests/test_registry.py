@@ -10,7 +10,7 @@ import pytest
 from llftc_bench.llftc.registry import INITIAL_POLICIES, SELECTIONS
 from llftc_bench.methods import METHODS
 from llftc_bench.registry import LazyRegistry
-from llftc_bench.sim.registry import GRASP_BACKENDS, NAVIGATION_BACKENDS
+from llftc_bench.sim.robot.backends import GRASP_BACKENDS, NAVIGATION_BACKENDS
 
 
 def test_a_name_is_imported_on_its_first_lookup_only():
@@ -44,7 +44,7 @@ def test_set_delete_and_equality_behave_like_a_dict():
 def test_a_malformed_path_or_a_class_under_another_name_is_an_error():
     with pytest.raises(ValueError, match="'x': path 'collections.OrderedDict' is not 'package.module:Attribute'"):
         LazyRegistry({"x": "collections.OrderedDict"})
-    r = LazyRegistry({"teleport": "llftc_bench.sim.navigation:PhysicalNavigation"})
+    r = LazyRegistry({"teleport": "llftc_bench.sim.robot.navigation:PhysicalNavigation"})
     with pytest.raises(LookupError, match="whose name is 'physical'"):
         r["teleport"]
 

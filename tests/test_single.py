@@ -12,7 +12,7 @@ from llftc_bench.llftc.buffer import SharedBuffer
 from llftc_bench.llftc.policy_net import PolicyNet
 from llftc_bench.methods import make_method
 from llftc_bench.methods.single import init_seed
-from llftc_bench.sim.vocabulary import NUM_ACTIONS
+from llftc_bench.sim.actions.vocabulary import NUM_ACTIONS
 
 FEAT = 3
 

@@ -9,8 +9,8 @@ import pytest
 from llftc_bench.env.llftc_env import LLfTCEnv
 from llftc_bench.env.navgrid import NavGrid
 from llftc_bench.env.start import lattice_start, reachable_cells
-from llftc_bench.sim.layout import load_layout
-from llftc_bench.sim.registration import SCENE_IDS
+from llftc_bench.sim.scene.ids import SCENE_IDS
+from llftc_bench.sim.scene.layout import load_layout
 
 SCENES = tuple(SCENE_IDS)
 

@@ -16,7 +16,7 @@ from llftc_bench.env.llftc_env import LLfTCEnv
 from llftc_bench.llftc.features import feature_dim, features, needs_extras
 from llftc_bench.resources import CONFIG_DIR
 from llftc_bench.sim.goals import Status, goal_file, load_goal
-from llftc_bench.sim.layout import load_layout
+from llftc_bench.sim.scene.layout import load_layout
 
 REPO = Path(__file__).resolve().parents[1]
 #: the shipped suites: their presets
@@ -183,7 +183,7 @@ def test_an_open_fridge_door_clears_the_walls_where_the_fridge_holds_an_object(s
     import numpy as np
     import sapien
 
-    from llftc_bench.sim.assets import DOOR_OPEN_ANGLE, FRIDGE_W
+    from llftc_bench.sim.scene.assets import DOOR_OPEN_ANGLE, FRIDGE_W
     assert {"configs/scenes/dining.yaml", "configs/scenes/variants/kitchen_fridge_apple.yaml"} <= set(_FRIDGE_HOLDS)
     env = LLfTCEnv(scene, "pickup_apple", navigation="teleport")
     try:

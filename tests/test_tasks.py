@@ -5,7 +5,7 @@ import json
 
 import pytest
 
-from llftc_bench.sim.catalog import scene_objects
+from llftc_bench.sim.actions.vocabulary import Action
 from llftc_bench.sim.goals import (
     GOAL_DIR,
     GoalError,
@@ -17,8 +17,7 @@ from llftc_bench.sim.goals import (
     parse_goal,
     validate_goal,
 )
-from llftc_bench.sim.layout import load_layout
-from llftc_bench.sim.vocabulary import Action
+from llftc_bench.sim.scene.layout import load_layout, scene_objects
 
 
 def test_shipped_tasks_load():

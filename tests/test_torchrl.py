@@ -20,8 +20,8 @@ from llftc_bench.llftc.features import feature_dim, features
 from llftc_bench.llftc.initial_policy import applicable_verbs
 from llftc_bench.llftc.policy_module import pi_theta_policy
 from llftc_bench.llftc.policy_net import PolicyNet
-from llftc_bench.sim.registration import SCENE_IDS
-from llftc_bench.sim.vocabulary import MOVEMENT, TAKES_OBJECT, Action
+from llftc_bench.sim.actions.vocabulary import MOVEMENT, TAKES_OBJECT, Action
+from llftc_bench.sim.scene.ids import SCENE_IDS
 
 README = Path(__file__).resolve().parents[1] / "README.md"
 

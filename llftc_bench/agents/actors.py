@@ -35,8 +35,8 @@ from llftc_bench.llftc.optimality import optimality
 from llftc_bench.llftc.policy_module import pi_theta_policy
 from llftc_bench.llftc.policy_net import PolicyNet
 from llftc_bench.sim import state as S
+from llftc_bench.sim.actions.vocabulary import NUM_ACTIONS, TAKES_OBJECT, Action
 from llftc_bench.sim.goals import SubGoal
-from llftc_bench.sim.vocabulary import NUM_ACTIONS, TAKES_OBJECT, Action
 
 #: decimals of the float state entries in :meth:`GreedyActor.decision_key` (m, rad)
 KEY_DECIMALS = 2

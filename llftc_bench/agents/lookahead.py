@@ -18,7 +18,7 @@ import numpy as np
 from llftc_bench.agents.actors import ExploreActor, GreedyActor, Proposal, cost
 from llftc_bench.env.llftc_env import EnvSnapshot, LLfTCEnv
 from llftc_bench.llftc.policy_net import PolicyNet
-from llftc_bench.sim.drive import ActionResult
+from llftc_bench.sim.robot.drive import ActionResult
 
 
 @dataclass

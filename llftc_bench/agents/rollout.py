@@ -12,8 +12,8 @@ wraps one (a ``TransformedEnv``): every action of pi, pi_theta and the random ac
 through TorchRL's ``env.step`` with a TensorDict action (``action``, ``object``); the actors
 read the documented extras of the LLfTCEnv under it (:func:`~llftc_bench.env.llftc_env.base_of`).
 Every path steps through the env's one step function, so an episode ends where the episode
-contract ends it (:mod:`llftc_bench.sim.episode`): the reset sets the benchmark's contract,
-:func:`~llftc_bench.sim.episode.benchmark_contract` (``max_actions`` actions; a dropped goal
+contract ends it (:mod:`llftc_bench.sim.actions.episode`): the reset sets the benchmark's contract,
+:func:`~llftc_bench.sim.actions.episode.benchmark_contract` (``max_actions`` actions; a dropped goal
 object does not end the episode), and the loop runs until ``LLfTCEnv.episode_over``.
 The lookahead of Eq. 4 simulates its candidates on that base env (snapshot, step, restore)
 and leaves it in the chosen candidate's state, so its executed action is not a TorchRL step.
@@ -38,7 +38,7 @@ from llftc_bench.agents.lookahead import LLfTCActor
 from llftc_bench.env.llftc_env import LLfTCEnv, base_of
 from llftc_bench.llftc.buffer import ACTION, B_KEY, EPISODE, EPOCH, FEATURES, OBJECT, TASK
 from llftc_bench.llftc.features import features
-from llftc_bench.sim.episode import benchmark_contract
+from llftc_bench.sim.actions.episode import benchmark_contract
 
 
 @dataclass(frozen=True)
@@ -133,7 +133,7 @@ def run_episode(env, actor, seed: int, max_actions: int, feature_set: str,
                 escape_loops: bool = False) -> EpisodeResult:
     """Reset ``env`` with ``seed`` (and ``start``, see :mod:`llftc_bench.env.start`) and act
     until the episode contract ends the episode: the goal task holds, or ``max_actions``
-    actions (:func:`~llftc_bench.sim.episode.benchmark_contract`; the actors of the benchmark
+    actions (:func:`~llftc_bench.sim.actions.episode.benchmark_contract`; the actors of the benchmark
     never say ``Done``).
 
     ``keep_pairs`` records the executed (state, action, B) pairs; a pair whose action

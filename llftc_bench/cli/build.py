@@ -121,7 +121,7 @@ def build(cfg: Config, run_dir: Path, on_episode: Callable | None = None,
     from llftc_bench.protocol.results import RunMeta
     from llftc_bench.protocol.schedule import build_schedule
     from llftc_bench.protocol.trainer import TaskSlot, Trainer, TrainerHooks, TrainerOptions
-    from llftc_bench.sim.vocabulary import NUM_ACTIONS
+    from llftc_bench.sim.actions.vocabulary import NUM_ACTIONS
 
     # one seed for everything (each episode also reseeds its scene and its own generators)
     random.seed(cfg.seed)

@@ -35,7 +35,7 @@ def choices() -> dict[str, list[str]]:
     from llftc_bench.llftc.registry import FEATURE_SETS, INITIAL_POLICIES, SELECTIONS
     from llftc_bench.protocol.plan import method_names
     from llftc_bench.protocol.schedule import PROTOCOLS, SIDE_ROWS
-    from llftc_bench.sim.registry import GRASP_BACKENDS, NAVIGATION_BACKENDS
+    from llftc_bench.sim.robot.backends import GRASP_BACKENDS, NAVIGATION_BACKENDS
 
     return {"method": method_names(), "protocol": list(PROTOCOLS), "wandb": list(WANDB_MODES),
             "env.navigation": list(NAVIGATION_BACKENDS), "env.grasp": list(GRASP_BACKENDS),
@@ -52,9 +52,8 @@ def validate(config: Config) -> None:
     came from (``config.sources``, else "default"). Scenes are loaded from their layout
     files and each goal task is checked against its scene's objects (``validate_goal``).
     """
-    from llftc_bench.sim.catalog import scene_objects
     from llftc_bench.sim.goals import GoalError, goal_file, load_goal, validate_goal
-    from llftc_bench.sim.layout import LayoutError, load_layout, shipped_scenes
+    from llftc_bench.sim.scene.layout import LayoutError, load_layout, scene_objects, shipped_scenes
 
     problems: list[str] = []
     leaves = {leaf.name: leaf for leaf in all_leaves(config.method)}

@@ -1,7 +1,7 @@
 """``LLfTCEnv``: a TorchRL environment over one scene and one goal task.
 
 Action (two keys, both categorical): ``action``, a verb of
-:mod:`~llftc_bench.sim.vocabulary` (16 classes), and ``object``, the target object's
+:mod:`~llftc_bench.sim.actions.vocabulary` (16 classes), and ``object``, the target object's
 index into ``object_names`` (ignored by verbs that take none).
 
 Observation: the state keys of :mod:`~llftc_bench.sim.state`, plus ``subgoal`` (index of
@@ -11,7 +11,7 @@ see :meth:`LLfTCEnv.action_masks`). After each step the env also writes ``reward
 ``fail`` (a goal object lies on the floor), ``action_success`` (the action did what it names)
 and ``reason`` (why it failed, a string).
 
-Episode end and reward are the episode contract's (:mod:`llftc_bench.sim.episode`, the one
+Episode end and reward are the episode contract's (:mod:`llftc_bench.sim.actions.episode`, the one
 step function of this env, the gymnasium id's ``VerbWrapper`` and the trainer): terminated
 when the goal task completes (success), the policy says ``Done`` (success only if the task
 holds) or a goal object is dropped (``end_on_fail``, on by default); truncated after
@@ -40,7 +40,7 @@ Documented extras beyond ``EnvBase`` (the benchmark's actors use them): reach th
 ``subgoal_index``, ``complete``, ``object_names``, ``object_verbs``, ``room_bounds``,
 ``navgrid``, ``layout``, ``sim_env``, ``snapshot()``/``restore()`` (the lookahead of Eq. 4),
 ``act`` and ``step_action`` (one verb without TorchRL's bookkeeping), ``outcome`` (the last
-verb's :class:`~llftc_bench.sim.episode.StepOutcome`) and ``episode_over``.
+verb's :class:`~llftc_bench.sim.actions.episode.StepOutcome`) and ``episode_over``.
 
 Determinism: ``set_seed(s)`` then ``reset()`` uses episode seeds s, s+1, ...; ``reset(seed=k)``
 uses k. ``reset(seed=k, start="lattice")`` starts a test episode: the start pose drawn over
@@ -61,20 +61,20 @@ import torch
 from tensordict import TensorDict, TensorDictBase
 from torchrl.envs import EnvBase
 
-import llftc_bench.sim.household  # noqa: F401  (registers the LLfTC-* ManiSkill envs)
+import llftc_bench.sim.scene.household  # noqa: F401  (registers the LLfTC-* ManiSkill envs)
 from llftc_bench.env.navgrid import NavGrid
 from llftc_bench.env.observation import Observer
 from llftc_bench.env.spaces import ACTION_MASK, OBJECT_MASK, ActionMasks, env_specs, sample_valid
 from llftc_bench.env.start import reset_options
-from llftc_bench.sim.drive import ActionResult
-from llftc_bench.sim.episode import STEP_PENALTY, EpisodeContract, StepOutcome, take_step
-from llftc_bench.sim.executor import ActionExecutor
+from llftc_bench.sim.actions.episode import STEP_PENALTY, EpisodeContract, StepOutcome, take_step
+from llftc_bench.sim.actions.vocabulary import Action
 from llftc_bench.sim.goals import GoalTask, SubGoal, goal_task
-from llftc_bench.sim.layout import SCENE_DIR, SceneLayout, load_layout
 from llftc_bench.sim.perception import Perception
-from llftc_bench.sim.registration import SCENE_IDS
-from llftc_bench.sim.undo import Snapshot
-from llftc_bench.sim.vocabulary import Action
+from llftc_bench.sim.robot.drive import ActionResult
+from llftc_bench.sim.robot.executor import ActionExecutor
+from llftc_bench.sim.robot.undo import Snapshot
+from llftc_bench.sim.scene.ids import SCENE_IDS
+from llftc_bench.sim.scene.layout import SCENE_DIR, SceneLayout, load_layout
 
 
 @dataclass
@@ -118,7 +118,7 @@ class LLfTCEnv(EnvBase):
         navigation: ``physical`` or ``teleport``; grasp: ``magic`` or ``physical``.
         max_actions: actions per episode before truncation (paper: 200).
         end_on_fail: whether a dropped goal object ends an episode
-            (:class:`~llftc_bench.sim.episode.EpisodeContract`; the gymnasium id's default too).
+            (:class:`~llftc_bench.sim.actions.episode.EpisodeContract`; the gymnasium id's default too).
         seed: the first episode's seed.
         render: build a head camera for images (``render_backend="cpu"``); off by default.
         move_step, rotate_degrees, look_degrees, visibility_distance, interaction_distance:
@@ -128,9 +128,9 @@ class LLfTCEnv(EnvBase):
             default (the states are then perception's alone).
 
     Attributes: ``layout`` (the scene file), ``goal`` (the :class:`GoalTask`), ``contract``
-    (the default :class:`~llftc_bench.sim.episode.EpisodeContract`), ``episode_contract``
+    (the default :class:`~llftc_bench.sim.actions.episode.EpisodeContract`), ``episode_contract``
     (the current episode's: ``contract`` unless its reset named another), ``sim_env``
-    (the unwrapped ManiSkill env, a :class:`~llftc_bench.sim.household.HouseholdScene`),
+    (the unwrapped ManiSkill env, a :class:`~llftc_bench.sim.scene.household.HouseholdScene`),
     ``gym_env`` (its gymnasium wrapper), ``executor``, ``perception``.
     """
 
@@ -178,7 +178,7 @@ class LLfTCEnv(EnvBase):
     @property
     def subgoal_index(self) -> int:
         """Sub-goals reached in this episode: the scene's own count
-        (:meth:`~llftc_bench.sim.household.HouseholdScene.record_progress`)."""
+        (:meth:`~llftc_bench.sim.scene.household.HouseholdScene.record_progress`)."""
         return self.sim_env.subgoal_index
 
     @subgoal_index.setter
@@ -222,7 +222,7 @@ class LLfTCEnv(EnvBase):
     def _reset(self, tensordict: TensorDictBase | None = None, seed: int | None = None, start: str = "jitter",
                contract: EpisodeContract | None = None, **kwargs) -> TensorDict:
         if contract is not None and not isinstance(contract, EpisodeContract):
-            raise TypeError(f"contract={contract!r}: expected an llftc_bench.sim.episode.EpisodeContract "
+            raise TypeError(f"contract={contract!r}: expected an llftc_bench.sim.actions.episode.EpisodeContract "
                             "(or None: the env's own)")
         if seed is None:
             seed = self._next_seed
@@ -240,7 +240,7 @@ class LLfTCEnv(EnvBase):
         return td
 
     def act(self, verb: Action | int, obj: int = -1) -> StepOutcome:
-        """Execute one action: the episode contract's step (:func:`~llftc_bench.sim.episode.take_step`,
+        """Execute one action: the episode contract's step (:func:`~llftc_bench.sim.actions.episode.take_step`,
         under ``episode_contract``), then read the new ``state``. ``step`` (TorchRL) and
         :meth:`step_action` are this; returns the outcome, also kept as ``outcome``."""
         self.steps += 1

@@ -4,7 +4,7 @@
 The lattice is the one the discrete moves walk on: the start position plus integer
 multiples of ``step`` along the start heading and across it. A lattice point is free
 when a disk of ``robot_radius`` around it lies inside the walls and outside every
-piece of furniture's and fixture's footprint (:func:`~llftc_bench.sim.layout.footprints`; rectangles,
+piece of furniture's and fixture's footprint (:func:`~llftc_bench.sim.scene.layout.footprints`; rectangles,
 inflated by the radius: conservative at their corners). It is computed from the layout
 alone (no simulation), so it costs microseconds; moves between free points can still be
 blocked in the simulator (a held object, the open fridge door), which the policy learns
@@ -17,7 +17,7 @@ from collections import deque
 
 import numpy as np
 
-from llftc_bench.sim.layout import SceneLayout, footprints
+from llftc_bench.sim.scene.layout import SceneLayout, footprints
 
 ROBOT_RADIUS = 0.33  # m: Fetch's base (about 0.28 m) plus a margin for the tucked arm and sway
 

@@ -35,9 +35,9 @@ import torch
 from tensordict import TensorDict
 
 from llftc_bench.sim import state as S
-from llftc_bench.sim.catalog import FIXTURES, FURNITURE_KINDS, PICKABLE_KINDS
 from llftc_bench.sim.goals import Status, SubGoal
-from llftc_bench.sim.layout import SceneLayout, footprints
+from llftc_bench.sim.scene.catalog import FIXTURES, FURNITURE_KINDS, PICKABLE_KINDS
+from llftc_bench.sim.scene.layout import SceneLayout, footprints
 
 RANGES, GOAL, TARGET, SEEN, SEEN_POS = "ranges", "goal", "target", "seen", "seen_pos"
 EXTRA_KEYS = (RANGES, GOAL, TARGET, SEEN, SEEN_POS)

@@ -13,7 +13,7 @@ import math
 from collections import deque
 
 from llftc_bench.env.llftc_env import LLfTCEnv
-from llftc_bench.sim.vocabulary import Action
+from llftc_bench.sim.actions.vocabulary import Action
 
 SEARCH_ACTIONS = (Action.MoveAhead, Action.RotateLeft, Action.RotateRight, Action.MoveBack,
                   Action.MoveLeft, Action.MoveRight)

@@ -17,7 +17,7 @@ from torchrl.data import Bounded, Categorical, Composite, NonTensor, Unbounded
 from llftc_bench.env.observation import GOAL as GOAL_KEY
 from llftc_bench.env.observation import GOAL_DIM, NUM_RAYS, RANGES, SEEN, SEEN_POS, TARGET
 from llftc_bench.sim import state as S
-from llftc_bench.sim.vocabulary import MOVEMENT, NUM_ACTIONS, Action
+from llftc_bench.sim.actions.vocabulary import MOVEMENT, NUM_ACTIONS, Action
 
 #: observation key: which verbs are valid now, bool ``(NUM_ACTIONS,)``
 ACTION_MASK = "action_mask"

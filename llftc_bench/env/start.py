@@ -11,7 +11,7 @@ Two start modes (``LLfTCEnv.reset(seed=s, start=...)``):
   uniformly from the episode seed; the heading is the layout's yaw plus a multiple of 90
   degrees, also drawn (so the pose is on the same lattice the discrete moves walk). Each
   pickable's place on its support is its offset +- ``jitter.test_objects`` metres (a
-  layout field, default :data:`~llftc_bench.sim.layout.DEFAULT_TEST_SPREAD`), kept a
+  layout field, default :data:`~llftc_bench.sim.scene.layout.DEFAULT_TEST_SPREAD`), kept a
   margin inside the support's top, apart from other objects on the same support; on the
   fridge's shelf only +- ``jitter.position`` (a reach into the fridge has little room).
 
@@ -26,7 +26,7 @@ from collections import deque
 import numpy as np
 
 from llftc_bench.env.navgrid import NEIGHBOURS, Cell, NavGrid
-from llftc_bench.sim.layout import SceneLayout
+from llftc_bench.sim.scene.layout import SceneLayout
 
 START_MODES = ("jitter", "lattice")
 LATTICE_STREAM = 7919  # a fixed second key of the draw's generator, apart from other uses of the seed

@@ -39,9 +39,9 @@ from tensordict import TensorDictBase
 
 from llftc_bench.env.navgrid import NavGrid
 from llftc_bench.sim import state as S
-from llftc_bench.sim.catalog import SWITCHED
+from llftc_bench.sim.actions.vocabulary import NAVIGATION, Action
 from llftc_bench.sim.goals import SubGoal
-from llftc_bench.sim.vocabulary import NAVIGATION, Action
+from llftc_bench.sim.scene.catalog import SWITCHED
 
 Choice = tuple[Action, int]
 RoomBounds = tuple[float, float, float, float]

@@ -13,8 +13,8 @@ from tensordict import TensorDictBase
 
 from llftc_bench.llftc.diff import VISIBLE_WEIGHT
 from llftc_bench.sim import state as S
+from llftc_bench.sim.actions.vocabulary import IRREVERSIBLE, MOVEMENT, TAKES_OBJECT, Action
 from llftc_bench.sim.goals import SubGoal
-from llftc_bench.sim.vocabulary import IRREVERSIBLE, MOVEMENT, TAKES_OBJECT, Action
 
 #: floor (m) on the agent-to-goal-object distance that normalises a move's B; guards the
 #: division when the agent stands at (or within a few cm of) the object's reference point,

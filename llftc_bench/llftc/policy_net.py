@@ -15,7 +15,7 @@ from collections.abc import Sequence
 import torch
 from torch import nn
 
-from llftc_bench.sim.vocabulary import NUM_ACTIONS
+from llftc_bench.sim.actions.vocabulary import NUM_ACTIONS
 
 
 class PolicyNet(nn.Module):

@@ -4,7 +4,7 @@ The one place of the benchmark's goal logic: parsing and validating goal-task fi
 predicate of each sub-goal (:func:`holds`, read off a scene) and the progress through the
 ordered sub-goals (:func:`advance`), and whether the task can no longer succeed
 (:func:`dropped`). The ManiSkill scene's ``evaluate`` and every verb step
-(:func:`llftc_bench.sim.episode.take_step`) come from these functions.
+(:func:`llftc_bench.sim.actions.episode.take_step`) come from these functions.
 
 A goal task is a JSON file under ``configs/tasks/``::
 
@@ -27,7 +27,7 @@ runs (:func:`validate_goal`). Completion is a predicate on simulator state
 Names: a *goal task* (:class:`GoalTask`, ``goal``) is what must become true; a *task*
 is a scene with a goal task (the unit of continual learning); ``goal_file`` is a goal
 task's JSON file. Which object can reach which status comes from the object catalog
-(:mod:`llftc_bench.sim.catalog`).
+(:mod:`llftc_bench.sim.scene.catalog`).
 """
 from __future__ import annotations
 
@@ -38,8 +38,8 @@ from pathlib import Path
 from typing import Protocol
 
 from llftc_bench.resources import CONFIG_DIR
-from llftc_bench.sim.catalog import Capability, SceneObjects
-from llftc_bench.sim.vocabulary import Action
+from llftc_bench.sim.actions.vocabulary import Action
+from llftc_bench.sim.scene.catalog import Capability, SceneObjects
 
 
 class Status(StrEnum):
@@ -201,7 +201,7 @@ def goal_task(goal: GoalTask | str | Path | list | dict) -> GoalTask:
 
 
 class SceneFacts(Protocol):
-    """What the sub-goal predicates read off a scene (:class:`~llftc_bench.sim.household.HouseholdScene`)."""
+    """What the sub-goal predicates read off a scene (:class:`~llftc_bench.sim.scene.household.HouseholdScene`)."""
 
     held: str | None
 
@@ -241,7 +241,7 @@ def dropped(goal: GoalTask, scene: SceneFacts) -> bool:
     """Whether an object the goal task must hold or place (of a PickUp or Put sub-goal, reached
     or not) lies on the floor, not held: nothing can reach it there, so the task cannot
     succeed any more (ManiSkill's ``fail``; what ends an episode is
-    :mod:`llftc_bench.sim.episode`'s contract)."""
+    :mod:`llftc_bench.sim.actions.episode`'s contract)."""
     return any(g.status in (Status.PickUp, Status.Put) and scene.held != g.object and scene.on_floor(g.object)
                for g in goal.subgoals)
 

@@ -16,8 +16,8 @@ import torch
 from tensordict import TensorDict
 
 from llftc_bench.sim import state as S
-from llftc_bench.sim.assets import DOOR_OPEN_ABOVE
-from llftc_bench.sim.household import HouseholdScene
+from llftc_bench.sim.scene.assets import DOOR_OPEN_ABOVE
+from llftc_bench.sim.scene.household import HouseholdScene
 
 TILT_QIDX = 6  # head_tilt_joint in Fetch's active joint order
 _CACHE_MAX = 20_000  # entries of Perception's nearest-point cache (a few MB at most)

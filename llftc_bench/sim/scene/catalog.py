@@ -2,7 +2,7 @@
 
 Every scene has the same fixtures, one fridge and one light switch; its pickable objects
 and its furniture come from its layout file (:mod:`.layout`). This module is the one
-place that names object kinds and says which verbs of :mod:`.vocabulary` and which goal
+place that names object kinds and says which verbs of :mod:`llftc_bench.sim.actions.vocabulary` and which goal
 statuses each supports; everything else asks it by capability:
 
 ============  ===========================  ==================================================
@@ -20,8 +20,8 @@ kind          object name                  capabilities
 A piece of furniture's ``receptacle: true/false`` in the layout overrides its kind's
 default. A pickable object is named by its kind (a scene has at most one apple).
 
-:func:`scene_objects` turns a layout into a :class:`SceneObjects`: the scene's object
-names in state order (pickables, the fridge, the light switch, then the furniture in file
+:func:`llftc_bench.sim.scene.layout.scene_objects` turns a layout into a :class:`SceneObjects`
+(there, since a layout is read with this catalog's names): the scene's object names in state order (pickables, the fridge, the light switch, then the furniture in file
 order) and the names by capability. It needs no simulator, so a goal task can be checked
 against a scene file before anything is built.
 """
@@ -29,13 +29,9 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from enum import StrEnum
-from typing import TYPE_CHECKING
 
 from llftc_bench.sim import state as S
-from llftc_bench.sim.vocabulary import Action
-
-if TYPE_CHECKING:
-    from llftc_bench.sim.layout import SceneLayout
+from llftc_bench.sim.actions.vocabulary import Action
 
 
 class Capability(StrEnum):
@@ -135,14 +131,3 @@ class SceneObjects:
     def object_verbs(self) -> dict[str, tuple[Action, ...]]:
         """name -> the verbs it supports, for every object of the scene."""
         return {n: self.verbs(n) for n in self.names}
-
-
-def scene_objects(layout: SceneLayout) -> SceneObjects:
-    """The :class:`SceneObjects` of a scene file (nothing is built)."""
-    receptacles = (*(f.name for f in layout.furniture if f.receptacle), *fixtures_with(Capability.RECEPTACLE))
-    return SceneObjects(
-        names=(*layout.objects, *FIXTURES, *(f.name for f in layout.furniture)),
-        pickable=frozenset(layout.objects),
-        openable=frozenset(fixtures_with(Capability.OPENABLE)),
-        toggleable=frozenset(fixtures_with(Capability.TOGGLEABLE)),
-        receptacles=frozenset(receptacles), receptacle_names=receptacles)

@@ -1,7 +1,7 @@
 """What a household scene's objects are and what happens to them, read and set on SAPIEN.
 
-:class:`SceneProps` is the part of :class:`~llftc_bench.sim.household.HouseholdScene` that the
-executor, perception and the goal predicates (:mod:`.goals`) use once the room is built: the
+:class:`SceneProps` is the part of :class:`~llftc_bench.sim.scene.household.HouseholdScene` that the
+executor, perception and the goal predicates (:mod:`llftc_bench.sim.goals`) use once the room is built: the
 supports' top surfaces, each object's reference point, the fridge door and the light
 switch (open / on), and holding an object (magically or by friction). It reads the SAPIEN
 objects behind ManiSkill's wrappers, which ``HouseholdScene._build_room`` sets
@@ -14,10 +14,10 @@ import numpy as np
 import sapien
 import torch
 
-from llftc_bench.sim import assets
-from llftc_bench.sim.assets import DOOR_OPEN_ABOVE, FRIDGE_SHELF, HANDLE_IN_DOOR, rot2
-from llftc_bench.sim.catalog import FRIDGE, LIGHT_SWITCH, PICKABLE_KINDS, SceneObjects
-from llftc_bench.sim.layout import SceneLayout
+from llftc_bench.sim.scene import assets
+from llftc_bench.sim.scene.assets import DOOR_OPEN_ABOVE, FRIDGE_SHELF, HANDLE_IN_DOOR, rot2
+from llftc_bench.sim.scene.catalog import FRIDGE, LIGHT_SWITCH, PICKABLE_KINDS, SceneObjects
+from llftc_bench.sim.scene.layout import SceneLayout
 
 #: collision group-2 bit shared by the robot and a held object, so they ignore each other
 HOLD_BIT = 28

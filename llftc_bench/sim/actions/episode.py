@@ -1,18 +1,18 @@
 """The episode contract: what one verb step returns and when an episode ends.
 
 Every verb episode of the benchmark steps through :func:`take_step`: the gymnasium id
-(:class:`~llftc_bench.sim.verbs.VerbWrapper`), the TorchRL env
+(:class:`~llftc_bench.sim.actions.verbs.VerbWrapper`), the TorchRL env
 (``llftc_bench.env.llftc_env.LLfTCEnv``: ``step``, ``step_action``, ``act``) and the
 trainer's episodes (``llftc_bench.agents.rollout.run_episode``, through ``LLfTCEnv``). So the
 same seed and the same actions give the same episode, whichever API drives the scene.
 
 One step executes one ``(verb, object)``, counts it, records the sub-goals it completed
-(:meth:`~llftc_bench.sim.household.HouseholdScene.record_progress`) and judges the episode
+(:meth:`~llftc_bench.sim.scene.household.HouseholdScene.record_progress`) and judges the episode
 (:meth:`EpisodeContract.judge`):
 
-- ``success``: every sub-goal of the goal task holds, in order (:func:`~.goals.advance`);
+- ``success``: every sub-goal of the goal task holds, in order (:func:`~llftc_bench.sim.goals.advance`);
 - ``fail``: a pickable object of the goal task lies on the floor, not held, before success
-  (:func:`~.goals.dropped`; ManiSkill's ``info["fail"]``);
+  (:func:`~llftc_bench.sim.goals.dropped`; ManiSkill's ``info["fail"]``);
 - ``terminated`` = ``success``, or the verb was ``Done`` (success only if the task holds),
   or ``fail`` while :attr:`EpisodeContract.end_on_fail`;
 - ``truncated`` = not terminated and ``max_actions`` verbs taken (a goal reached with the
@@ -32,10 +32,10 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from llftc_bench.sim.drive import ActionResult
+from llftc_bench.sim.actions.vocabulary import Action
 from llftc_bench.sim.goals import dropped
-from llftc_bench.sim.registration import MAX_EPISODE_STEPS
-from llftc_bench.sim.vocabulary import Action
+from llftc_bench.sim.robot.drive import ActionResult
+from llftc_bench.sim.scene.ids import MAX_EPISODE_STEPS
 
 __all__ = ["STEP_PENALTY", "EpisodeContract", "StepOutcome", "benchmark_contract", "take_step"]
 
@@ -103,7 +103,7 @@ def benchmark_contract(max_actions: int) -> EpisodeContract:
 
 def take_step(executor, scene, contract: EpisodeContract, verb: Action | int, obj: int, steps: int) -> StepOutcome:
     """Execute ``(verb, obj)`` with ``executor`` in ``scene`` (a
-    :class:`~llftc_bench.sim.household.HouseholdScene`) as the ``steps``-th verb of the
+    :class:`~llftc_bench.sim.scene.household.HouseholdScene`) as the ``steps``-th verb of the
     episode, record the sub-goals it completed, and judge it by ``contract``. Reads the scene
     and changes nothing but what the verb and the progress change."""
     verb = Action(int(verb))

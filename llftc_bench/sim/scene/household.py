@@ -1,7 +1,7 @@
 """Household scenes for Fetch, built from primitives (no downloaded assets).
 
 ``HouseholdScene`` is a ManiSkill ``BaseEnv`` that builds a room from a
-:class:`~llftc_bench.sim.layout.SceneLayout`: a floor, four walls, the furniture, the
+:class:`~llftc_bench.sim.scene.layout.SceneLayout`: a floor, four walls, the furniture, the
 layout's pickable objects, the fridge and the light switch (a static plate with a
 logical on/off state), from the primitives of :mod:`.assets`; what each object can do is
 in :mod:`.catalog` (``HouseholdScene.objects``). It runs with
@@ -17,11 +17,11 @@ the scene. :meth:`HouseholdScene.evaluate` reads the scene and reports ``success
 sub-goal reached, in order), ``fail`` (a pickable object of the goal task lies on the floor
 before success: dropped, nothing can reach it again), ``subgoal_index`` (sub-goals reached)
 and ``light_on``, so gymnasium's ``info["success"]`` works; the progress is kept by
-:meth:`HouseholdScene.record_progress`, once per verb (both from :mod:`.goals`).
-``max_episode_steps`` is :data:`~llftc_bench.sim.registration.MAX_EPISODE_STEPS` = 200, the
+:meth:`HouseholdScene.record_progress`, once per verb (both from :mod:`llftc_bench.sim.goals`).
+``max_episode_steps`` is :data:`~llftc_bench.sim.scene.ids.MAX_EPISODE_STEPS` = 200, the
 paper's verb budget: one episode step is one verb of the vocabulary, executed by
-:class:`~llftc_bench.sim.verbs.VerbWrapper`, whose reward, termination and truncation are the
-episode contract's (:mod:`.episode`). ManiSkill's own ``step`` drives the robot's joints for
+:class:`~llftc_bench.sim.actions.verbs.VerbWrapper`, whose reward, termination and truncation are the
+episode contract's (:mod:`llftc_bench.sim.actions.episode`). ManiSkill's own ``step`` drives the robot's joints for
 one control step and is not how the benchmark acts; its dense reward is ``subgoal_index``
 (normalised: divided by the number of sub-goals), a state value ManiSkill's API asks for.
 
@@ -38,6 +38,7 @@ base rubs the floor); the arm starts tucked (the "rest" pose hits walls); a sphe
 """
 from __future__ import annotations
 
+import gymnasium
 import numpy as np
 import sapien
 import torch
@@ -46,19 +47,19 @@ from mani_skill.envs.sapien_env import BaseEnv
 from mani_skill.sensors.camera import CameraConfig
 from mani_skill.utils.building import actors
 from mani_skill.utils.building.ground import build_ground
-from mani_skill.utils.registration import register_env
+from mani_skill.utils.registration import REGISTERED_ENVS, register_env
 from mani_skill.utils.structs import Pose
 from mani_skill.utils.structs.types import SimConfig
 
-from llftc_bench.sim import assets
-from llftc_bench.sim.assets import WALL_H, WALL_T
-from llftc_bench.sim.catalog import FRIDGE, LIGHT_SWITCH, PICKABLE_KINDS, SceneObjects, scene_objects
-from llftc_bench.sim.fetch import ARM_TUCK, LLfTCFetch
 from llftc_bench.sim.goals import GoalTask, advance, dropped, goal_task, validate_goal
-from llftc_bench.sim.headless import cpu_scene_without_renderer, without_render_materials
-from llftc_bench.sim.layout import SceneLayout, load_layout
-from llftc_bench.sim.props import HOLD_BIT, SceneProps
-from llftc_bench.sim.registration import MAX_EPISODE_STEPS, release
+from llftc_bench.sim.robot.fetch import ARM_TUCK, LLfTCFetch
+from llftc_bench.sim.scene import assets
+from llftc_bench.sim.scene.assets import WALL_H, WALL_T
+from llftc_bench.sim.scene.catalog import FRIDGE, LIGHT_SWITCH, PICKABLE_KINDS, SceneObjects
+from llftc_bench.sim.scene.headless import cpu_scene_without_renderer, without_render_materials
+from llftc_bench.sim.scene.ids import HOUSEHOLD_ID, MAX_EPISODE_STEPS, SCENE_IDS
+from llftc_bench.sim.scene.layout import SceneLayout, load_layout, scene_objects
+from llftc_bench.sim.scene.props import HOLD_BIT, SceneProps
 
 #: metres a test episode's pickable stays inside its support's top edge, and apart from another on it
 PLACE_MARGIN = 0.08
@@ -71,7 +72,7 @@ class HouseholdScene(SceneProps, BaseEnv):
     Objects (``object_names``, the index of every per-object state entry): the pickable
     objects of the layout, ``fridge``, ``light_switch``, then the furniture in file order.
     What the objects are and do once built (supports, the door, the switch, holding) is in
-    its base :class:`~llftc_bench.sim.props.SceneProps`.
+    its base :class:`~llftc_bench.sim.scene.props.SceneProps`.
     """
 
     SUPPORTED_ROBOTS = ["llftc_fetch"]
@@ -96,7 +97,7 @@ class HouseholdScene(SceneProps, BaseEnv):
         self.light_on = False
         self.held: str | None = None
         self.held_magic = True
-        #: the goal task evaluate() checks (:mod:`.goals`), validated against the scene
+        #: the goal task evaluate() checks (:mod:`llftc_bench.sim.goals`), validated against the scene
         self.goal: GoalTask = goal_task(goal if goal is not None else lay.default_goal)
         validate_goal(self.goal, lay.name, self.objects)
         #: sub-goals reached so far in this episode (:meth:`record_progress`)
@@ -230,7 +231,7 @@ class HouseholdScene(SceneProps, BaseEnv):
     def record_progress(self) -> int:
         """Advance :attr:`subgoal_index` past every sub-goal that now holds, in order
         (:func:`~llftc_bench.sim.goals.advance`), and return it. Called once after each verb
-        (:class:`~llftc_bench.sim.verbs.VerbWrapper`, :class:`~llftc_bench.env.llftc_env.LLfTCEnv`),
+        (:class:`~llftc_bench.sim.actions.verbs.VerbWrapper`, :class:`~llftc_bench.env.llftc_env.LLfTCEnv`),
         the one place the progress changes; :meth:`evaluate` only reads."""
         self.subgoal_index = advance(self.goal, self.subgoal_index, self)
         return self.subgoal_index
@@ -260,8 +261,19 @@ def _scene_class(env_id: str, layout_name: str, doc: str) -> type[HouseholdScene
     return register_env(env_id, max_episode_steps=MAX_EPISODE_STEPS)(cls)
 
 
-release()  # the placeholders of `import llftc_bench` give way to ManiSkill's registrations
-register_env("LLfTC-Household-v0", max_episode_steps=MAX_EPISODE_STEPS)(HouseholdScene)
+def _release_placeholders() -> None:
+    """Remove from gymnasium's registry every scene id that ManiSkill has not registered: the
+    placeholders of :func:`llftc_bench.sim.scene.registration.register`, which give way to
+    ManiSkill's registrations below (told apart by ``REGISTERED_ENVS``, so that this module
+    imports nothing of registration, which imports it)."""
+    registry = gymnasium.envs.registration.registry
+    for env_id in (HOUSEHOLD_ID, *SCENE_IDS.values()):
+        if env_id in registry and env_id not in REGISTERED_ENVS:
+            del registry[env_id]
+
+
+_release_placeholders()
+register_env(HOUSEHOLD_ID, max_episode_steps=MAX_EPISODE_STEPS)(HouseholdScene)
 
 _SHEET = """Task sheet: {what}
 

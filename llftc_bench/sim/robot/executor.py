@@ -1,7 +1,7 @@
 """Discrete actions in the spirit of AI2-THOR, executed by Fetch's drives in PhysX.
 
-:class:`ActionExecutor` runs one verb of :mod:`.vocabulary` on a
-:class:`~llftc_bench.sim.household.HouseholdScene` and reports an
+:class:`ActionExecutor` runs one verb of :mod:`llftc_bench.sim.actions.vocabulary` on a
+:class:`~llftc_bench.sim.scene.household.HouseholdScene` and reports an
 :class:`ActionResult` (success and, on failure, why). A blocked or impossible action
 leaves the world as it was (AI2-THOR's semantics): every action that moves something
 snapshots the simulator first and restores it on failure.
@@ -12,8 +12,8 @@ backend (:mod:`.navigation`: ``physical`` or ``teleport``) and one grasp backend
 (:mod:`.grasp`: ``magic`` or ``physical``) that carry the motion out. :meth:`ActionExecutor.using`
 swaps them for the length of a ``with`` block (the planner searches with ``teleport``).
 
-Its components: the robot's drives in PhysX (:class:`~llftc_bench.sim.drive.FetchDrive`,
-``drive``) and the scene's snapshots (:class:`~llftc_bench.sim.undo.SceneUndo`, ``undo``).
+Its components: the robot's drives in PhysX (:class:`~llftc_bench.sim.robot.drive.FetchDrive`,
+``drive``) and the scene's snapshots (:class:`~llftc_bench.sim.robot.undo.SceneUndo`, ``undo``).
 The backends get these two, not the executor.
 """
 from __future__ import annotations
@@ -24,16 +24,16 @@ from contextlib import contextmanager
 
 import numpy as np
 
-from llftc_bench.sim.assets import DOOR_OPEN_ANGLE
-from llftc_bench.sim.drive import ActionResult, FetchDrive
-from llftc_bench.sim.fetch import HEAD_TILT_LIMITS
-from llftc_bench.sim.grasp import GraspBackend
-from llftc_bench.sim.household import HouseholdScene
-from llftc_bench.sim.navigation import NavigationBackend
+from llftc_bench.sim.actions.vocabulary import TAKES_OBJECT, Action
 from llftc_bench.sim.perception import Perception
-from llftc_bench.sim.registry import GRASP_BACKENDS, NAVIGATION_BACKENDS
-from llftc_bench.sim.undo import SceneUndo, Snapshot
-from llftc_bench.sim.vocabulary import TAKES_OBJECT, Action
+from llftc_bench.sim.robot.backends import GRASP_BACKENDS, NAVIGATION_BACKENDS
+from llftc_bench.sim.robot.drive import ActionResult, FetchDrive
+from llftc_bench.sim.robot.fetch import HEAD_TILT_LIMITS
+from llftc_bench.sim.robot.grasp import GraspBackend
+from llftc_bench.sim.robot.navigation import NavigationBackend
+from llftc_bench.sim.robot.undo import SceneUndo, Snapshot
+from llftc_bench.sim.scene.assets import DOOR_OPEN_ANGLE
+from llftc_bench.sim.scene.household import HouseholdScene
 
 __all__ = ["ActionExecutor"]
 

@@ -13,7 +13,7 @@ was and says why (AI2-THOR's semantics of a blocked move).
   (every <= 10 cm or 15 degrees) and one PhysX substep per pose reports contacts
   (collision-checked poses, no dynamics).
 
-:data:`~llftc_bench.sim.registry.NAVIGATION_BACKENDS` maps each name to its class (the config's ``env.navigation``).
+:data:`~llftc_bench.sim.robot.backends.NAVIGATION_BACKENDS` maps each name to its class (the config's ``env.navigation``).
 """
 from __future__ import annotations
 
@@ -21,19 +21,15 @@ import math
 from typing import TYPE_CHECKING, ClassVar
 
 from llftc_bench.sim.perception import TILT_QIDX
+from llftc_bench.sim.robot.drive import wrap
 
 if TYPE_CHECKING:
-    from llftc_bench.sim.drive import ActionResult, FetchDrive
-    from llftc_bench.sim.undo import SceneUndo
+    from llftc_bench.sim.robot.drive import ActionResult, FetchDrive
+    from llftc_bench.sim.robot.undo import SceneUndo
 
 #: the teleport backend also checks a pose this far past the target, covering the
 #: physical backend's overshoot, so that a plan found with one backend replays on the other
 TELEPORT_MARGIN = 0.02
-
-
-def wrap(a: float) -> float:
-    """An angle (rad) wrapped into [-pi, pi)."""
-    return (a + math.pi) % (2 * math.pi) - math.pi
 
 
 class NavigationBackend:

@@ -3,7 +3,7 @@
 :class:`FetchDrive` sets the robot's joint drive targets directly on the PhysX
 articulation and steps PhysX itself (``px.step``), instead of ManiSkill's per-step
 controller path: the same drives as the ``discrete`` control mode of
-:class:`~llftc_bench.sim.fetch.LLfTCFetch`, with less Python per substep. It counts the
+:class:`~llftc_bench.sim.robot.fetch.LLfTCFetch`, with less Python per substep. It counts the
 control steps and PhysX substeps of the action under way (:meth:`FetchDrive.finish`),
 holds the targets (arm, body, gripper, the nominal base pose the base loop tracks) and
 reports contacts between the robot and the world.
@@ -16,12 +16,17 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from llftc_bench.sim.fetch import ARM_TUCK, BODY_REST
-from llftc_bench.sim.household import HouseholdScene
-from llftc_bench.sim.navigation import wrap
+from llftc_bench.sim.robot.fetch import ARM_TUCK, BODY_REST
+from llftc_bench.sim.scene.household import HouseholdScene
 
 LINEAR_GAIN, YAW_GAIN = 3.0, 5.0  # 1/s, proportional gains of the base pose loop
 MAX_SPEED, MAX_YAW_RATE = 0.6, 3.14  # m/s, rad/s
+
+
+def wrap(a: float) -> float:
+    """An angle (rad) wrapped into [-pi, pi). Here, at the bottom of the robot's modules, since
+    the drive's base loop, the navigation backends and the grasp backends all use it."""
+    return (a + math.pi) % (2 * math.pi) - math.pi
 
 
 @dataclass(frozen=True)

@@ -36,7 +36,7 @@ ARM_LIMITS = np.array([[-1.61, 1.61], [-1.22, 1.52], [-np.inf, np.inf], [-2.25, 
 
 @register_agent()
 class LLfTCFetch(Fetch):
-    """Fetch plus the ``discrete`` control mode used by :mod:`llftc_bench.sim.executor`."""
+    """Fetch plus the ``discrete`` control mode used by :mod:`llftc_bench.sim.robot.executor`."""
 
     uid = "llftc_fetch"
 

@@ -11,7 +11,7 @@ object goes; a backend then moves the object.
   inside an openable receptacle, side) grasp, the fingers close and friction holds the
   object. Reliable for objects on tables and counters.
 
-:data:`~llftc_bench.sim.registry.GRASP_BACKENDS` maps each name to its class (the config's ``env.grasp``).
+:data:`~llftc_bench.sim.robot.backends.GRASP_BACKENDS` maps each name to its class (the config's ``env.grasp``).
 """
 from __future__ import annotations
 
@@ -21,12 +21,12 @@ from typing import TYPE_CHECKING, ClassVar
 import numpy as np
 import sapien
 
-from llftc_bench.sim.fetch import ARM_CARRY, ARM_LIMITS, ARM_TUCK, ARM_WAYPOINTS
-from llftc_bench.sim.navigation import wrap
+from llftc_bench.sim.robot.drive import wrap
+from llftc_bench.sim.robot.fetch import ARM_CARRY, ARM_LIMITS, ARM_TUCK, ARM_WAYPOINTS
 
 if TYPE_CHECKING:
-    from llftc_bench.sim.drive import ActionResult, FetchDrive
-    from llftc_bench.sim.undo import SceneUndo
+    from llftc_bench.sim.robot.drive import ActionResult, FetchDrive
+    from llftc_bench.sim.robot.undo import SceneUndo
 
 QY90 = sapien.Pose(q=[0.7071068, 0, 0.7071068, 0])  # gripper x-axis -> world -z (top-down)
 CONTINUOUS_ARM_JOINTS = (2, 4, 6)

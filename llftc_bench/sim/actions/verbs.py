@@ -2,14 +2,14 @@
 
 :class:`VerbWrapper` wraps ``gym.make("LLfTC-<Scene>-v0", ...)`` (a ManiSkill env, with its
 usual wrappers) so that one ``step`` is one verb of :mod:`.vocabulary` on one object,
-executed by :class:`~.executor.ActionExecutor` as the benchmark does. Its action space is
+executed by :class:`~llftc_bench.sim.robot.executor.ActionExecutor` as the benchmark does. Its action space is
 ``MultiDiscrete([16, N])``: ``(verb, object index into object_names)``; the object is
 ignored by verbs without one. ``step`` is the episode contract's step
 (:func:`~.episode.take_step`, the same as ``LLfTCEnv``'s and the trainer's) and returns, in
 ManiSkill's batched form: the scene's observation (its ``obs_mode``), the contract's reward
 (sub-goals completed by the verb - 0.01), ``terminated`` (success, ``Done``, or a dropped goal
 object), ``truncated`` (``max_episode_steps`` verbs, 200, the registered value, without
-termination), and ``info`` = :meth:`~.household.HouseholdScene.evaluate` plus
+termination), and ``info`` = :meth:`~llftc_bench.sim.scene.household.HouseholdScene.evaluate` plus
 ``elapsed_steps`` (verbs so far), ``action_success`` and ``reason`` (why the verb failed, ""
 if it did not). So ManiSkill's
 tools see verb episodes, e.g. ``RecordEpisode(VerbWrapper(gym.make(...)), "out")`` writes
@@ -17,8 +17,8 @@ a trajectory with one step per verb and ``success``/``fail`` per step::
 
     import gymnasium as gym
     import llftc_bench
-    from llftc_bench.sim.verbs import VerbWrapper
-    from llftc_bench.sim.vocabulary import Action
+    from llftc_bench.sim.actions.verbs import VerbWrapper
+    from llftc_bench.sim.actions.vocabulary import Action
     env = VerbWrapper(gym.make("LLfTC-Kitchen-v0", obs_mode="state", control_mode="discrete",
                                sim_backend="cpu", render_backend="none"))
     obs, info = env.reset(seed=0)
@@ -32,11 +32,11 @@ import gymnasium as gym
 import numpy as np
 import torch
 
-from llftc_bench.sim.episode import EpisodeContract, take_step
-from llftc_bench.sim.executor import ActionExecutor
+from llftc_bench.sim.actions.episode import EpisodeContract, take_step
+from llftc_bench.sim.actions.vocabulary import NUM_ACTIONS, Action
 from llftc_bench.sim.perception import Perception
-from llftc_bench.sim.registration import MAX_EPISODE_STEPS
-from llftc_bench.sim.vocabulary import NUM_ACTIONS, Action
+from llftc_bench.sim.robot.executor import ActionExecutor
+from llftc_bench.sim.scene.ids import MAX_EPISODE_STEPS
 
 __all__ = ["VerbWrapper"]
 
@@ -61,8 +61,8 @@ class VerbWrapper(gym.Wrapper):
     Args:
         env: a household scene from ``gym.make`` (single env, CPU simulation).
         navigation, grasp, move_step, rotate_degrees, look_degrees: the executor's settings
-            (:class:`~.executor.ActionExecutor`); visibility_distance, interaction_distance:
-            perception's (:class:`~.perception.Perception`), defaults as ``LLfTCEnv``'s.
+            (:class:`~llftc_bench.sim.robot.executor.ActionExecutor`); visibility_distance, interaction_distance:
+            perception's (:class:`~llftc_bench.sim.perception.Perception`), defaults as ``LLfTCEnv``'s.
         end_on_fail: whether a dropped goal object ends the episode
             (:class:`~.episode.EpisodeContract`); the budget is the env spec's
             ``max_episode_steps`` (``gym.make(..., max_episode_steps=n)``).
@@ -104,7 +104,7 @@ class VerbWrapper(gym.Wrapper):
         a = np.asarray(action.cpu() if isinstance(action, torch.Tensor) else action).reshape(-1)
         if a.size != 2 or not 0 <= int(a[0]) < NUM_ACTIONS:
             raise ValueError(f"action {action!r}: expected (verb, object) with verb in [0, {NUM_ACTIONS}) "
-                             f"(llftc_bench.sim.vocabulary.Action) and an object index")
+                             f"(llftc_bench.sim.actions.vocabulary.Action) and an object index")
         self.verbs += 1
         scene = self.env.unwrapped
         out = take_step(self.executor, scene, self.contract, Action(int(a[0])), int(a[1]), self.verbs)

@@ -7,10 +7,10 @@ from __future__ import annotations
 from llftc_bench.registry import LazyRegistry
 
 #: name -> navigation backend class, in the order the config lists them
-NAVIGATION_BACKENDS = LazyRegistry({"physical": "llftc_bench.sim.navigation:PhysicalNavigation",
-                                    "teleport": "llftc_bench.sim.navigation:TeleportNavigation"})
+NAVIGATION_BACKENDS = LazyRegistry({"physical": "llftc_bench.sim.robot.navigation:PhysicalNavigation",
+                                    "teleport": "llftc_bench.sim.robot.navigation:TeleportNavigation"})
 #: name -> grasp backend class, in the order the config lists them
-GRASP_BACKENDS = LazyRegistry({"magic": "llftc_bench.sim.grasp:MagicGrasp",
-                               "physical": "llftc_bench.sim.grasp:PhysicalGrasp"})
+GRASP_BACKENDS = LazyRegistry({"magic": "llftc_bench.sim.robot.grasp:MagicGrasp",
+                               "physical": "llftc_bench.sim.robot.grasp:PhysicalGrasp"})
 
 __all__ = ["GRASP_BACKENDS", "NAVIGATION_BACKENDS"]

@@ -4,7 +4,7 @@ Furniture is static boxes (a kind with ``legs`` gets a top on four legs, the oth
 solid block), the fridge an articulation with a revolute door and a shelf, the light
 switch a static plate, a pickable object a dynamic sphere or cylinder (its kind's shape
 in :mod:`.catalog`). The floor rectangles of everything static, for planning on the floor
-without a simulator, are :func:`llftc_bench.sim.layout.footprints` (no SAPIEN import).
+without a simulator, are :func:`llftc_bench.sim.scene.layout.footprints` (no SAPIEN import).
 """
 from __future__ import annotations
 
@@ -12,8 +12,8 @@ import numpy as np
 import sapien
 from mani_skill.utils.building import actors
 
-from llftc_bench.sim.catalog import FRIDGE, FURNITURE_KINDS, LIGHT_SWITCH, PickableKind
-from llftc_bench.sim.layout import FRIDGE_D, FRIDGE_H, FRIDGE_SHELF, FRIDGE_W, Furniture, SceneLayout
+from llftc_bench.sim.scene.catalog import FRIDGE, FURNITURE_KINDS, LIGHT_SWITCH, PickableKind
+from llftc_bench.sim.scene.layout import FRIDGE_D, FRIDGE_H, FRIDGE_SHELF, FRIDGE_W, Furniture, SceneLayout
 
 DOOR_OPEN_ANGLE = 1.57  # rad, where OpenObject leaves the door; it counts as open above DOOR_OPEN_ABOVE
 DOOR_OPEN_ABOVE = 1.0  # rad

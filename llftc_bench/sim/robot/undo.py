@@ -12,9 +12,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from llftc_bench.sim.drive import FetchDrive
-from llftc_bench.sim.household import HouseholdScene
-from llftc_bench.sim.physx_state import PhysxState, State
+from llftc_bench.sim.robot.drive import FetchDrive
+from llftc_bench.sim.robot.physx_state import PhysxState, State
+from llftc_bench.sim.scene.household import HouseholdScene
 
 
 @dataclass

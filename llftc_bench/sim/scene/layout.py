@@ -35,7 +35,7 @@ import numpy as np
 import yaml
 
 from llftc_bench.resources import CONFIG_DIR, shipped_path
-from llftc_bench.sim.catalog import (
+from llftc_bench.sim.scene.catalog import (
     FIXTURES,
     FRIDGE,
     FURNITURE_KINDS,
@@ -43,6 +43,7 @@ from llftc_bench.sim.catalog import (
     PICKABLE_KINDS,
     RESERVED_NAMES,
     Capability,
+    SceneObjects,
     fixtures_with,
 )
 
@@ -279,3 +280,14 @@ def footprints(layout: SceneLayout) -> list[tuple[np.ndarray, np.ndarray, float]
     boxes.append((np.asarray(layout.fridge_center, float), np.array([FRIDGE_D / 2, FRIDGE_W / 2]),
                   layout.fridge_yaw))
     return boxes
+
+
+def scene_objects(layout: SceneLayout) -> SceneObjects:
+    """The :class:`SceneObjects` of a scene file (nothing is built)."""
+    receptacles = (*(f.name for f in layout.furniture if f.receptacle), *fixtures_with(Capability.RECEPTACLE))
+    return SceneObjects(
+        names=(*layout.objects, *FIXTURES, *(f.name for f in layout.furniture)),
+        pickable=frozenset(layout.objects),
+        openable=frozenset(fixtures_with(Capability.OPENABLE)),
+        toggleable=frozenset(fixtures_with(Capability.TOGGLEABLE)),
+        receptacles=frozenset(receptacles), receptacle_names=receptacles)
