@@ -23,7 +23,8 @@ import pytest
 from conftest import repo_env
 
 from llftc_bench.cli import compare
-from llftc_bench.cli.compare import SweepError, expand, load_sweep, plan
+from llftc_bench.experiments.drive import plan
+from llftc_bench.experiments.sweep import SweepError, expand, load_sweep
 
 REPO = Path(__file__).resolve().parents[1]
 SMOKE = REPO / "baselines" / "smoke.yaml"

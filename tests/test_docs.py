@@ -141,9 +141,9 @@ def test_the_new_method_examples_run(tmp_path, monkeypatch):
 def test_the_methods_table_is_the_commands_output():
     """docs/methods.md's methods table is generated from the registry (each class's reference and
     what it trains on), one row per shipped method."""
-    from llftc_bench.cli import catalog
-    from llftc_bench.cli.summary import replace_block
     from llftc_bench.methods import METHODS
+    from llftc_bench.reports import catalog
+    from llftc_bench.reports.summary import replace_block
 
     text = (REPO / "docs" / "methods.md").read_text()
     lines = catalog.methods_table()
@@ -157,9 +157,10 @@ def test_the_methods_table_is_the_commands_output():
 def test_the_suites_tables_are_the_commands_output(tmp_path, monkeypatch):
     """README.md's and docs/suites.md's suites tables are generated from the presets (each one's
     description and settings), one row per shipped suite in the leaderboard order."""
-    from llftc_bench.cli import suite_tables
-    from llftc_bench.cli.suites import leaderboard_suites
-    from llftc_bench.cli.summary import replace_block
+    from llftc_bench.cli import suite_tables as suite_tables_cli
+    from llftc_bench.reports import suite_tables
+    from llftc_bench.reports.suites import leaderboard_suites
+    from llftc_bench.reports.summary import replace_block
 
     for doc, begin, end, table in (("README.md", suite_tables.README_BEGIN, suite_tables.README_END,
                                     suite_tables.readme_table),
@@ -181,4 +182,4 @@ def test_the_suites_tables_are_the_commands_output(tmp_path, monkeypatch):
         suite_tables.readme_table()
     plain = tmp_path / "plain.md"
     plain.write_text("no markers\n")
-    assert suite_tables.main(["--write", str(plain)]) == 2
+    assert suite_tables_cli.main(["--write", str(plain)]) == 2

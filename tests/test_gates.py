@@ -7,9 +7,9 @@ import numpy as np
 import pytest
 
 from llftc_bench.analysis.gates import GateDeclarationError, declared, evaluate, gate_lines, per_task_plasticity
-from llftc_bench.cli.leaderboard import Row
-from llftc_bench.cli.suites import leaderboard_suites, suite_gates
 from llftc_bench.evaluation.statistics import Interval
+from llftc_bench.reports.leaderboard import Row
+from llftc_bench.reports.suites import leaderboard_suites, suite_gates
 
 ORDER_AB, ORDER_BA = json.dumps(["a", "b"]), json.dumps(["b", "a"])
 

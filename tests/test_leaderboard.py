@@ -14,9 +14,10 @@ import numpy as np
 import pytest
 import scipy.stats
 
-from llftc_bench.cli import leaderboard
-from llftc_bench.cli.leaderboard import aggregate, collect, collect_all, main, write
+from llftc_bench.cli.leaderboard import main
 from llftc_bench.protocol.results import RunResults
+from llftc_bench.reports import leaderboard
+from llftc_bench.reports.leaderboard import aggregate, collect, collect_all, write
 
 ORDER = ["kitchen", "kitchen_island", "dining", "living", "studio"]
 
@@ -527,6 +528,6 @@ def test_orders_of_one_scene_with_other_tasks_are_two_orders_not_duplicates(tmp_
 def test_csv_column_names_are_unique():
     """A CSV reader takes the last of two equal names: pi_theta's two-level columns and the
     file metrics of the same name once shadowed each other."""
-    from llftc_bench.cli.leaderboard import CSV_COLUMNS
+    from llftc_bench.reports.leaderboard import CSV_COLUMNS
     assert len(CSV_COLUMNS) == len(set(CSV_COLUMNS))
     assert {"theta_acc_mean", "theta_acc_file_mean", "acc_mean"} <= set(CSV_COLUMNS)

@@ -12,9 +12,10 @@ from test_leaderboard import _all_columns, _readme_table, put, with_episodes
 from llftc_bench.analysis.episode_stats import late_tasks, per_task
 from llftc_bench.analysis.run_counts import RunCounts
 from llftc_bench.analysis.triples import check_triples, outside_triples
-from llftc_bench.cli.leaderboard import aggregate, collect, collect_all, main
-from llftc_bench.cli.report import tables
+from llftc_bench.cli.leaderboard import main
 from llftc_bench.protocol.results import read_results
+from llftc_bench.reports.leaderboard import aggregate, collect, collect_all
+from llftc_bench.reports.report import tables
 
 REPO = Path(__file__).resolve().parents[1]
 GOOD = [[0, 0], [1, 1], [1, 1]]  # ACC 1

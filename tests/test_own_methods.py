@@ -168,8 +168,8 @@ def test_every_committed_result_file_keeps_its_config_hash():
 
 
 def test_a_sweeps_runs_get_the_modules_folder_on_their_pythonpath(mymethods):
-    from llftc_bench.cli.launchers import REPO as LAUNCH_REPO
-    from llftc_bench.cli.launchers import run_pythonpath
+    from llftc_bench.experiments.launchers import REPO as LAUNCH_REPO
+    from llftc_bench.experiments.launchers import run_pythonpath
 
     load_method("mymethods:LastTwo")
     assert run_pythonpath(["gem", "mymethods:LastTwo"]).split(":") == [str(LAUNCH_REPO), str(mymethods.resolve())]

@@ -128,7 +128,7 @@ def test_gem_runs_are_identical_under_any_host_capability_and_thread_count_once_
 def test_a_sweeps_task_runs_with_the_sweeps_pin_variables(tmp_path):
     """``execute`` (what a Ray task on a cluster's worker runs) puts the sweep's pin variables
     over the worker's environment, LLFTC_BENCH_NO_PINS included."""
-    from llftc_bench.cli.launchers import execute
+    from llftc_bench.experiments.launchers import execute
 
     log = tmp_path / "log"
     code = "import os; print([os.environ.get(k) for k in ('OMP_NUM_THREADS', 'LLFTC_BENCH_NO_PINS')])"

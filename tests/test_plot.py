@@ -10,8 +10,10 @@ import matplotlib.pyplot as plt
 import numpy as np
 import pytest
 
-from llftc_bench.cli import plot, plot_boards
+from llftc_bench.cli import plot
 from llftc_bench.cli.leaderboard import main as leaderboard_main
+from llftc_bench.reports import plot as figures
+from llftc_bench.reports import plot_boards
 
 ORDER = ["kitchen", "kitchen_island", "dining", "living", "studio"]
 
@@ -147,7 +149,7 @@ def test_missing_run_is_named(tmp_path, capsys):
 
 def test_success_matrix_cells_hold_the_matrix_numbers(runs, tmp_path, monkeypatch):
     _, dirs = runs
-    res = plot.load_results(dirs[0])
+    res = figures.load_results(dirs[0])
     captured = {}
     real_close = plt.close
 
@@ -161,7 +163,7 @@ def test_success_matrix_cells_hold_the_matrix_numbers(runs, tmp_path, monkeypatc
         real_close(fig)
 
     monkeypatch.setattr(plt, "close", keep)
-    _check_png(plot.plot_success_matrix(res, tmp_path / "R.png"))
+    _check_png(figures.plot_success_matrix(res, tmp_path / "R.png"))
     R = res.matrices["success"]
     assert captured["cells"] == [f"{v:.2f}" for row in R for v in row]
     assert captured["yticks"] == ["before training"] + [f"after {t}" for t in ORDER]
@@ -171,7 +173,7 @@ def test_success_matrix_cells_hold_the_matrix_numbers(runs, tmp_path, monkeypatc
 
 def test_actions_lines_one_per_task_with_the_episode_actions(runs, tmp_path, monkeypatch):
     _, dirs = runs
-    res = plot.load_results(dirs[0])
+    res = figures.load_results(dirs[0])
     captured = {}
     real_close = plt.close
 
@@ -187,7 +189,7 @@ def test_actions_lines_one_per_task_with_the_episode_actions(runs, tmp_path, mon
         real_close(fig)
 
     monkeypatch.setattr(plt, "close", keep)
-    _check_png(plot.plot_actions_over_training(res, tmp_path / "a.png"))
+    _check_png(figures.plot_actions_over_training(res, tmp_path / "a.png"))
     train = [e for e in res.episodes if e.phase == "train"]
     assert len(captured["lines"]) == 5
     for t, scene in enumerate(ORDER):
@@ -201,7 +203,7 @@ def test_actions_lines_one_per_task_with_the_episode_actions(runs, tmp_path, mon
 
 def test_curve_lines_are_the_curve_of_the_result_file(runs, tmp_path, monkeypatch):
     _, dirs = runs
-    res = plot.load_results(dirs[0])
+    res = figures.load_results(dirs[0])
     res.curve = [{"row": "0", "success": [0.0, 0.1, 0.0, 0.0, 0.2]},
                  {"row": "5", "success": [0.5, 0.6, 0.7, 0.8, 0.9]},
                  {"row": "final", "success": [1.0, 0.9, 0.8, 0.7, 0.6]}]
@@ -216,14 +218,14 @@ def test_curve_lines_are_the_curve_of_the_result_file(runs, tmp_path, monkeypatc
         real_close(fig)
 
     monkeypatch.setattr(plt, "close", keep)
-    _check_png(plot.plot_curve(res, tmp_path / "c.png"))
-    names = plot._task_names(res, 5)
+    _check_png(figures.plot_curve(res, tmp_path / "c.png"))
+    names = figures._task_names(res, 5)
     for j in range(5):
         assert captured["lines"][names[j]] == [p["success"][j] for p in res.curve]
     assert captured["lines"]["mean"] == pytest.approx([0.06, 0.7, 0.8])
     assert captured["xticks"] == ["0", "5", "final"]
     res.curve = []
-    assert plot.plot_curve(res, tmp_path / "none.png") is None and not (tmp_path / "none.png").exists()
+    assert figures.plot_curve(res, tmp_path / "none.png") is None and not (tmp_path / "none.png").exists()
 
 
 def test_slot_names_are_scenes_tasks_or_both():
@@ -259,7 +261,7 @@ def test_budget_plot_has_a_line_per_method_and_rule_at_its_capacities(tmp_path):
     assert series[("gem", "b")] == [pytest.approx((300, 0.8, 0.7, 0.85)), pytest.approx((1000, 0.9, 0.8, 0.95))]
     assert len(refs) == 1 and refs[0][0] == "joint (2000/task)"       # random is a baseline: no line
     assert refs[0][1:] == pytest.approx((0.97, 0.87, 1.02))
-    _check_png(plot.plot_budget(path, tmp_path / "budget.png"))
+    _check_png(figures.plot_budget(path, tmp_path / "budget.png"))
     one = tmp_path / "one.csv"
     one.write_text("\n".join(path.read_text().splitlines()[:2]) + "\n")  # a single capacity: no axis, no figure
-    assert plot.plot_budget(one, tmp_path / "none.png") is None and not (tmp_path / "none.png").exists()
+    assert figures.plot_budget(one, tmp_path / "none.png") is None and not (tmp_path / "none.png").exists()

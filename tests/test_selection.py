@@ -152,7 +152,7 @@ def test_new_fields_at_their_default_keep_the_committed_config_hashes():
     """Every committed suite run's folder name (its config hash) is what its sweep file expands to
     now, but joint's: its one definition (an unbounded buffer in every suite) is a new config, so
     its planned names may differ from committed runs of the earlier definition, one for one."""
-    from llftc_bench.cli.sweep import expand, load_sweep
+    from llftc_bench.experiments.sweep import expand, load_sweep
 
     for suite in ("goals", "paper"):
         names = {r.name for r in expand(load_sweep(REPO / "baselines" / f"{suite}.yaml"))}
@@ -163,8 +163,8 @@ def test_new_fields_at_their_default_keep_the_committed_config_hashes():
 
 
 def test_budget_sweep_variants_expand_with_their_own_flags():
-    from llftc_bench.cli.sweep import expand, load_sweep
     from llftc_bench.config import parse_cli
+    from llftc_bench.experiments.sweep import expand, load_sweep
 
     s = load_sweep(REPO / "baselines" / "budget.yaml")
     runs = expand(s)

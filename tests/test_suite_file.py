@@ -16,7 +16,7 @@ import pytest
 import yaml
 
 from llftc_bench.cli import compare
-from llftc_bench.cli.sweep import expand, load_sweep, suite_sweep
+from llftc_bench.experiments.sweep import expand, load_sweep, suite_sweep
 
 REPO = Path(__file__).resolve().parents[1]
 SMOKE = REPO / "baselines" / "smoke.yaml"

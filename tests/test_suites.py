@@ -25,8 +25,8 @@ SUITES = tuple(sorted(p.stem for p in (REPO / "configs" / "suites").glob("*.yaml
 
 def test_the_shipped_suites():
     """Each suite is its preset (with its task orders) and a sweep file naming it, without orders of its own."""
-    from llftc_bench.cli.sweep import load_sweep
     from llftc_bench.config.presets import preset_orders
+    from llftc_bench.experiments.sweep import load_sweep
 
     assert tuple(suites()) == SUITES and len(SUITES) >= 6
     for name in SUITES:

@@ -11,6 +11,7 @@ from pathlib import Path
 import pytest
 
 from llftc_bench.cli import tune
+from llftc_bench.experiments import tuning
 from llftc_bench.protocol.seeds import VALIDATION_SEEDS_START, is_validation_seed, seed_split_problems
 
 REPO = Path(__file__).resolve().parents[1]
@@ -26,12 +27,12 @@ def test_the_seed_split():
 
 
 def test_choose_is_the_first_largest_finite_mean():
-    assert tune.choose([0.2, 0.5, 0.5, 0.1]) == 1
-    assert tune.choose([math.nan, 0.0, -1.0]) == 1
-    assert tune.choose([math.nan]) is None
+    assert tuning.choose([0.2, 0.5, 0.5, 0.1]) == 1
+    assert tuning.choose([math.nan, 0.0, -1.0]) == 1
+    assert tuning.choose([math.nan]) is None
     # float noise is a tie: two means of per-seed ACCs printed as 0.83 and 0.8300000000000001
-    assert tune.choose([0.83, 0.8300000000000001]) == 0 and tune.choose([0.8300000000000001, 0.83]) == 0
-    assert tune.choose([0.83, 0.8300001]) == 1
+    assert tuning.choose([0.83, 0.8300000000000001]) == 0 and tuning.choose([0.8300000000000001, 0.83]) == 0
+    assert tuning.choose([0.83, 0.8300001]) == 1
 
 
 @pytest.mark.parametrize("argv, needles", [
@@ -86,14 +87,14 @@ def test_tuning_on_the_smoke_config_chooses_the_argmax_and_skips_finished_runs(t
 
 def test_the_helpers_of_the_task_floor_on_hand_numbers():
     # two seeds of three tasks: per task (0.6+0.4)/2, (1.0+0.0)/2, (0.5+0.7)/2
-    assert tune.task_means([[0.6, 1.0, 0.5], [0.4, 0.0, 0.7]]) == pytest.approx([0.5, 0.5, 0.6])
-    assert tune.lowest([0.5, 0.5, 0.6]) == 0.5 and math.isnan(tune.lowest([0.9, math.nan])) and math.isnan(tune.lowest([]))
-    assert tune.eligible([0.5, 0.6], 0.5) and not tune.eligible([0.49, 0.9], 0.5) and tune.eligible([0.0], None)
-    assert not tune.eligible([math.nan, 0.9], 0.0)
+    assert tuning.task_means([[0.6, 1.0, 0.5], [0.4, 0.0, 0.7]]) == pytest.approx([0.5, 0.5, 0.6])
+    assert tuning.lowest([0.5, 0.5, 0.6]) == 0.5 and math.isnan(tuning.lowest([0.9, math.nan])) and math.isnan(tuning.lowest([]))
+    assert tuning.eligible([0.5, 0.6], 0.5) and not tuning.eligible([0.49, 0.9], 0.5) and tuning.eligible([0.0], None)
+    assert not tuning.eligible([math.nan, 0.9], 0.0)
 
 
 def test_several_params_expand_to_their_grid_first_name_slowest():
-    runs = tune.grid(SMOKE, "ewc", ["ewc.lambda", "policy.steps"], [["1", "1000"], ["1", "3"]], [1000, 1001], None)
+    runs = tuning.grid(SMOKE, "ewc", ["ewc.lambda", "policy.steps"], [["1", "1000"], ["1", "3"]], [1000, 1001], None)
     assert [combo for combo, _ in runs] == [("1", "1"), ("1", "3"), ("1000", "1"), ("1000", "3")]
     names = {spec.name for _, specs in runs for spec in specs}
     assert len(names) == 8 and all(len(specs) == 2 for _, specs in runs)   # a config hash per combination
@@ -102,10 +103,10 @@ def test_several_params_expand_to_their_grid_first_name_slowest():
         for s in specs:
             flags = dict(zip(s.args[::2], s.args[1::2], strict=False))
             assert flags["--ewc.lambda"] == lam and flags["--policy.steps"] == steps, s.args
-    with pytest.raises(tune.TuneError, match="2 --param and 1 --values: expected one --values after each --param"):
-        tune.grid(SMOKE, "ewc", ["ewc.lambda", "policy.steps"], [["1"]], [1000], None)
-    with pytest.raises(tune.TuneError, match="expected each name once"):
-        tune.grid(SMOKE, "ewc", ["policy.lr", "policy.lr"], [["0.1"], ["0.2"]], [1000], None)
+    with pytest.raises(tuning.TuneError, match="2 --param and 1 --values: expected one --values after each --param"):
+        tuning.grid(SMOKE, "ewc", ["ewc.lambda", "policy.steps"], [["1"]], [1000], None)
+    with pytest.raises(tuning.TuneError, match="expected each name once"):
+        tuning.grid(SMOKE, "ewc", ["policy.lr", "policy.lr"], [["0.1"], ["0.2"]], [1000], None)
 
 
 def test_a_grid_run_writes_the_names_and_the_per_task_accuracy_of_each_combination(tmp_path):

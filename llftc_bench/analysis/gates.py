@@ -21,7 +21,7 @@ pi_theta alone and each with its interval (the rows' two-level bootstrap, 90%):
 
 Which gates a suite's leaderboard carries, whether each is a gate or only reported, and
 their thresholds are declared in the suite's preset, ``configs/suites/NAME.yaml``, section
-``leaderboard:`` (read by :mod:`llftc_bench.cli.suites`, turned into a :class:`SuiteGates` by
+``leaderboard:`` (read by :mod:`llftc_bench.reports.suites`, turned into a :class:`SuiteGates` by
 :func:`declared`), with ``claims: true`` where the paper's claims are measured; a suite is
 added without a change here. A gate whose rows are missing reads ``not measured`` (and
 fails); ``pass``/``FAIL`` come from the numbers only. :func:`gate_lines` writes the section

@@ -20,7 +20,7 @@ from pathlib import Path
 from typing import Any
 
 from llftc_bench import pins
-from llftc_bench.config import Config, config_hash, method_arguments, order_id
+from llftc_bench.config import Config, config_hash, method_arguments
 from llftc_bench.resources import SOURCE_ROOT
 
 REPO = SOURCE_ROOT  # the clone llftc_bench runs from; None when installed from a wheel (commit "unknown")
@@ -60,14 +60,6 @@ def recorded_config(cfg: Config) -> dict:
     """The config a result file records: without ``resume`` and ``overwrite``, which say
     how this process started, not what the run is (a resumed run records what a fresh one does)."""
     return dataclasses.replace(cfg, resume=None, overwrite=False).to_dict()
-
-
-def run_name(cfg: Config) -> str:
-    """``<method>-<protocol>-s<seed>-<config hash>-o<task order id>`` unless ``--run-name``; a
-    ``module:Class`` method is written ``module.Class`` (a colon in a folder name breaks paths on
-    some systems and in ``PATH``-like lists)."""
-    method = cfg.method.replace(":", ".")
-    return cfg.run_name or f"{method}-{cfg.protocol}-s{cfg.seed}-{config_hash(cfg)}-o{order_id(cfg)}"
 
 
 def method_kwargs(cfg: Config) -> dict[str, Any]:

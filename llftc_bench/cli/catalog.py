@@ -10,6 +10,7 @@ A row is a name of :data:`llftc_bench.methods.METHODS` with its class's ``refere
 output (tests/test_docs.py checks that it is) and a shipped method's row comes with its
 registry line. Imports every rule's module (torch).
 """
+
 from __future__ import annotations
 
 import argparse
@@ -17,25 +18,8 @@ import sys
 from collections.abc import Sequence
 from pathlib import Path
 
-from llftc_bench.cli.summary import _ordered, replace_block
-
-BEGIN = "<!-- methods table: python -m llftc_bench.cli.catalog --write docs/methods.md -->"
-END = "<!-- end of methods table -->"
-
-
-def methods_table() -> list[str]:
-    """The Markdown lines of the table (between the markers); links are relative to docs/."""
-    from llftc_bench.methods import METHODS
-
-    lines = ["| `--method` | reference | what it trains on | file |", "| --- | --- | --- | --- |"]
-    for name in _ordered(set(METHODS)):
-        cls = METHODS[name]
-        if not cls.reference or not cls.trains_on:
-            raise ValueError(f"method {name!r} ({cls.__module__}.{cls.__qualname__}) has no reference or trains_on: "
-                             "give its class both (a row of docs/methods.md's methods table)")
-        path = cls.__module__.replace(".", "/") + ".py"
-        lines.append(f"| `{name}` | {cls.reference} | {cls.trains_on} | [`{Path(path).name}`](../{path}) |")
-    return lines
+from llftc_bench.reports.catalog import BEGIN, END, methods_table
+from llftc_bench.reports.summary import replace_block
 
 
 def main(argv: Sequence[str] | None = None) -> int:

@@ -19,7 +19,7 @@ A sweep file (``baselines/reference.yaml`` is the reference comparison,
 
 ``python -m llftc_bench.compare --suite SUITE --methods M,... [--seeds S,...] [--protocols P,...]``
 needs no sweep file: SUITE is a shipped suite's name or a suite file's path (``.yaml``, anywhere),
-and the sweep is :func:`~llftc_bench.cli.sweep.suite_sweep`'s, the preset's ``orders:`` run as
+and the sweep is :func:`~llftc_bench.experiments.sweep.suite_sweep`'s, the preset's ``orders:`` run as
 the preset is (a suite is one file: settings, orders and gates).
 
 A sweep expands to one run per (method, seed, order, protocol), plus each variant's on the sweep's
@@ -60,6 +60,7 @@ are ``leaderboards/<suite>/runs`` and ``leaderboards/<suite>``, so the suites' r
 not mix with the default preset's (``leaderboards/runs``, read by the plain ``llftc_bench.leaderboard``).
 """
 
+
 from __future__ import annotations
 
 import argparse
@@ -67,125 +68,23 @@ import os
 import shlex
 import sys
 import time
-from collections.abc import Callable, Sequence
-from dataclasses import dataclass
+from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
-from llftc_bench.cli.launchers import (
-    RUN_MEMORY,
-    LocalLauncher,
-    RayLauncher,
-    execute,
-    import_ray,
-    log_tail,
-    run_pythonpath,
-)
-from llftc_bench.cli.run import EXIT_NONFINITE
-from llftc_bench.cli.suites import leaderboard_suites, suite_label
-from llftc_bench.cli.sweep import SUITE_SEEDS, Order, RunSpec, Sweep, SweepError, expand, load_sweep, suite_sweep
 from llftc_bench.config.validate import not_a_folder
+from llftc_bench.experiments.drive import Job, drive, plan
+from llftc_bench.experiments.launchers import LocalLauncher, RayLauncher, import_ray, run_pythonpath
+from llftc_bench.experiments.sweep import SUITE_SEEDS, Sweep, SweepError, expand, load_sweep, suite_sweep
 from llftc_bench.protocol.results import DIVERGED, read_status
+from llftc_bench.reports.suites import leaderboard_suites, suite_label
 
-__all__ = [
-    "Order",
-    "Sweep",
-    "SweepError",
-    "RunSpec",
-    "Job",
-    "load_sweep",
-    "expand",
-    "plan",
-    "execute",
-    "log_tail",
-    "main",
-    "RUN_MEMORY",
-    "DEFAULT_OUTPUT",
-    "DEFAULT_LEADERBOARD_OUT",
-    "LAUNCHERS",
-]
+__all__ = ["DEFAULT_LEADERBOARD_OUT", "DEFAULT_OUTPUT", "LAUNCHERS", "main"]
 
 DEFAULT_OUTPUT = Path("leaderboards/runs")
 DEFAULT_LEADERBOARD_OUT = Path("leaderboards")
 LAUNCHERS = ("local", "ray")
 RAY_HINT = "pip install -e '.[ray]'"
-
-
-@dataclass(frozen=True)
-class Job:
-    """What to do with one run: ``action`` is skip, fresh, resume or restart; ``command``
-    the full command line (empty for skip); ``run_dir`` and ``log`` where it writes."""
-
-    spec: RunSpec
-    action: str
-    command: tuple[str, ...]
-    run_dir: Path
-    log: Path
-
-
-def plan(spec: RunSpec, output: Path, python: str = sys.executable) -> Job:
-    """What to do with ``spec`` given the state of ``output/spec.name`` (see the module doc)."""
-    run_dir = output / spec.name
-    base = [python, "-m", "llftc_bench.run", *spec.args, "--output", str(output), "--run-name", spec.name]
-    status = read_status(run_dir)
-    if status in ("finished", DIVERGED):
-        action, extra = "skip", None
-    elif (run_dir / "checkpoint.pt").exists():
-        action, extra = "resume", ["--resume", str(run_dir)]
-    elif status is not None:
-        action, extra = "restart", ["--overwrite"]
-    else:
-        action, extra = "fresh", []
-    command = () if extra is None else tuple(base + extra)
-    return Job(spec, action, command, run_dir, run_dir / "log.txt")
-
-
-# ----------------------------------------------------------------------------- driving
-
-
-def _drive(launcher: Any, jobs: list[Job], workers: int, say: Callable[[str], None]) -> list[Job]:
-    """Launch ``jobs`` at most ``workers`` at a time; one progress line per change. Returns
-    the failed jobs (each reported with its log's tail as it fails)."""
-    queue = list(jobs)
-    running: dict[Any, Job] = {}
-    done, failed = 0, []
-    cwd = str(Path.cwd())
-
-    def line(event: str) -> None:
-        say(f"[{done}/{len(jobs)} done | {len(running)} running | {len(failed)} failed | {len(queue)} queued] {event}")
-
-    def start_next() -> None:
-        job = queue.pop(0)
-        running[launcher.start(job, cwd)] = job
-        line(f"start {job.action:7s} {job.spec.name}")
-
-    while queue and len(running) < workers:
-        start_next()
-    while running:
-        for handle, rc, secs, why in launcher.wait(list(running)):
-            job = running.pop(handle)
-            status = read_status(job.run_dir)
-            if rc == 0 and status == "finished":
-                done += 1
-                line(f"done    {job.spec.name} ({secs:.1f} s)")
-            elif rc == EXIT_NONFINITE and status == DIVERGED:
-                done += 1
-                line(f"done    {job.spec.name}: diverged after {secs:.1f} s (counted, not averaged); log {job.log}")
-            else:
-                # exit 0 without a finished result happens too (a resume from a checkpoint of the
-                # last step whose results.json still said running); it is not a result
-                failed.append(job)
-                why_not = f"exit status {rc}" if rc != 0 else f"exit status 0 but results.json status {status!r}"
-                line(f"FAILED  {job.spec.name}: {why_not} after {secs:.1f} s; log {job.log}")
-                say("    | " + (why or log_tail(job.log)).replace("\n", "\n    | "))
-                if job.action == "resume":
-                    say(
-                        f"    a failed resume fails again on the next sweep: fix it, or remove {job.run_dir} "
-                        "to start the run afresh"
-                    )
-            if queue:
-                start_next()
-    return failed
 
 
 def _parser() -> argparse.ArgumentParser:
@@ -239,7 +138,7 @@ def _parser() -> argparse.ArgumentParser:
 
 
 def _sweep(args: argparse.Namespace) -> Sweep:
-    """The sweep file's sweep, or ``--suite``'s (:func:`~llftc_bench.cli.sweep.suite_sweep`); a
+    """The sweep file's sweep, or ``--suite``'s (:func:`~llftc_bench.experiments.sweep.suite_sweep`); a
     :class:`SweepError` for both or neither, or for ``--methods``/``--seeds``/``--protocols`` without ``--suite``."""
     given = [f for f in ("methods", "seeds", "protocols") if getattr(args, f) is not None]
     if (args.sweep is None) == (args.suite is None):
@@ -340,7 +239,7 @@ def main(argv: Sequence[str] | None = None) -> int:
             launcher = LocalLauncher(workers, pythonpath)
         say(f"launcher {args.launcher}, {workers} worker(s)")
         try:
-            failed = _drive(launcher, todo, workers, say)
+            failed = drive(launcher, todo, workers, say)
         except KeyboardInterrupt:
             say("interrupted: runs save a checkpoint on Ctrl-C; run the same command again to resume them")
             raise

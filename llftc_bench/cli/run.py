@@ -7,7 +7,7 @@ progress bar, writes
 episodes), logs to CSV and wandb (:class:`~llftc_bench.outputs.loggers.RunLogger`: every episode's
 scalars, each test policy's success and action matrices as tables, the final metrics as the
 summary, the config), and prints the paper's Tables 2 and 3 for the run
-(:mod:`~llftc_bench.cli.report`).
+(:mod:`~llftc_bench.reports.report`).
 
 - ``--resume runs/<run>`` continues a run that was stopped (Ctrl-C, SIGTERM, killed) with
   the config recorded in its ``results.json``; flags that would change the config hash (or
@@ -52,10 +52,10 @@ from pathlib import Path
 from llftc_bench import pins
 from llftc_bench.cli.build import RunParts, build, recorded_config, run_name
 from llftc_bench.config import Config, ConfigError, config_hash, parse_cli
+from llftc_bench.experiments.runs import EXIT_NONFINITE  # training diverged
 from llftc_bench.protocol.results import DIVERGED
 
 EXIT_USAGE = 2
-EXIT_NONFINITE = 3  # training diverged (a NaN/inf loss or gradient, or a loss above policy.max_loss)
 EXIT_WRITE_FAILED = 4
 #: errors of a write that failed for want of room or a working disk (exit status 4)
 WRITE_ERRNOS = (errno.ENOSPC, errno.EDQUOT, errno.EFBIG, errno.EIO, errno.EROFS)
@@ -250,7 +250,7 @@ def _locked(argv: list[str], lock) -> int:
 
     cfg, run_dir, stored, state = _prepare(argv)
     if cfg.resume and stored.finished and state["cursor"] == state["schedule_len"]:
-        from llftc_bench.cli.report import tables
+        from llftc_bench.reports.report import tables
 
         print(f"{run_dir} is a finished run; nothing to resume (pass --overwrite without --resume "
               "to run it again)", file=sys.stderr)
@@ -264,10 +264,10 @@ def _locked(argv: list[str], lock) -> int:
 
     from tqdm import tqdm
 
-    from llftc_bench.cli.report import log_media, log_results, matrix_rows, tables, wandb_identity
     from llftc_bench.methods import DivergedError
     from llftc_bench.outputs.loggers import RunLogger
     from llftc_bench.protocol.trainer import RunInterrupted
+    from llftc_bench.reports.report import log_media, log_results, matrix_rows, tables, wandb_identity
 
     # no bar when stderr is not a terminal (sweeps write it to log files)
     bar = tqdm(total=1, unit="episode", dynamic_ncols=True, file=sys.stderr, disable=None)

@@ -88,14 +88,14 @@ def load_preset(path: str | Path) -> Config:
 
 
 def suite_leaderboard(name: str) -> Any:
-    """Suite ``name``'s ``leaderboard:`` section as written (None when absent); read by :mod:`llftc_bench.cli.suites`."""
+    """Suite ``name``'s ``leaderboard:`` section as written (None when absent); read by :mod:`llftc_bench.reports.suites`."""
     raw = _read_yaml(suite_preset(name))
     return raw.get(LEADERBOARD_KEY) if isinstance(raw, dict) else None
 
 
 def preset_orders(path: str | Path) -> Any:
     """The ``orders:`` section of the preset at ``path`` as written (None when absent); read by
-    :func:`llftc_bench.cli.sweep.load_sweep` for a sweep file without orders of its own."""
+    :func:`llftc_bench.experiments.sweep.load_sweep` for a sweep file without orders of its own."""
     raw = _read_yaml(path)
     return raw.get(ORDERS_KEY) if isinstance(raw, dict) else None
 

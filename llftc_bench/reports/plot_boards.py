@@ -8,7 +8,7 @@ from pathlib import Path
 
 import numpy as np
 
-from llftc_bench.cli.figure_style import DPI, FONT_SIZE, plt, save
+from llftc_bench.reports.figure_style import DPI, FONT_SIZE, plt, save
 
 
 def read_leaderboard(csv_path: Path) -> list[dict]:

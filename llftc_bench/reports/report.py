@@ -124,7 +124,7 @@ def log_media(logger, run_dir) -> None:
     run_dir = Path(run_dir)
     images = {}
     try:
-        from llftc_bench.cli.plot import load_results, plot_actions_over_training, plot_success_matrix
+        from llftc_bench.reports.plot import load_results, plot_actions_over_training, plot_success_matrix
     except ImportError:  # matplotlib is an extra
         pass
     else:

@@ -3,7 +3,7 @@
 See :mod:`llftc_bench.cli.compare` for the file's keys. :func:`load_sweep` checks the file's
 shape; :func:`expand` makes one :class:`RunSpec` per (method, seed, order, protocol), each
 validated by ``llftc_bench.config.parse_cli`` and named by
-:func:`llftc_bench.cli.build.run_name`.
+:func:`llftc_bench.experiments.runs.run_name`.
 """
 
 from __future__ import annotations
@@ -17,9 +17,10 @@ from typing import Any
 import yaml
 
 from llftc_bench.analysis.gates import GateDeclarationError
-from llftc_bench.cli.suites import check_suite, leaderboard_suites
 from llftc_bench.config.fields import ConfigError
 from llftc_bench.config.presets import is_suite_file, load_preset, preset_orders, suite_preset
+from llftc_bench.experiments.runs import run_name
+from llftc_bench.reports.suites import check_suite, leaderboard_suites
 from llftc_bench.resources import shipped_path
 
 REPO = Path(__file__).resolve().parents[2]
@@ -308,7 +309,7 @@ def _flag_args(name: str, value: Any) -> list[str]:
 def expand(sweep: Sweep) -> list[RunSpec]:
     """The sweep's runs in seed-major grid order (seed, order, protocol, method; each variant's after the
     sweep's own methods of the same seed; a variant's seeds beyond the sweep's last), each
-    validated by ``llftc_bench.config.parse_cli`` and named by ``llftc_bench.cli.run.run_name``.
+    validated by ``llftc_bench.config.parse_cli`` and named by :func:`~llftc_bench.experiments.runs.run_name`.
     Seed-major: a sweep stopped part-way has every method on the seeds it reached, so its
     leaderboard already pairs them (method-major, it had the first methods only).
 
@@ -316,7 +317,6 @@ def expand(sweep: Sweep) -> list[RunSpec]:
     any two runs that would share a folder. Imports the config registries (torch, SAPIEN):
     a few seconds once.
     """
-    from llftc_bench.cli.build import run_name
     from llftc_bench.config import ConfigError, parse_cli
 
     runs: list[RunSpec] = []
