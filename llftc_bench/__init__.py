@@ -7,7 +7,8 @@ shipped scene with gymnasium (:mod:`llftc_bench.sim.registration`), so that
 sim_backend="cpu", render_backend="none")`` works after it alone. The layers are the
 subpackages, each importing only those below it: resources (where the shipped configs are) | pins
 < sim < env < llftc < agents < methods < evaluation < protocol < outputs | config | analysis
-(none imports another) < cli < the command modules (``run``, ``compare``, ``leaderboard``,
+(none imports another) < reports (tables, figures) < experiments (sweeps, tuning) < cli
+(argument parsing, exit statuses) < the command modules (``run``, ``compare``, ``leaderboard``,
 ``plot``, ``tune``); ``pyproject.toml``'s import-linter contract checks it. ``__version__`` is the package's one version string
 (``pyproject.toml`` reads it from here).
 

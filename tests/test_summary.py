@@ -1,4 +1,4 @@
-"""The README's methods x suites table (llftc_bench/cli/summary.py)."""
+"""The README's methods x suites table (llftc_bench/cli/summary.py, llftc_bench/reports/summary.py)."""
 from __future__ import annotations
 
 import csv

@@ -2,7 +2,7 @@
 
 A suite can only rank methods if one network can learn its tasks, if forgetting happens
 where it should, and if the references sit where they belong. The gates, measured on the
-leaderboard rows of one suite (:func:`~llftc_bench.cli.leaderboard.aggregate`), each on
+leaderboard rows of one suite (:func:`~llftc_bench.analysis.leaderboard_rows.aggregate`), each on
 pi_theta alone and each with its interval (the rows' two-level bootstrap, 90%):
 
 - ``single-task``: the ``single`` method's success on every task right after training on

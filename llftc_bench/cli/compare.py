@@ -26,7 +26,7 @@ A sweep expands to one run per (method, seed, order, protocol), plus each varian
 orders and protocols, each the command line
 ``python -m llftc_bench.run --config PRESET --method M --protocol P --seed S --scenes ...
 [--tasks ...] [flags] --output OUT --run-name NAME``. NAME is the runner's own default
-(``llftc_bench.cli.build.run_name``: ``<method>-<protocol>-s<seed>-<config_hash>-o<order id>``), so a run made
+(``llftc_bench.experiments.runs.run_name``: ``<method>-<protocol>-s<seed>-<config_hash>-o<order id>``), so a run made
 by hand with the same flags lands in the same folder, and a changed preset or flag makes new
 names instead of silently reusing old results. Every run is validated before any is
 launched (a typo fails the sweep at once, listing every problem, exit status 2).

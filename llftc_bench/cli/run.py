@@ -50,9 +50,9 @@ import sys
 from pathlib import Path
 
 from llftc_bench import pins
-from llftc_bench.cli.build import RunParts, build, recorded_config, run_name
+from llftc_bench.cli.build import RunParts, build, recorded_config
 from llftc_bench.config import Config, ConfigError, config_hash, parse_cli
-from llftc_bench.experiments.runs import EXIT_NONFINITE  # training diverged
+from llftc_bench.experiments.runs import EXIT_NONFINITE, run_name  # EXIT_NONFINITE: training diverged
 from llftc_bench.protocol.results import DIVERGED
 
 EXIT_USAGE = 2
