@@ -121,13 +121,13 @@ def scored_rows(runs: Sequence[tuple[tuple[str, ...], list[RunSpec]]], params: S
     each task's final accuracy (the mean over the seeds), the number of seeds and the run names."""
     rows = []
     for combo, specs in runs:
-        scores = {str(s.seed): scores(output / s.name) for s in specs}
-        per_seed = {k: acc for k, (acc, _) in scores.items()}
+        by_seed = {str(s.seed): scores(output / s.name) for s in specs}
+        per_seed = {k: acc for k, (acc, _) in by_seed.items()}
         mean = sum(per_seed.values()) / len(per_seed)
         value = (as_number(combo[0]) if len(params) == 1
                  else {p: as_number(v) for p, v in zip(params, combo, strict=True)})
         rows.append({"value": value, "acc_mean": mean, "acc_per_seed": per_seed,
-                     "task_acc": task_means([t for _, t in scores.values()]), "n_seeds": len(specs),
+                     "task_acc": task_means([t for _, t in by_seed.values()]), "n_seeds": len(specs),
                      "runs": [s.name for s in specs]})
     return rows
 
