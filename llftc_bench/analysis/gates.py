@@ -2,7 +2,7 @@
 
 A suite can only rank methods if one network can learn its tasks, if forgetting happens
 where it should, and if the references sit where they belong. The gates, measured on the
-leaderboard rows of one suite (:func:`~llftc_bench.cli.leaderboard.aggregate`), each on
+leaderboard rows of one suite (:func:`~llftc_bench.analysis.leaderboard_rows.aggregate`), each on
 pi_theta alone and each with its interval (the rows' two-level bootstrap, 90%):
 
 - ``single-task``: the ``single`` method's success on every task right after training on
@@ -21,7 +21,7 @@ pi_theta alone and each with its interval (the rows' two-level bootstrap, 90%):
 
 Which gates a suite's leaderboard carries, whether each is a gate or only reported, and
 their thresholds are declared in the suite's preset, ``configs/suites/NAME.yaml``, section
-``leaderboard:`` (read by :mod:`llftc_bench.cli.suites`, turned into a :class:`SuiteGates` by
+``leaderboard:`` (read by :mod:`llftc_bench.reports.suites`, turned into a :class:`SuiteGates` by
 :func:`declared`), with ``claims: true`` where the paper's claims are measured; a suite is
 added without a change here. A gate whose rows are missing reads ``not measured`` (and
 fails); ``pass``/``FAIL`` come from the numbers only. :func:`gate_lines` writes the section
