@@ -3,6 +3,7 @@ the offline run's data file; a resumed run continues the same wandb run; plots a
 from __future__ import annotations
 
 import struct
+import time
 from pathlib import Path
 
 from wandb.proto import wandb_internal_pb2
@@ -39,11 +40,19 @@ def records(path: Path) -> list:
     return out
 
 
-def run_records(wandb_dir: Path) -> list:
-    """The ``run`` record of every offline run under ``wandb_dir``, oldest first."""
+def run_records(wandb_dir: Path, timeout: float = 20.0) -> list:
+    """The ``run`` record of every offline run under ``wandb_dir``, oldest first. wandb's service
+    may still be writing a run's file when ``finish()`` has returned on a loaded machine, so a
+    file without its run record is read again until ``timeout`` seconds have passed."""
     out = []
     for folder in sorted(wandb_dir.glob("offline-run-*")):
-        runs = [r.run for r in records(next(folder.glob("run-*.wandb"))) if r.WhichOneof("record_type") == "run"]
+        deadline = time.monotonic() + timeout
+        while True:
+            runs = [r.run for r in records(next(folder.glob("run-*.wandb"))) if r.WhichOneof("record_type") == "run"]
+            if runs or time.monotonic() > deadline:
+                break
+            time.sleep(0.2)
+        assert runs, f"{folder}: no run record after {timeout} s"
         out.append(runs[0])
     return out
 
