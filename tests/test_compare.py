@@ -186,30 +186,24 @@ def test_ray_missing_gives_the_install_hint(monkeypatch, capsys, tmp_path):
 
 
 @pytest.mark.slow
-def test_ray_launcher_gives_the_local_leaderboard(local_sweep, tmp_path):
-    pytest.importorskip("ray", reason="the ray extra is not installed: pip install -e '.[ray]'")
+def test_ray_launcher_gives_the_local_leaderboard(local_sweep, ray_killed_sweep):
+    """conftest's ``ray_killed_sweep``: the Ray launcher, 2 workers, one run SIGKILLed mid-way
+    and resumed by a second Ray sweep (shared with test_safety.py, which checks the kill and
+    the resume): its leaderboard and every run's matrices are the local launcher's."""
     local_runs, local_lb = local_sweep
-    p = sweep(
-        str(SMOKE),
-        "--launcher",
-        "ray",
-        "--workers",
-        "2",
-        "--output",
-        str(tmp_path / "runs"),
-        "--leaderboard-out",
-        str(tmp_path / "lb"),
-        timeout=600,   # a Ray instance starting beside other test workers on 2 cores
-    )
-    assert p.returncode == 0, p.stdout + p.stderr
-    assert "launcher ray, 2 worker(s)" in p.stdout
+    ray_runs, victim = ray_killed_sweep["runs"], ray_killed_sweep["victim"]
+    assert "launcher ray, 2 worker(s)" in ray_killed_sweep["first"]
+    assert "launcher ray, 2 worker(s)" in ray_killed_sweep["relaunch"]
     expected = rows(local_lb)
     # one row per method: the two task orders are one config, averaged (task_orders = 2)
     assert len(expected) == 2 and all(r["task_orders"] == "2" for r in expected.values())
-    assert rows(tmp_path / "lb") == expected
+    assert rows(ray_killed_sweep["lb"]) == expected
+    assert sorted(p.name for p in ray_runs.iterdir()) == sorted(p.name for p in local_runs.iterdir())
     for run in local_runs.iterdir():  # and the runs themselves, matrix by matrix
-        assert result(tmp_path / "runs" / run.name)["policies"] == result(run)["policies"]
-        assert (tmp_path / "runs" / run.name / "log.txt").read_text().count("--run-name " + run.name) == 1
+        assert result(ray_runs / run.name)["policies"] == result(run)["policies"]
+        # one launch per run; the killed one launched again to resume
+        assert (ray_runs / run.name / "log.txt").read_text().count("--run-name " + run.name) == \
+            (2 if run.name == victim else 1)
 
 
 @pytest.mark.slow

@@ -39,7 +39,7 @@ from pathlib import Path
 
 import pytest
 import torch
-from conftest import HEAVY, repo_env, stable
+from conftest import HEAVY, kill_a_run_mid_sweep, repo_env, stable
 
 from llftc_bench.cli import run as run_cli
 
@@ -455,68 +455,14 @@ def leaderboard(folder: Path) -> dict[str, dict[str, str]]:
                 for r in csv.DictReader(fh)}
 
 
-def _run_processes(run_dir: Path) -> list[int]:
-    """pids of ``llftc_bench.run`` processes writing ``run_dir`` (``--output`` its parent,
-    ``--run-name`` its name; from /proc): another test's sweep of the same runs elsewhere is
-    not touched."""
-    pids = []
-    for d in Path("/proc").iterdir():
-        if d.name.isdigit():
-            try:
-                argv = (d / "cmdline").read_bytes().split(b"\0")
-            except OSError:
-                continue
-            if (b"llftc_bench.run" in argv and run_dir.name.encode() in argv
-                    and str(run_dir.parent).encode() in argv):
-                pids.append(int(d.name))
-    return pids
-
-
 @pytest.fixture(scope="module")
 def uninterrupted_sweep(smoke_sweep):
     """The leaderboard of ``SWEEP`` run whole, 2 workers (conftest's ``smoke_sweep``)."""
     return leaderboard(smoke_sweep[1])
 
 
-def _kill_a_run_mid_sweep(tmp_path: Path, *launcher: str) -> tuple[Path, tuple[str, ...], str]:
-    runs = tmp_path / "runs"
-    args = (str(SWEEP), *launcher, "--workers", "1", "--output", str(runs), "--leaderboard-out", str(tmp_path / "lb"))
-    sweep = popen("compare", *args)
-    deadline, victim = time.monotonic() + 240, None
-    try:
-        while victim is None and time.monotonic() < deadline:
-            if sweep.poll() is not None:
-                stdout, stderr = sweep.communicate()
-                if "ray" in launcher and sweep.returncode == 2:
-                    pytest.skip(f"a local Ray instance cannot start here: {stderr.strip()[-300:]}")
-                raise AssertionError(stdout + stderr)
-            for run_dir in runs.glob("*") if runs.is_dir() else []:
-                try:
-                    res = results(run_dir)
-                except (FileNotFoundError, json.JSONDecodeError):
-                    continue
-                if res["status"] == "running" and 2 <= res["progress"]["steps_done"] < res["progress"]["steps_total"]:
-                    pids = _run_processes(run_dir)
-                    if pids:
-                        for pid in pids:
-                            os.kill(pid, signal.SIGKILL)
-                        victim = run_dir.name
-                        break
-            time.sleep(0.02)
-        assert victim is not None, "no run was caught mid-way"
-        stdout, _ = sweep.communicate(timeout=300)
-    finally:
-        if sweep.poll() is None:
-            sweep.kill()
-            sweep.communicate()
-    assert sweep.returncode == 1, stdout
-    assert f"FAILED  {victim}: exit status -9" in stdout, stdout
-    assert results(runs / victim)["status"] == "running"
-    return runs, args, victim
-
-
-def _relaunch(args: tuple[str, ...], victim: str) -> subprocess.CompletedProcess:
-    p = cli("compare", *args, timeout=300)
+def _relaunch(p: subprocess.CompletedProcess) -> subprocess.CompletedProcess:
+    """Checks the relaunch ``p`` of a 4-run sweep with one run killed mid-way."""
     assert p.returncode == 0, p.stdout + p.stderr
     assert "3 finished (skipped), 0 new, 1 to resume, 0 to restart" in p.stdout, p.stdout
     return p
@@ -524,15 +470,21 @@ def _relaunch(args: tuple[str, ...], victim: str) -> subprocess.CompletedProcess
 
 @pytest.mark.slow
 def test_local_sweep_with_a_killed_run_relaunched_gives_the_same_leaderboard(uninterrupted_sweep, tmp_path):
-    runs, args, victim = _kill_a_run_mid_sweep(tmp_path, "--launcher", "local")
-    _relaunch(args, victim)
+    runs = tmp_path / "runs"
+    args = (str(SWEEP), "--launcher", "local", "--workers", "1", "--output", str(runs),
+            "--leaderboard-out", str(tmp_path / "lb"))
+    victim, _ = kill_a_run_mid_sweep(runs, args)
+    _relaunch(cli("compare", *args, timeout=300))
     assert "--resume " + str(runs / victim) in (runs / victim / "log.txt").read_text()
     assert leaderboard(tmp_path / "lb") == uninterrupted_sweep
 
 
 @pytest.mark.slow
-def test_ray_sweep_with_a_killed_run_relaunched_gives_the_same_leaderboard(uninterrupted_sweep, tmp_path):
-    pytest.importorskip("ray", reason="the ray extra is not installed: pip install -e '.[ray]'")
-    runs, args, victim = _kill_a_run_mid_sweep(tmp_path, "--launcher", "ray")
-    _relaunch(args, victim)
-    assert leaderboard(tmp_path / "lb") == uninterrupted_sweep
+def test_ray_sweep_with_a_killed_run_relaunched_gives_the_same_leaderboard(uninterrupted_sweep, ray_killed_sweep):
+    """conftest's ``ray_killed_sweep`` (2 workers; checked there: the first sweep exits 1
+    reporting the run's ``-9`` and leaves its folder running, the relaunch exits 0), shared
+    with test_compare.py."""
+    sweep = ray_killed_sweep
+    assert "3 finished (skipped), 0 new, 1 to resume, 0 to restart" in sweep["relaunch"], sweep["relaunch"]
+    assert "--resume " + str(sweep["runs"] / sweep["victim"]) in (sweep["runs"] / sweep["victim"] / "log.txt").read_text()
+    assert leaderboard(sweep["lb"]) == uninterrupted_sweep
