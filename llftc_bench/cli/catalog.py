@@ -18,6 +18,7 @@ import sys
 from collections.abc import Sequence
 from pathlib import Path
 
+from llftc_bench.cli.generated import print_or_write
 from llftc_bench.reports.catalog import BEGIN, END, methods_table
 from llftc_bench.reports.summary import replace_block
 
@@ -28,16 +29,12 @@ def main(argv: Sequence[str] | None = None) -> int:
                    help="replace the methods table block in this file (docs/methods.md)")
     args = p.parse_args(argv)
     lines = methods_table()
-    if args.write is None:
-        print("\n".join(lines))
-        return 0
-    try:
-        args.write.write_text(replace_block(args.write.read_text(), lines, BEGIN, END))
-    except (OSError, ValueError) as e:
-        print(f"llftc_bench.cli.catalog: error: {args.write}: {e}", file=sys.stderr)
-        return 2
-    print(f"wrote the methods table into {args.write}")
-    return 0
+
+    def write(path: Path) -> str:
+        path.write_text(replace_block(path.read_text(), lines, BEGIN, END))
+        return "the methods table"
+
+    return print_or_write("llftc_bench.cli.catalog", args.write, lambda: lines, write)
 
 
 if __name__ == "__main__":

@@ -21,6 +21,7 @@ import sys
 from collections.abc import Sequence
 from pathlib import Path
 
+from llftc_bench.cli.generated import print_or_write
 from llftc_bench.reports.suite_tables import docs_table, readme_table, write
 
 
@@ -29,16 +30,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     p.add_argument("--write", type=Path, default=None, metavar="MARKDOWN",
                    help="replace the suites table blocks in this file (README.md, docs/suites.md)")
     args = p.parse_args(argv)
-    try:
-        if args.write is None:
-            print("\n".join(readme_table() + [""] + docs_table()))
-            return 0
-        n = write(args.write)
-    except (OSError, ValueError) as e:
-        print(f"llftc_bench.cli.suite_tables: error: {args.write}: {e}", file=sys.stderr)
-        return 2
-    print(f"wrote {n} suites table(s) into {args.write}")
-    return 0
+    return print_or_write("llftc_bench.cli.suite_tables", args.write, lambda: readme_table() + [""] + docs_table(),
+                          lambda path: f"{write(path)} suites table(s)")
 
 
 if __name__ == "__main__":

@@ -22,6 +22,7 @@ import sys
 from collections.abc import Sequence
 from pathlib import Path
 
+from llftc_bench.cli.generated import print_or_write
 from llftc_bench.reports.summary import replace_block, table
 
 
@@ -32,16 +33,12 @@ def main(argv: Sequence[str] | None = None) -> int:
     p.add_argument("--write", type=Path, default=None, metavar="README", help="replace the table block in this file")
     args = p.parse_args(argv)
     lines = table(args.leaderboards)
-    if args.write is None:
-        print("\n".join(lines))
-        return 0
-    try:
-        args.write.write_text(replace_block(args.write.read_text(), lines))
-    except (OSError, ValueError) as e:
-        print(f"llftc_bench.cli.summary: error: {args.write}: {e}", file=sys.stderr)
-        return 2
-    print(f"wrote the suites table into {args.write}")
-    return 0
+
+    def write(path: Path) -> str:
+        path.write_text(replace_block(path.read_text(), lines))
+        return "the suites table"
+
+    return print_or_write("llftc_bench.cli.summary", args.write, lambda: lines, write)
 
 
 if __name__ == "__main__":
